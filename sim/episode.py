@@ -1,0 +1,245 @@
+"""One episode, step by step: sensing -> 360-path state -> policy -> path selection -> motion.
+
+`Simulator` holds one world (its own pymunk space, sonar model and buffers), so two simulators in a process
+never affect each other. All randomness of an episode (its start, its noise) comes from the generator passed
+to `reset`; the same scenario, policy and seed give a bit-identical trajectory.
+
+The episode ends when the robot's true position is within the goal radius of the destination, or at t_epi.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from sim.drive import Drive, speed_from_quality
+from sim.objective import ObjectiveTerms, objective
+from sim.odometry import Odometry
+from sim.physics import World
+from sim.platform import Platform, get_platform
+from sim.policy import N_PATHS, PathQualityPolicy, PathState
+from sim.recovery import CollisionRecovery
+from sim.scenario import Scenario
+from sim.sonar import make_sonar, nearest_clearance, obstacle_arrays
+from sim.starts import Start, StartSampler
+from sim.state import PathStateBuilder
+from sim.trajectory import Trajectory, TrajectoryRecorder
+
+# The body is counted as touching when pymunk reports contact; asking it is only worth it this close.
+CONTACT_CHECK_M = 0.01
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeResult:
+    reached: bool
+    steps: int
+    time_s: float
+    path_length_m: float
+    collision_time_s: float
+    recovery_time_s: float
+    contact_time_s: float
+    remaining_m: float
+    noise_level: float
+    start: Start
+    end: tuple[float, float, float]
+    terms: ObjectiveTerms
+    trajectory: Trajectory | None = field(default=None, compare=False)
+
+    @property
+    def objective(self) -> float:
+        return self.terms.objective
+
+    def summary(self) -> dict:
+        """The JSON-friendly result (no trajectory)."""
+        t = self.terms
+        return {
+            "reached": self.reached,
+            "steps": self.steps,
+            "time_s": round(self.time_s, 6),
+            "path_length_m": self.path_length_m,
+            "collision_time_s": round(self.collision_time_s, 6),
+            "recovery_time_s": round(self.recovery_time_s, 6),
+            "contact_time_s": round(self.contact_time_s, 6),
+            "remaining_m": self.remaining_m,
+            "objective": t.objective,
+            "d_best_m": t.d_best,
+            "d_actual_m": t.d_actual,
+            "t_best_s": t.t_best,
+            "t_actual_s": t.t_actual,
+            "noise_level": self.noise_level,
+            "start": self.start.as_dict(),
+            "end": {"x": self.end[0], "y": self.end[1], "heading_deg": math.degrees(self.end[2])},
+        }
+
+
+class Simulator:
+    def __init__(
+        self,
+        scenario: Scenario,
+        platform: Platform | None = None,
+        sonar: Literal["fast", "reference"] = "fast",
+    ) -> None:
+        self.scenario = scenario
+        self.platform = platform or get_platform(scenario.platform)
+        self.dt = scenario.dt
+        self.max_steps = scenario.steps
+        self.destination = (scenario.destination.x, scenario.destination.y)
+        self.goal_radius = scenario.goal_radius_m
+        self.obstacles = obstacle_arrays(scenario)
+        self.world = World(scenario, self.platform)
+        self.sonar = make_sonar(sonar, self.platform.sonar, self.obstacles)
+        self.starts = StartSampler(scenario, self.obstacles, self.world.reach)
+        self.states = PathStateBuilder(self.platform)
+        self.drive = Drive(self.platform, self.dt)
+        self.recovery = CollisionRecovery(self.platform, self.dt)
+        self.odometry = Odometry()
+        self._n_sonar = len(self.platform.sonar.sonars)
+        self._range = self.platform.sonar.range_m
+        self._true = np.zeros(self._n_sonar)
+        self._measured = np.zeros(self._n_sonar)
+        self._full_quality = scenario.speed_map.full_speed_quality
+        self._rng: np.random.Generator | None = None
+
+    # -- stepping interface (used by run_episode and the Gymnasium env) ------------------------------------
+
+    def reset(
+        self, rng: np.random.Generator, noise_level: float = 0.0, start: Start | None = None
+    ) -> PathState:
+        """Start an episode; returns the first state. `start` None: drawn from the scenario's starts."""
+        self._rng = rng
+        self.noise = float(noise_level)
+        self.start = start if start is not None else self.starts.sample(rng)
+        h = math.radians(self.start.heading_deg)
+        self.world.place(self.start.x, self.start.y, h)
+        self.odometry.reset(self.start.x, self.start.y, h)
+        self.drive.reset()
+        self.recovery.reset()
+        self.pose = (self.start.x, self.start.y, h)
+        self.t_steps = 0
+        self.path_length = 0.0
+        self.recovery_steps = 0
+        self.contact_steps = 0
+        self.collision_steps = 0
+        self.reached = False
+        self.done = False
+        self._contact: float | None = None
+        self.recorder: TrajectoryRecorder | None = None
+        return self._observe()
+
+    def record(self) -> None:
+        """Record this episode's trajectory (call right after reset)."""
+        self.recorder = TrajectoryRecorder(self.pose, self.odometry.pose())
+
+    def _observe(self) -> PathState:
+        x, y, h = self.pose
+        self.sonar.read(x, y, h, self._true)
+        m = self._measured
+        m[:] = self._true
+        if self.noise > 0.0:
+            m *= 1.0 + self.noise * self._rng.standard_normal(self._n_sonar)
+            np.clip(m, 0.0, self._range, out=m)
+        return self.states.update(m, self.odometry.pose(), self.destination)
+
+    def step(self, path: int, quality: float, qualities: np.ndarray | None = None) -> PathState:
+        """Drive along `path` (index of the chosen path, degrees CCW from the nose) for one control step."""
+        path_rad = math.radians((path + 180) % 360 - 180)
+        speed = speed_from_quality(quality, self.platform.max_speed_mps, self._full_quality)
+        v, omega = self.drive.command(path_rad, speed)
+        turn = self.recovery.override(self._measured, v, self._contact)
+        recovering = turn is not None
+        if recovering:
+            omega = turn
+            v = self.drive.limit(0.0)
+        if self.noise > 0.0:
+            e = self.noise * self._rng.standard_normal(5)
+            v *= 1.0 + e[0]
+            omega *= 1.0 + e[1]
+            odo_noise = (e[2], e[3], e[4])
+        else:
+            odo_noise = None
+
+        before = self.pose
+        reach = self.world.reach
+        free = nearest_clearance(self.obstacles, before[0], before[1]) - reach
+        self.world.advance(v, omega, self.dt, free)
+        after = self.world.pose()
+        self.pose = after
+        self.path_length += math.hypot(after[0] - before[0], after[1] - before[1])
+        self.odometry.update(before, after, odo_noise)
+
+        self._contact = None
+        if nearest_clearance(self.obstacles, after[0], after[1]) - reach < CONTACT_CHECK_M:
+            self._contact = self.world.contact_bearing()
+        contact = self._contact is not None
+        self.t_steps += 1
+        self.recovery_steps += recovering
+        self.contact_steps += contact
+        self.collision_steps += recovering or contact
+
+        gx, gy = self.destination
+        self.reached = math.hypot(after[0] - gx, after[1] - gy) <= self.goal_radius
+        self.done = self.reached or self.t_steps >= self.max_steps
+        state = self._observe()
+        if self.recorder is not None:
+            self.recorder.add(
+                after, self.odometry.pose(), self._measured, qualities, path, speed, recovering, contact
+            )
+        return state
+
+    def result(self) -> EpisodeResult:
+        dt = self.dt
+        gx, gy = self.destination
+        sx, sy = self.start.x, self.start.y
+        x, y, _ = self.pose
+        remaining = 0.0 if self.reached else max(0.0, math.hypot(x - gx, y - gy) - self.goal_radius)
+        straight = max(0.0, math.hypot(sx - gx, sy - gy) - self.goal_radius)
+        terms = objective(
+            self.scenario.objective,
+            straight_line_m=straight,
+            path_length_m=self.path_length,
+            time_s=self.t_steps * dt,
+            collision_time_s=self.collision_steps * dt,
+            remaining_m=remaining,
+            max_speed_mps=self.platform.max_speed_mps,
+        )
+        return EpisodeResult(
+            reached=self.reached,
+            steps=self.t_steps,
+            time_s=self.t_steps * dt,
+            path_length_m=self.path_length,
+            collision_time_s=self.collision_steps * dt,
+            recovery_time_s=self.recovery_steps * dt,
+            contact_time_s=self.contact_steps * dt,
+            remaining_m=remaining,
+            noise_level=self.noise,
+            start=self.start,
+            end=self.pose,
+            terms=terms,
+            trajectory=self.recorder.finish(dt) if self.recorder is not None else None,
+        )
+
+    # -- a whole episode -----------------------------------------------------------------------------------
+
+    def run_episode(
+        self,
+        policy: PathQualityPolicy,
+        rng: np.random.Generator,
+        *,
+        noise_level: float = 0.0,
+        start: Start | None = None,
+        record: bool = False,
+    ) -> EpisodeResult:
+        state = self.reset(rng, noise_level, start)
+        if record:
+            self.record()
+        policy.begin_episode()
+        step = self.step
+        choose = policy.choose_path
+        qualities = np.zeros(N_PATHS) if record else None
+        while not self.done:
+            path, quality = choose(state, qualities)
+            state = step(path, quality, qualities)
+        return self.result()

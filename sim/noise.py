@@ -1,0 +1,42 @@
+"""Sensor and actuator noise, and its schedule over a run's episodes.
+
+The paper (section 4.6) injects random noise into the sonar, the inertial (odometry) data and the commands to
+the actuators: 5% from the start, phased up to 10% over the 200 episodes around the 1000th. Here a noise level
+L means zero-mean Gaussian noise with standard deviation L x the value it disturbs.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class NoiseSchedule(BaseModel):
+    """The noise level as a function of the episode index (0-based).
+
+    - constant: `level` for every episode;
+    - ramp: `level` until `ramp_start`, then linear to `ramp_to` at `ramp_end`, and `ramp_to` after.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["constant", "ramp"] = "constant"
+    level: float = Field(0.0, ge=0, le=1, description="relative standard deviation, 0.05 = 5%")
+    ramp_to: float = Field(0.0, ge=0, le=1, description="ramp: the level after the ramp")
+    ramp_start: int = Field(0, ge=0, description="ramp: first episode of the ramp")
+    ramp_end: int = Field(0, ge=0, description="ramp: episode at which ramp_to is reached")
+
+    @model_validator(mode="after")
+    def _ramp_ordered(self) -> NoiseSchedule:
+        if self.kind == "ramp" and self.ramp_end <= self.ramp_start:
+            raise ValueError("noise: a ramp needs ramp_end > ramp_start")
+        return self
+
+    def level_at(self, episode: int) -> float:
+        if self.kind == "constant" or episode <= self.ramp_start:
+            return self.level
+        if episode >= self.ramp_end:
+            return self.ramp_to
+        f = (episode - self.ramp_start) / (self.ramp_end - self.ramp_start)
+        return self.level + f * (self.ramp_to - self.level)

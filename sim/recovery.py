@@ -1,0 +1,65 @@
+"""Collision recovery, as the paper's robot interface does it (section 5).
+
+When the robot is about to drive forward and a front sonar reads closer than the stop distance, or its body
+touches something ahead of its axle (the sonar ring has blind spots between its cones), the interface takes
+control: it stops, turns in place away from the obstacle until the front sonars read more than the release
+distance and nothing touches ahead, then hands control back to the navigation layer. The time this takes
+is the episode's collision time. A recovery that cannot clear within MAX_RECOVERY_S (the robot is boxed in)
+gives up and hands back anyway, so the interface can never lock an episode.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim.platform import Platform
+
+FRONT_HALF_ANGLE_DEG = 30.0
+MAX_RECOVERY_S = 5.0
+
+
+class CollisionRecovery:
+    def __init__(self, platform: Platform, dt: float) -> None:
+        angles = np.array([(s.angle_deg + 180.0) % 360.0 - 180.0 for s in platform.sonar.sonars])
+        self.front = np.flatnonzero(np.abs(angles) <= FRONT_HALF_ANGLE_DEG)
+        if self.front.size == 0:  # no sonar looks forward: use the one nearest the nose
+            self.front = np.array([int(np.argmin(np.abs(angles)))])
+        self.left = np.flatnonzero((angles > 0) & (angles < 180))
+        self.right = np.flatnonzero(angles < 0)
+        self.stop = platform.stop_distance_m
+        self.release = platform.release_distance_m
+        self.turn = platform.max_turn_rate
+        self.max_steps = int(math.ceil(MAX_RECOVERY_S / dt))
+        self.active = False
+        self._direction = 1.0
+        self._steps = 0
+
+    def reset(self) -> None:
+        self.active = False
+        self._steps = 0
+
+    def override(self, readings: np.ndarray, v: float, contact: float | None) -> float | None:
+        """The turn rate to use instead of the navigation layer's command (speed 0), or None to leave it.
+
+        `contact` is the bearing (radians from the nose) at which the body touches something, or None.
+        """
+        front = float(readings[self.front].min())
+        blocked = contact is not None and abs(contact) < math.pi / 2
+        if not self.active:
+            if v <= 0.0 or (front >= self.stop and not blocked):
+                return None
+            self.active = True
+            self._steps = 0
+            if blocked and abs(contact) > 1e-3:
+                self._direction = -1.0 if contact > 0 else 1.0
+            else:
+                left = readings[self.left].mean() if self.left.size else 0.0
+                right = readings[self.right].mean() if self.right.size else 0.0
+                self._direction = 1.0 if left >= right else -1.0
+        elif (front > self.release and not blocked) or self._steps >= self.max_steps:
+            self.active = False
+            return None
+        self._steps += 1
+        return self._direction * self.turn

@@ -1,0 +1,56 @@
+"""Where an episode starts: a uniform draw over the scenario's start regions, or one of its fixed poses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.scenario import START_MARGIN_M, Scenario
+from sim.sonar import ObstacleArrays, nearest_clearance
+
+MAX_TRIES = 10_000
+
+
+@dataclass(frozen=True, slots=True)
+class Start:
+    x: float
+    y: float
+    heading_deg: float
+    label: str = ""
+
+    def as_dict(self) -> dict:
+        return {"x": self.x, "y": self.y, "heading_deg": self.heading_deg, "label": self.label}
+
+
+class StartSampler:
+    def __init__(self, scenario: Scenario, obstacles: ObstacleArrays, reach: float) -> None:
+        self.regions = scenario.starts.regions
+        self.poses = scenario.starts.poses
+        self.obstacles = obstacles
+        self.needed = reach + START_MARGIN_M
+        areas = np.array([r.area for r in self.regions], dtype=np.float64)
+        self.weights = areas / areas.sum() if self.regions and areas.sum() > 0 else None
+
+    def labels(self) -> list[str]:
+        return [p.label for p in self.poses]
+
+    def pose(self, label: str, rng: np.random.Generator) -> Start:
+        """The fixed start `label` (A-E in the lab); its heading drawn when the pose has none."""
+        for p in self.poses:
+            if p.label == label:
+                h = p.heading_deg if p.heading_deg is not None else float(rng.uniform(-180.0, 180.0))
+                return Start(p.x, p.y, h, p.label)
+        raise ValueError(f"unknown start {label!r}; allowed: {', '.join(self.labels()) or 'none'}")
+
+    def sample(self, rng: np.random.Generator) -> Start:
+        if self.poses:
+            return self.pose(self.poses[int(rng.integers(len(self.poses)))].label, rng)
+        for _ in range(MAX_TRIES):
+            r = self.regions[int(rng.choice(len(self.regions), p=self.weights))]
+            x = float(rng.uniform(r.x_min, r.x_max))
+            y = float(rng.uniform(r.y_min, r.y_max))
+            if nearest_clearance(self.obstacles, x, y) >= self.needed:
+                return Start(x, y, float(rng.uniform(-180.0, 180.0)))
+        # Scenario validation checks each region has room, so only a sliver of room gets here.
+        raise ValueError(f"starts.regions: no free start position found in {MAX_TRIES} draws")

@@ -1,0 +1,56 @@
+"""From sonar readings and the estimated pose to the paper's 360-path state (section 2.1).
+
+The distance of path i is the reading of the sonar whose axis is nearest to it: the sonar whose cone covers
+the path (with the paper's ring of 8 sonars at 45 degree increments and 45 degree cones, each sonar covers
+45 paths exactly); on rings with gaps between cones, the nearest cone fills the gap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from sim.platform import Platform
+from sim.policy import N_PATHS, PathState
+
+
+def path_sonars(platform: Platform) -> np.ndarray:
+    """For each path, the index of the sonar whose axis is nearest in angle."""
+    axes = np.array([s.angle_deg for s in platform.sonar.sonars])
+    paths = np.arange(N_PATHS, dtype=np.float64)
+    gap = np.abs((paths[:, None] - axes[None, :] + 180.0) % 360.0 - 180.0)
+    return np.argmin(gap, axis=1).astype(np.int64)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fill(readings, path_sonar, bearing_deg, distance, heading_diff):
+    for i in range(distance.shape[0]):
+        distance[i] = readings[path_sonar[i]]
+        heading_diff[i] = (i - bearing_deg + 180.0) % 360.0 - 180.0
+
+
+class PathStateBuilder:
+    """Fills one reusable PathState per control step."""
+
+    def __init__(self, platform: Platform) -> None:
+        self.path_sonar = path_sonars(platform)
+        self.state = PathState(sonar=np.zeros(len(platform.sonar.sonars)))
+
+    def update(
+        self,
+        readings: np.ndarray,
+        estimate: tuple[float, float, float],
+        destination: tuple[float, float],
+    ) -> PathState:
+        x, y, heading = estimate
+        dx, dy = destination[0] - x, destination[1] - y
+        bearing = math.degrees(math.atan2(dy, dx) - heading)
+        bearing = (bearing + 180.0) % 360.0 - 180.0
+        st = self.state
+        st.sonar[:] = readings
+        _fill(readings, self.path_sonar, bearing, st.distance, st.heading_diff)
+        st.destination_bearing_deg = bearing
+        st.destination_distance_m = math.hypot(dx, dy)
+        return st
