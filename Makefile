@@ -17,8 +17,10 @@ $(VENV)/.stamp-test: pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $@ $(VENV)/.stamp-run
 
+# Until the web service exists, `make run` shows the simulator at work: the presets, then one episode.
 run: $(VENV)/.stamp-run
-	$(VENV)/bin/evonav simulate --scenario dense --policy goal-seeking --seed 1
+	$(VENV)/bin/evonav scenarios
+	$(VENV)/bin/evonav simulate --scenario dense --policy rule-based --seed 1
 
 test: $(VENV)/.stamp-test
 	$(VENV)/bin/ruff check .

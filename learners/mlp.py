@@ -165,9 +165,7 @@ def forward(
     return (fp.output, fp.hidden) if return_hidden else fp.output
 
 
-def preactivation_and_grad(
-    arch: MLPArchitecture, params: np.ndarray, x: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def preactivation_and_grad(arch: MLPArchitecture, params: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Output pre-activation s (N,) and ds/dparams (N, n_params), columns in the flat layout.
 
     ds/dW1[k, j] = w2_j h_j (1 - h_j) x_k,   ds/db1_j = w2_j h_j (1 - h_j),
@@ -186,9 +184,7 @@ def preactivation_and_grad(
     return fp.preactivation, grad
 
 
-def output_and_grad(
-    arch: MLPArchitecture, params: np.ndarray, x: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def output_and_grad(arch: MLPArchitecture, params: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Path quality q (N,) and dq/dparams (N, n_params) = q (1 - q) ds/dparams.
 
     For the policy-gradient learner: with a softmax over qualities at temperature T,

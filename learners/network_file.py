@@ -225,9 +225,7 @@ class Network(BaseModel):
         if len(self.inputs) != 2:
             raise ValueError(f"expected 2 input definitions, got {len(self.inputs)}")
         if len(self.weights) != len(arch.layers):
-            raise ValueError(
-                f"architecture has {len(arch.layers)} layers but weights has {len(self.weights)} entries"
-            )
+            raise ValueError(f"architecture has {len(arch.layers)} layers but weights has {len(self.weights)} entries")
         fan_in = arch.n_inputs
         for layer, w in zip(arch.layers, self.weights, strict=True):
             if w.layer != layer.name:
@@ -520,9 +518,7 @@ def loads_onnx(data: bytes, *, source: str = "ONNX network") -> Network:
         raise NetworkFileError(f"{source}: not an ONNX model ({e})") from None
     props = {p.key: p.value for p in model.metadata_props}
     if _META_PREFIX + "network" not in props:
-        raise NetworkFileError(
-            f"{source}: the ONNX model has no {_META_PREFIX}network metadata; not written by evonav"
-        )
+        raise NetworkFileError(f"{source}: the ONNX model has no {_META_PREFIX}network metadata; not written by evonav")
     try:
         doc = json.loads(props[_META_PREFIX + "network"])
     except json.JSONDecodeError as e:
@@ -589,9 +585,7 @@ def loads(data: bytes, fmt: str | None = None, *, source: str = "network") -> Ne
 def _format_of(path: Path) -> str:
     fmt = path.suffix.lower().removeprefix(".")
     if fmt not in FORMATS:
-        raise NetworkFileError(
-            f"{path}: unknown network file type {path.suffix!r} (use .json, .npz or .onnx)"
-        )
+        raise NetworkFileError(f"{path}: unknown network file type {path.suffix!r} (use .json, .npz or .onnx)")
     return fmt
 
 

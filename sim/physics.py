@@ -22,6 +22,12 @@ COLLISION_SLOP_M = 0.001
 SUBSTEP_TRAVEL_M = 0.01
 MAX_SUBSTEPS = 20
 
+# pymunk routes every attribute assignment on a Body through a Python-level __setattr__ (a typing aid) before
+# the property's setter. Calling the public setters directly makes the same Chipmunk call at half the cost,
+# which counts when the velocity is set a few times every control step.
+_set_velocity = pymunk.Body.velocity.fset
+_set_angular_velocity = pymunk.Body.angular_velocity.fset
+
 
 class World:
     """One pymunk space with the scenario's walls and obstacles and one robot body."""
@@ -41,18 +47,8 @@ class World:
             shape.friction = 0.0
             self.space.add(shape)
 
-        if platform.footprint == "circle":
-            moment = pymunk.moment_for_circle(platform.mass_kg, 0, platform.radius_m)
-            self.body = pymunk.Body(platform.mass_kg, moment)
-            self.shape = pymunk.Circle(self.body, platform.radius_m)
-        else:
-            corners = platform.box_corners()
-            moment = pymunk.moment_for_poly(platform.mass_kg, corners)
-            self.body = pymunk.Body(platform.mass_kg, moment)
-            self.shape = pymunk.Poly(self.body, corners)
-        self.shape.collision_type = ROBOT
-        self.shape.friction = 0.0
-        self.shape.elasticity = 0.0
+        self.platform = platform
+        self.body, self.shape = self._robot()
         self.space.add(self.body, self.shape)
         # How far the body reaches from its rotation centre, and how far a turn sweeps a point of its
         # outline per radian (a circle turning about its centre sweeps nothing new).
@@ -61,6 +57,20 @@ class World:
         else:
             self.reach = max(math.hypot(x, y) for x, y in platform.box_corners())
             self.turn_sweep = self.reach
+
+    def _robot(self) -> tuple[pymunk.Body, pymunk.Shape]:
+        p = self.platform
+        if p.footprint == "circle":
+            body = pymunk.Body(p.mass_kg, pymunk.moment_for_circle(p.mass_kg, 0, p.radius_m))
+            shape: pymunk.Shape = pymunk.Circle(body, p.radius_m)
+        else:
+            corners = p.box_corners()
+            body = pymunk.Body(p.mass_kg, pymunk.moment_for_poly(p.mass_kg, corners))
+            shape = pymunk.Poly(body, corners)
+        shape.collision_type = ROBOT
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        return body, shape
 
     def _add_walls(self, w: float, h: float) -> None:
         corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
@@ -71,11 +81,15 @@ class World:
             self.space.add(wall)
 
     def place(self, x: float, y: float, heading: float) -> None:
+        # A new body for every episode: pymunk keeps solver state on the old one (the bias velocity of its
+        # last penetration correction, cached contacts) that would steer the first step of the next
+        # episode, making an episode depend on the one before it (and a resumed run differ from an
+        # uninterrupted one).
+        self.space.remove(self.body, self.shape)
+        self.body, self.shape = self._robot()
         self.body.position = (x, y)
         self.body.angle = heading
-        self.body.velocity = (0.0, 0.0)
-        self.body.angular_velocity = 0.0
-        self.space.reindex_shapes_for_body(self.body)
+        self.space.add(self.body, self.shape)
 
     def advance(self, v: float, omega: float, dt: float, clearance: float) -> None:
         """Drive at forward speed v (m/s) and turn rate omega (rad/s) for dt seconds.
@@ -88,13 +102,14 @@ class World:
             substeps = min(MAX_SUBSTEPS, math.ceil(travel / SUBSTEP_TRAVEL_M))
         h = dt / substeps
         body = self.body
+        step = self.space.step
         for _ in range(substeps):
             a = body.angle
-            body.velocity = (v * math.cos(a), v * math.sin(a))
-            body.angular_velocity = omega
-            self.space.step(h)
-        body.velocity = (0.0, 0.0)
-        body.angular_velocity = 0.0
+            _set_velocity(body, (v * math.cos(a), v * math.sin(a)))
+            _set_angular_velocity(body, omega)
+            step(h)
+        _set_velocity(body, (0.0, 0.0))
+        _set_angular_velocity(body, 0.0)
 
     def contact_bearing(self) -> float | None:
         """Where the body touches an obstacle or a wall: the contact's bearing from the nose in radians,

@@ -184,9 +184,7 @@ def test_fast_choice_agrees_with_float64_argmax(weight_scale):
         # the chosen path is the reference argmax, or within float32 noise of it (a near-tie)
         assert s[i] >= s.max() - _near_tie_tolerance(arch, params)
         assert quality == pytest.approx(mlp.sigmoid(s[i]), abs=1e-5)
-        np.testing.assert_allclose(
-            policy.fast_preactivation(state), s, atol=_near_tie_tolerance(arch, params)
-        )
+        np.testing.assert_allclose(policy.fast_preactivation(state), s, atol=_near_tie_tolerance(arch, params))
         exact += i == int(np.argmax(s))
     assert exact >= 0.9 * trials
 

@@ -160,9 +160,7 @@ def test_onnxruntime_on_a_raw_360_state_matches_numpy():
     for _ in range(5):
         params = init_params(arch, rng) * 3
         net = Network.from_params(arch, params)
-        raw = np.stack([rng.uniform(0, 6, N_PATHS), rng.uniform(-180, 180, N_PATHS)], axis=1).astype(
-            np.float32
-        )
+        raw = np.stack([rng.uniform(0, 6, N_PATHS), rng.uniform(-180, 180, N_PATHS)], axis=1).astype(np.float32)
         raw[:4] = [[0, -180], [4, 0], [5.5, 179.9], [100, -90]]  # edges: clip, symmetric heading
         session = ort.InferenceSession(nf.to_onnx(net), providers=["CPUExecutionProvider"])
         quality, logit = session.run(None, {"state": raw})

@@ -1,0 +1,208 @@
+"""An experiment from the command line: several learners x several runs of one scenario, in worker processes.
+
+Run r of every learner gets the same run seed, so all learners meet the same sequence of episode starts.
+Workers are `spawn` processes (never fork a process that may hold threads); each runs whole runs and sends
+its progress back through a queue so the parent can draw one progress bar per learner.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing as mp
+import queue
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from learners.training import RunSpec, execute
+from sim.scenario import Scenario
+
+FINAL_FRACTION = 0.1  # "final performance": the mean objective over the last 10% of episodes
+
+
+def run_seed(experiment_seed: int, run: int) -> int:
+    """The seed of run `run`: the same for every learner of the experiment."""
+    return int(np.random.SeedSequence(experiment_seed, spawn_key=(run,)).generate_state(1, np.uint64)[0] >> 1)
+
+
+@dataclass
+class RunOutcome:
+    learner: str
+    run: int
+    seed: int
+    points: list[dict] = field(default_factory=list)
+    evaluations: list[dict] = field(default_factory=list)
+    network: dict | None = None
+
+    @property
+    def final_performance(self) -> float:
+        n = max(1, int(round(len(self.points) * FINAL_FRACTION)))
+        return float(np.mean([p["objective"] for p in self.points[-n:]]))
+
+
+def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> RunOutcome:
+    spec = RunSpec.model_validate_json(spec_json)
+    outcome = RunOutcome(learner, run, spec.seed)
+
+    def emit(event: dict) -> None:
+        kind = event["type"]
+        if kind == "curve":
+            outcome.points.extend(event["points"])
+            progress.put((learner, len(event["points"])))
+        elif kind == "evaluation":
+            outcome.evaluations.append({k: v for k, v in event.items() if k != "type"})
+        elif kind == "done":
+            outcome.network = event["network"]
+
+    execute(spec, emit)
+    return outcome
+
+
+@dataclass
+class ExperimentConfig:
+    scenario: Scenario
+    learners: list[tuple[str, dict[str, Any]]]
+    episodes: int
+    runs: int
+    seed: int
+    workers: int
+    eval_every: int = 50
+    eval_starts: int = 10
+
+    def specs(self) -> list[tuple[str, int, RunSpec]]:
+        return [
+            (
+                kind,
+                r,
+                RunSpec(
+                    learner=kind,
+                    learner_params=params,
+                    scenario=self.scenario,
+                    episodes=self.episodes,
+                    seed=run_seed(self.seed, r),
+                    eval_every=self.eval_every,
+                    eval_starts=self.eval_starts,
+                ),
+            )
+            for r in range(self.runs)
+            for kind, params in self.learners
+        ]
+
+
+def run_experiment(config: ExperimentConfig, *, show_progress: bool = True) -> list[RunOutcome]:
+    from tqdm import tqdm
+
+    specs = config.specs()
+    totals: dict[str, int] = {}
+    for kind, _, spec in specs:
+        totals[kind] = totals.get(kind, 0) + spec.episodes
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager:
+        progress = manager.Queue()
+        bars = {
+            kind: tqdm(total=total, desc=f"{kind:>16}", unit="ep", position=i, disable=not show_progress)
+            for i, (kind, total) in enumerate(totals.items())
+        }
+        with ProcessPoolExecutor(max_workers=config.workers, mp_context=ctx) as pool:
+            futures = [pool.submit(_run_in_worker, s.model_dump_json(), kind, r, progress) for kind, r, s in specs]
+            while not all(f.done() for f in futures):
+                _drain(progress, bars, timeout=0.2)
+            _drain(progress, bars, timeout=0.0)
+            outcomes = [f.result() for f in futures]
+        for bar in bars.values():
+            bar.close()
+    return outcomes
+
+
+def _drain(progress: Any, bars: dict, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            kind, n = progress.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            return
+        bars[kind].update(n)
+
+
+# -- output files -----------------------------------------------------------------------------------------
+
+CURVE_COLUMNS = ["learner", "run", "episode", "objective", "reached", "time_s", "path_length_m",
+                 "collision_time_s", "noise_level"]  # fmt: skip
+
+
+def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
+    from learners.network_file import Network, Provenance, save_json
+    from learners.plots import plot_curves
+
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "curves.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(CURVE_COLUMNS)
+        for o in outcomes:
+            for p in o.points:
+                w.writerow([o.learner, o.run] + [p[c] for c in CURVE_COLUMNS[2:]])
+    with (out / "evaluations.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["learner", "run", "episode", "objective_mean", "objective_std", "reached_fraction"])
+        for o in outcomes:
+            for e in o.evaluations:
+                w.writerow([o.learner, o.run, e["episode"], e["objective_mean"], e["objective_std"],
+                            e["reached_fraction"]])  # fmt: skip
+
+    nets = out / "networks"
+    params = dict(config.learners)
+    for o in outcomes:
+        if o.network is None:
+            continue
+        from learners.mlp import MLPArchitecture
+
+        arch = MLPArchitecture(**o.network["architecture"])
+        prov = Provenance.current(
+            scenario=config.scenario.name,
+            platform=config.scenario.platform,
+            learner=o.learner,
+            learner_params=params[o.learner],
+            seed=o.seed,
+            episodes=config.episodes,
+        )
+        nets.mkdir(exist_ok=True)
+        save_json(Network.from_params(arch, np.array(o.network["params"]), provenance=prov),
+                  nets / f"{o.learner}-run{o.run:02d}.json")  # fmt: skip
+
+    summary = summarise(config, outcomes, elapsed_s)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plot_curves(outcomes, out / "curves.png", title=f"{config.scenario.name}: {config.runs} runs")
+    return summary
+
+
+def summarise(config: ExperimentConfig, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
+    learners: dict[str, Any] = {}
+    for kind, params in config.learners:
+        mine = [o for o in outcomes if o.learner == kind]
+        finals = np.array([o.final_performance for o in mine])
+        evals = np.array([o.evaluations[-1]["objective_mean"] for o in mine if o.evaluations])
+        reached = np.mean([np.mean([p["reached"] for p in o.points[-max(1, len(o.points) // 10) :]]) for o in mine])
+        learners[kind] = {
+            "params": params,
+            "runs": len(mine),
+            "final_performance_mean": float(finals.mean()),
+            "final_performance_std": float(finals.std()),
+            "final_reached_fraction": float(reached),
+            "final_greedy_evaluation_mean": float(evals.mean()) if evals.size else None,
+            "final_greedy_evaluation_std": float(evals.std()) if evals.size else None,
+        }
+    return {
+        "scenario": config.scenario.model_dump(mode="json"),
+        "episodes": config.episodes,
+        "runs": config.runs,
+        "seed": config.seed,
+        "workers": config.workers,
+        "final_performance": f"mean objective over the last {int(FINAL_FRACTION * 100)}% of episodes",
+        "elapsed_s": round(elapsed_s, 2),
+        "learners": learners,
+    }

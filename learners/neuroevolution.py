@@ -1,0 +1,111 @@
+"""The epsilon-greedy neuro-evolution learner: the paper's figure 4 (section 2.3).
+
+    Initialise N networks
+    each episode:
+        with probability epsilon pick a random network of the population, otherwise the best
+        mutate it: add a Cauchy sample, clipped to [-10, 10], to every weight
+        drive the episode with the mutant; its fitness is the episode objective
+        replace the worst network of the population with the mutant
+
+A network that has not driven yet has no fitness and counts as the worst, so the first N mutants fill the
+population; until one has driven, "the best" is a random pick. The population keeps one fitness per network,
+the objective of the one episode it drove: the paper's scheme, noisy by design (every episode starts
+somewhere else), which is what makes epsilon matter.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from learners.base import Learner
+from learners.mlp import MLPArchitecture, MLPPolicy, init_params
+from learners.network_params import NetworkParams
+from sim.episode import EpisodeResult
+from sim.policy import PathQualityPolicy
+
+
+class NeuroevolutionParams(NetworkParams):
+    population: int = Field(20, ge=2, le=500, description="networks in the population (paper: 20)")
+    epsilon: float = Field(0.1, ge=0, le=1, description="probability of mutating a random network, not the best")
+    mutation_scale: float = Field(
+        0.01, gt=0, le=10, description="scale of the Cauchy distribution added to every weight"
+    )
+    mutation_clip: float = Field(10.0, gt=0, le=100, description="Cauchy samples are clipped to +-this")
+
+
+class NeuroevolutionLearner(Learner):
+    kind = "neuroevolution"
+    summary = "epsilon-greedy neuro-evolution of the path-quality network (figure 4)"
+    Params = NeuroevolutionParams
+    uses_network = True
+
+    def __init__(self, params: NeuroevolutionParams, rng: np.random.Generator) -> None:
+        super().__init__(params, rng)
+        warm = params.warm_start()
+        n = params.population
+        if warm is None:
+            self.arch = params.architecture()
+            self.population = np.stack([init_params(self.arch, rng) for _ in range(n)])
+        else:
+            # Warm start: the given network and mutants of it, so the search starts around it.
+            self.arch, start = warm
+            self.population = np.stack([start] + [self._mutate(start) for _ in range(n - 1)])
+        self.fitness = np.full(n, -np.inf)
+        self.evaluated = np.zeros(n, dtype=bool)
+        self.mutant: np.ndarray | None = None
+
+    def _mutate(self, params: np.ndarray) -> np.ndarray:
+        p = self.params
+        noise = p.mutation_scale * self.rng.standard_cauchy(params.shape[0])
+        return params + np.clip(noise, -p.mutation_clip, p.mutation_clip)
+
+    def _best_index(self) -> int | None:
+        if not self.evaluated.any():
+            return None
+        return int(np.argmax(self.fitness))
+
+    def policy_for_episode(self) -> PathQualityPolicy:
+        best = self._best_index()
+        if best is None or self.rng.random() < self.params.epsilon:
+            parent = int(self.rng.integers(self.params.population))
+        else:
+            parent = best
+        self.mutant = self._mutate(self.population[parent])
+        return MLPPolicy(self.arch, self.mutant)
+
+    def learn(self, result: EpisodeResult) -> None:
+        if self.mutant is None:
+            raise RuntimeError("learn() without a policy_for_episode() before it")
+        # the worst: an unevaluated network first (fitness -inf), else the lowest fitness
+        worst = int(np.argmin(self.fitness))
+        self.population[worst] = self.mutant
+        self.fitness[worst] = result.objective
+        self.evaluated[worst] = True
+
+    def best_network(self) -> tuple[MLPArchitecture, np.ndarray]:
+        best = self._best_index()
+        return self.arch, self.population[0 if best is None else best].copy()
+
+    def best_policy(self) -> PathQualityPolicy:
+        return MLPPolicy(*self.best_network())
+
+    def episode_network(self) -> np.ndarray | None:
+        return None if self.mutant is None else self.mutant.copy()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **super().state_dict(),
+            "population": self.population.tolist(),
+            "fitness": [None if not e else float(f) for f, e in zip(self.fitness, self.evaluated, strict=True)],
+            "mutant": None if self.mutant is None else self.mutant.tolist(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.population = np.array(state["population"], dtype=np.float64)
+        self.evaluated = np.array([f is not None for f in state["fitness"]])
+        self.fitness = np.array([-np.inf if f is None else f for f in state["fitness"]], dtype=np.float64)
+        self.mutant = None if state["mutant"] is None else np.array(state["mutant"], dtype=np.float64)

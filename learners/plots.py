@@ -1,0 +1,59 @@
+"""Learning curves in the style of the paper's figures: mean +- standard deviation over runs per learner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+COLOURS = {
+    "random": "#7f7f7f",
+    "rule-based": "#1f77b4",
+    "neuroevolution": "#d62728",
+    "policy-gradient": "#2ca02c",
+}
+
+
+def smooth(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing moving average along the last axis (the first points average what exists so far)."""
+    if window <= 1:
+        return values
+    c = np.cumsum(values, axis=-1)
+    out = c.copy()
+    out[..., window:] = c[..., window:] - c[..., :-window]
+    counts = np.minimum(np.arange(1, values.shape[-1] + 1), window)
+    return out / counts
+
+
+def curve_matrix(outcomes, learner: str) -> np.ndarray:
+    """(runs, episodes) objectives of one learner."""
+    rows = [[p["objective"] for p in o.points] for o in outcomes if o.learner == learner]
+    n = min(len(r) for r in rows)
+    return np.array([r[:n] for r in rows], dtype=np.float64)
+
+
+def plot_curves(outcomes, path: Path, title: str = "", window: int | None = None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    learners = list(dict.fromkeys(o.learner for o in outcomes))
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    for kind in learners:
+        m = curve_matrix(outcomes, kind)
+        w = window or max(1, m.shape[1] // 40)
+        s = smooth(m, w)
+        mean, std = s.mean(axis=0), s.std(axis=0)
+        x = np.arange(1, m.shape[1] + 1)
+        colour = COLOURS.get(kind)
+        ax.plot(x, mean, color=colour, lw=1.6, label=f"{kind} ({m.shape[0]} runs)")
+        ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("objective R(s) (eq. 1), moving average")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

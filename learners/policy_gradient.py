@@ -1,0 +1,219 @@
+"""The policy-gradient learner: OLPOMDP (Baxter & Bartlett, "Infinite-horizon policy-gradient estimation",
+2001; Baxter, Bartlett & Weaver 2001), the fourth curve of the paper's figure 12.
+
+The same path-quality network defines a stochastic policy: path i is taken with probability
+p_i = softmax(X(theta_i) / temperature). OLPOMDP keeps an eligibility trace of the policy's log-gradient and
+moves the parameters along it, scaled by the reward:
+
+    z <- beta z + grad log p(chosen path)        every step
+    w <- w + step_size * r * z                   every step
+
+The reward here is the episode objective, paid on the last step (r = 0 before), so the update happens once
+per episode; the trace is reset at the start of every episode. With `baseline` on, r is the objective minus a
+running average of past objectives: the same gradient in expectation with less variance (an addition to
+OLPOMDP, on by default; turn it off for the textbook algorithm).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+from pydantic import Field
+
+from learners.base import Learner
+from learners.mlp import MLPArchitecture, MLPPolicy, init_params, output_and_grad, scale_inputs
+from learners.network_params import NetworkParams
+from sim.episode import EpisodeResult
+from sim.policy import PathQualityPolicy, PathState
+
+
+class PolicyGradientParams(NetworkParams):
+    temperature: float = Field(
+        0.05, gt=0, le=10, description="softmax temperature over path qualities; lower is greedier"
+    )
+    trace_decay: float = Field(0.995, ge=0, le=1, description="beta: eligibility trace discount per step")
+    step_size: float = Field(0.001, gt=0, le=10, description="gamma: learning rate")
+    baseline: bool = Field(True, description="subtract a running average of past objectives from the reward")
+    baseline_rate: float = Field(0.05, gt=0, le=1, description="weight of the newest objective in the average")
+    max_update_norm: float = Field(
+        10.0, gt=0, le=1000, description="clip each update's norm to this (an objective can be ~-100)"
+    )
+
+
+def softmax(q: np.ndarray, temperature: float) -> np.ndarray:
+    """p_i = exp(q_i / T) / sum_k exp(q_k / T), computed without overflow."""
+    logits = q / temperature
+    logits -= logits.max()
+    p = np.exp(logits)
+    p /= p.sum()
+    return p
+
+
+def log_softmax_grad(p: np.ndarray, dq: np.ndarray, temperature: float, i: int) -> np.ndarray:
+    """grad log p_i w.r.t. the network's parameters, from p and dq/dparams (360, n_params)."""
+    return (dq[i] - p @ dq) / temperature
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _sample_and_trace(distance, heading_diff, params, hidden, q, inv_scale, temperature, u, decay, trace):
+    """One OLPOMDP step on all paths at once (float64): qualities, a softmax draw, the trace update.
+
+    Same arithmetic as `output_and_grad` + `softmax` + `log_softmax_grad`, without the (360, n_params)
+    Jacobian: E_p[dq] is accumulated directly. Returns the chosen path. `hidden` (360, H) and `q` (360,)
+    are work buffers; `q` holds the qualities afterwards.
+    """
+    n, h = hidden.shape
+    b2 = params[4 * h]
+    for i in range(n):
+        x0 = min(max(distance[i] * inv_scale, 0.0), 1.0)
+        x1 = min(abs(heading_diff[i]) / 180.0, 1.0)
+        s = b2
+        for j in range(h):
+            a = params[j] * x0 + params[h + j] * x1 + params[2 * h + j]
+            hj = 1.0 / (1.0 + np.exp(-a))
+            hidden[i, j] = hj
+            s += params[3 * h + j] * hj
+        q[i] = 1.0 / (1.0 + np.exp(-s))
+    top = q.max()
+    total = 0.0
+    for i in range(n):
+        total += np.exp((q[i] - top) / temperature)
+    target = u * total
+    chosen = n - 1
+    acc = 0.0
+    for i in range(n):
+        acc += np.exp((q[i] - top) / temperature)
+        if acc > target:
+            chosen = i
+            break
+    # grad log p_chosen = (dq_chosen - sum_k p_k dq_k) / T, with dq_k = q_k (1 - q_k) ds_k
+    for t in range(trace.shape[0]):
+        trace[t] *= decay
+    inv_t = 1.0 / temperature
+    for k in range(n):
+        pk = np.exp((q[k] - top) / temperature) / total
+        c = -pk * q[k] * (1.0 - q[k]) * inv_t
+        if k == chosen:
+            c += q[k] * (1.0 - q[k]) * inv_t
+        if c == 0.0:
+            continue
+        x0 = min(max(distance[k] * inv_scale, 0.0), 1.0)
+        x1 = min(abs(heading_diff[k]) / 180.0, 1.0)
+        trace[4 * h] += c
+        for j in range(h):
+            hj = hidden[k, j]
+            trace[3 * h + j] += c * hj
+            d = c * params[3 * h + j] * hj * (1.0 - hj)
+            trace[2 * h + j] += d
+            trace[j] += d * x0
+            trace[h + j] += d * x1
+    return chosen
+
+
+class StochasticPathPolicy(PathQualityPolicy):
+    """Samples a path from the softmax over qualities and accumulates OLPOMDP's eligibility trace."""
+
+    def __init__(
+        self,
+        arch: MLPArchitecture,
+        params: np.ndarray,
+        temperature: float,
+        trace_decay: float,
+        rng: np.random.Generator,
+    ) -> None:
+        self.arch = arch
+        self.params = params
+        self.temperature = temperature
+        self.trace_decay = trace_decay
+        self.rng = rng
+        self.trace = np.zeros(arch.n_params)
+        self._hidden = np.zeros((360, arch.hidden))
+        self._q = np.zeros(360)
+
+    def begin_episode(self) -> None:
+        self.trace[:] = 0.0
+
+    def path_quality(self, state: PathState) -> np.ndarray:
+        x = scale_inputs(self.arch, state.distance, state.heading_diff)
+        q, _ = output_and_grad(self.arch, self.params, x)
+        return q
+
+    def choose_path(self, state: PathState, qualities: np.ndarray | None = None) -> tuple[int, float]:
+        i = _sample_and_trace(
+            state.distance,
+            state.heading_diff,
+            self.params,
+            self._hidden,
+            self._q,
+            1.0 / self.arch.distance_scale_m,
+            self.temperature,
+            self.rng.random(),
+            self.trace_decay,
+            self.trace,
+        )
+        if qualities is not None:
+            qualities[:] = self._q
+        return i, float(self._q[i])
+
+
+class PolicyGradientLearner(Learner):
+    kind = "policy-gradient"
+    summary = "OLPOMDP policy gradient over a softmax of the network's path qualities (figure 12)"
+    Params = PolicyGradientParams
+    uses_network = True
+
+    def __init__(self, params: PolicyGradientParams, rng: np.random.Generator) -> None:
+        super().__init__(params, rng)
+        warm = params.warm_start()
+        if warm is None:
+            self.arch = params.architecture()
+            self.weights = init_params(self.arch, rng)
+        else:
+            self.arch, self.weights = warm
+        self.average = 0.0
+        self.episodes = 0
+        self.policy = StochasticPathPolicy(self.arch, self.weights, params.temperature, params.trace_decay, rng)
+
+    def policy_for_episode(self) -> PathQualityPolicy:
+        self.policy.params = self.weights
+        return self.policy
+
+    def learn(self, result: EpisodeResult) -> None:
+        p = self.params
+        r = result.objective
+        if p.baseline:
+            advantage = r - self.average if self.episodes else 0.0
+            self.average += p.baseline_rate * (r - self.average) if self.episodes else r - self.average
+        else:
+            advantage = r
+        update = p.step_size * advantage * self.policy.trace
+        norm = float(np.linalg.norm(update))
+        if norm > p.max_update_norm:
+            update *= p.max_update_norm / norm
+        self.weights = self.weights + update
+        self.episodes += 1
+
+    def best_network(self) -> tuple[MLPArchitecture, np.ndarray]:
+        return self.arch, self.weights.copy()
+
+    def best_policy(self) -> PathQualityPolicy:
+        return MLPPolicy(self.arch, self.weights)
+
+    def episode_network(self) -> np.ndarray | None:
+        return self.policy.params.copy()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **super().state_dict(),
+            "weights": self.weights.tolist(),
+            "average": self.average,
+            "episodes": self.episodes,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.weights = np.array(state["weights"], dtype=np.float64)
+        self.average = float(state["average"])
+        self.episodes = int(state["episodes"])

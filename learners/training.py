@@ -1,0 +1,185 @@
+"""One run: a learner, a scenario, a seed and N episodes, deterministic from its seed and resumable.
+
+Randomness is split so that resuming is exact and runs compare fairly:
+- the learner's own generator (initial networks, epsilon choices, mutations, sampling) is derived from the run
+  seed and saved in every checkpoint;
+- the generator of episode k (its start position and heading, its noise draws) is derived from the run seed
+  and k alone, so it does not depend on what happened before: every learner with the same run seed meets the
+  same sequence of starts (common random numbers), and a resumed run meets the same starts it would have.
+
+Besides the per-episode objective (the paper's curves), every `eval_every` episodes the learner's best policy
+is run greedily from a fixed set of evaluation starts: a curve not blurred by exploration.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from learners.base import Learner
+from learners.registry import learner_params, make_learner
+from sim.episode import EpisodeResult, Simulator
+from sim.scenario import Scenario
+
+LEARNER_STREAM = 0
+EPISODE_STREAM = 1
+EVALUATION_STREAM = 2
+
+
+class RunSpec(BaseModel):
+    """Everything that defines a run. Two equal specs give identical runs."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    learner: str
+    learner_params: dict[str, Any] = Field(default_factory=dict)
+    scenario: Scenario
+    episodes: int = Field(ge=1, le=1_000_000)
+    seed: int = Field(ge=0, lt=2**63)
+    eval_every: int = Field(50, ge=0, le=100_000, description="0: no greedy evaluation")
+    eval_starts: int = Field(10, ge=1, le=200)
+    checkpoint_every: int = Field(100, ge=1, le=100_000)
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodePoint:
+    """One point of a learning curve."""
+
+    episode: int
+    objective: float
+    reached: bool
+    time_s: float
+    path_length_m: float
+    collision_time_s: float
+    noise_level: float
+
+    @classmethod
+    def of(cls, episode: int, r: EpisodeResult) -> EpisodePoint:
+        return cls(episode, r.objective, r.reached, r.time_s, r.path_length_m, r.collision_time_s, r.noise_level)
+
+
+@dataclass(frozen=True, slots=True)
+class EvaluationPoint:
+    """The best policy so far, run greedily from the fixed evaluation starts after `episode` episodes."""
+
+    episode: int
+    objective_mean: float
+    objective_std: float
+    reached_fraction: float
+
+
+def episode_rng(seed: int, episode: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(EPISODE_STREAM, episode)))
+
+
+def evaluation_rng(seed: int, start: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(EVALUATION_STREAM, start)))
+
+
+def learner_rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(LEARNER_STREAM,)))
+
+
+class Run:
+    """A run that can be stepped episode by episode, checkpointed and resumed."""
+
+    def __init__(self, spec: RunSpec, checkpoint: dict[str, Any] | None = None) -> None:
+        self.spec = spec
+        params = learner_params(spec.learner, spec.learner_params)
+        self.learner: Learner = make_learner(spec.learner, params, learner_rng(spec.seed))
+        self.sim = Simulator(spec.scenario)
+        self.episode = 0
+        if checkpoint is not None:
+            self.learner.load_state_dict(checkpoint["learner"])
+            self.episode = int(checkpoint["episode"])
+
+    @property
+    def done(self) -> bool:
+        return self.episode >= self.spec.episodes
+
+    def step(self) -> EpisodePoint:
+        """Drive and learn from one episode."""
+        k = self.episode
+        level = self.spec.scenario.noise.level_at(k)
+        policy = self.learner.policy_for_episode()
+        result = self.sim.run_episode(policy, episode_rng(self.spec.seed, k), noise_level=level)
+        self.learner.learn(result)
+        self.episode = k + 1
+        return EpisodePoint.of(k, result)
+
+    def replay(self, episode: int, policy, *, record: bool = True) -> EpisodeResult:
+        """Drive episode `episode` again (same start, same noise) with `policy`."""
+        level = self.spec.scenario.noise.level_at(episode)
+        return self.sim.run_episode(policy, episode_rng(self.spec.seed, episode), noise_level=level, record=record)
+
+    def evaluate(self) -> EvaluationPoint:
+        """The best policy, greedily, from the run's fixed evaluation starts (at the current noise level)."""
+        # A policy that draws from the learner's generator (the random driver) must not change the run:
+        # evaluating or not gives the same training episodes.
+        saved = self.learner.rng.bit_generator.state
+        policy = self.learner.best_policy()
+        level = self.spec.scenario.noise.level_at(max(0, self.episode - 1))
+        results = [
+            self.sim.run_episode(policy, evaluation_rng(self.spec.seed, j), noise_level=level)
+            for j in range(self.spec.eval_starts)
+        ]
+        self.learner.rng.bit_generator.state = saved
+        objectives = np.array([r.objective for r in results])
+        reached = np.mean([r.reached for r in results])
+        return EvaluationPoint(self.episode, float(objectives.mean()), float(objectives.std()), float(reached))
+
+    def checkpoint(self) -> dict[str, Any]:
+        return {"episode": self.episode, "learner": self.learner.state_dict()}
+
+
+Event = dict[str, Any]
+
+
+def execute(
+    spec: RunSpec,
+    emit: Callable[[Event], None],
+    *,
+    checkpoint: dict[str, Any] | None = None,
+    should_stop: Callable[[], bool] = lambda: False,
+    batch: int = 25,
+) -> bool:
+    """Run `spec` to the end (or until `should_stop`), reporting through `emit`. True when it finished.
+
+    Events, in order: curve points in batches of `batch` ({"type": "curve", "points": [...]}), evaluation
+    points ({"type": "evaluation", ...}), checkpoints every `checkpoint_every` episodes after the curve points
+    they cover ({"type": "checkpoint", "episode", "state"}), and at the end {"type": "done", "network": ...}
+    with the converged network's architecture and parameters (None for learners without a network). A
+    consumer that keeps the last checkpoint and the points up to it can always resume without loss or
+    duplication: points are keyed by episode.
+    """
+    run = Run(spec, checkpoint)
+    points: list[dict] = []
+
+    def flush() -> None:
+        if points:
+            emit({"type": "curve", "points": list(points)})
+            points.clear()
+
+    while not run.done:
+        if should_stop():
+            flush()
+            return False
+        points.append(asdict(run.step()))
+        k = run.episode
+        if len(points) >= batch:
+            flush()
+        if spec.eval_every and (k % spec.eval_every == 0 or k == spec.episodes):
+            flush()
+            emit({"type": "evaluation", **asdict(run.evaluate())})
+        if k % spec.checkpoint_every == 0 and k < spec.episodes:
+            flush()
+            emit({"type": "checkpoint", "episode": k, "state": run.checkpoint()})
+    flush()
+    best = run.learner.best_network()
+    network = None if best is None else {"architecture": asdict(best[0]), "params": best[1].tolist()}
+    emit({"type": "done", "episodes": run.episode, "network": network})
+    return True

@@ -1,0 +1,70 @@
+"""`evonav train` and `evonav evaluate` write and print what they promise, through real worker processes."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+from learners.network_file import load
+
+
+def _evonav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_train_writes_curves_summary_networks_and_figure(tmp_path):
+    out = tmp_path / "exp"
+    p = _evonav(
+        "train", "--scenario", "no-obstacles", "--learners", "rule-based,neuroevolution", "--episodes", "30",
+        "--runs", "2", "--workers", "2", "--seed", "4", "--eval-every", "10", "--out", str(out), "--quiet",
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    rows = list(csv.DictReader((out / "curves.csv").open()))
+    assert {"learner", "run", "episode", "objective"} <= set(rows[0])
+    keys = {(r["learner"], r["run"], r["episode"]) for r in rows}
+    assert len(keys) == len(rows) == 2 * 2 * 30  # one row per learner, run and episode
+    summary = json.loads((out / "summary.json").read_text())
+    for kind in ("rule-based", "neuroevolution"):
+        s = summary["learners"][kind]
+        assert s["runs"] == 2 and isinstance(s["final_performance_mean"], float)
+        assert s["final_performance_std"] >= 0
+    assert summary["scenario"]["name"] == "no-obstacles" and summary["episodes"] == 30
+    nets = sorted((out / "networks").iterdir())
+    assert [n.name for n in nets] == ["neuroevolution-run00.json", "neuroevolution-run01.json"]
+    net = load(nets[0])
+    assert net.provenance.learner == "neuroevolution" and net.provenance.episodes == 30
+    assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    # the trained network drives in `evaluate`, per start position, as JSON
+    p = _evonav("evaluate", str(nets[0]), "--scenario", "lab", "--platform", "pioneer-3dx", "--trials", "2", "--json")
+    assert p.returncode == 0, p.stderr
+    table = json.loads(p.stdout)
+    assert [r["start"] for r in table["starts"]] == ["A", "B", "C", "D", "E"]
+    assert all(r["trials"] == 2 and r["objective_mean"] <= 0 for r in table["starts"])
+
+
+def test_train_identical_seeds_give_identical_curves(tmp_path):
+    for name in ("a", "b"):
+        p = _evonav("train", "--scenario", "dense", "--learners", "neuroevolution", "--episodes", "15", "--runs",
+                    "2", "--workers", "2", "--seed", "9", "--out", str(tmp_path / name), "--quiet")  # fmt: skip
+        assert p.returncode == 0, p.stderr
+    assert (tmp_path / "a" / "curves.csv").read_text() == (tmp_path / "b" / "curves.csv").read_text()
+
+
+def test_bad_arguments_are_refused_with_what_is_allowed(tmp_path):
+    p = _evonav("train", "--scenario", "dense", "--learners", "annealing", "--out", str(tmp_path / "x"))
+    assert p.returncode == 2 and "allowed: random, rule-based" in p.stderr and "Traceback" not in p.stderr
+    p = _evonav("evaluate", "--scenario", "lab")
+    assert p.returncode == 2 and "NETWORK_FILE or --policy" in p.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something else"}')
+    p = _evonav("evaluate", str(bad), "--scenario", "lab")
+    assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.strip()
+
+
+def test_evaluate_rule_based_policy_prints_a_table():
+    p = _evonav("evaluate", "--policy", "rule-based", "--scenario", "lab", "--trials", "1")
+    assert p.returncode == 0, p.stderr
+    assert "start" in p.stdout and "\n  E " in p.stdout

@@ -1,0 +1,138 @@
+"""The learners learn, the baselines behave as the paper's, and the policy gradient is the right gradient."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from learners.mlp import MLPArchitecture, init_params, output_and_grad, scale_inputs
+from learners.policy_gradient import log_softmax_grad, softmax
+from learners.registry import LEARNERS, describe_learners, learner_params, make_learner
+from learners.rule_based import RuleBasedPolicy
+from learners.training import Run, RunSpec
+from sim import Simulator, load_preset
+
+
+def _curve(kind: str, episodes: int, seed: int, preset: str = "no-obstacles", **params) -> np.ndarray:
+    spec = RunSpec(learner=kind, learner_params=params, scenario=load_preset(preset), episodes=episodes, seed=seed)
+    run = Run(spec)
+    return np.array([run.step().objective for _ in range(episodes)])
+
+
+def test_neuroevolution_improves_and_beats_the_random_driver():
+    seeds = [0, 1, 2]
+    ne = np.array([_curve("neuroevolution", 300, s) for s in seeds])
+    rnd = np.array([_curve("random", 60, s) for s in seeds])
+    first, last = ne[:, :50].mean(), ne[:, -100:].mean()
+    assert last > first + 3.0, (first, last)  # clearly better within a few hundred episodes
+    assert last > rnd.mean() + 10.0, (last, rnd.mean())
+
+
+def test_rule_based_reaches_the_destination_in_the_open_arena():
+    sim = Simulator(load_preset("no-obstacles"))
+    policy = RuleBasedPolicy()
+    results = [sim.run_episode(policy, np.random.default_rng(s)) for s in range(40)]
+    assert sum(r.reached for r in results) >= 39
+    assert np.mean([r.collision_time_s for r in results]) < 0.5
+
+
+def test_olpomdp_log_softmax_gradient_matches_finite_differences():
+    rng = np.random.default_rng(7)
+    arch = MLPArchitecture(hidden=4)
+    params = init_params(arch, rng) * 2.0
+    x = scale_inputs(arch, rng.uniform(0, 4, 360), rng.uniform(-180, 180, 360))
+    temperature, chosen = 0.1, 123
+
+    def log_p(theta: np.ndarray) -> float:
+        q, _ = output_and_grad(arch, theta, x)
+        return float(np.log(softmax(q, temperature)[chosen]))
+
+    q, dq = output_and_grad(arch, params, x)
+    analytic = log_softmax_grad(softmax(q, temperature), dq, temperature, chosen)
+    h = 1e-6
+    numeric = np.array([(log_p(params + h * e) - log_p(params - h * e)) / (2 * h) for e in np.eye(arch.n_params)])
+    np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7)
+
+
+@pytest.mark.parametrize("kind", ["neuroevolution", "policy-gradient", "random", "rule-based"])
+def test_resume_from_a_checkpoint_equals_not_stopping(kind):
+    spec = RunSpec(learner=kind, scenario=load_preset("dense"), episodes=40, seed=11, eval_every=10)
+    straight = Run(spec)
+    whole = [straight.step() for _ in range(40)]
+    first = Run(spec)
+    part = [first.step() for _ in range(17)]
+    # a checkpoint goes through JSON on its way to the database: round-trip it the same way
+    import json
+
+    state = json.loads(json.dumps(first.checkpoint()))
+    resumed = Run(spec, checkpoint=state)
+    part += [resumed.step() for _ in range(23)]
+    assert part == whole
+    a, b = straight.learner.best_network(), resumed.learner.best_network()
+    if a is not None:
+        np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_evaluation_does_not_disturb_training():
+    spec = RunSpec(learner="random", scenario=load_preset("no-obstacles"), episodes=6, seed=3)
+    plain, evaluated = Run(spec), Run(spec)
+    a = [plain.step() for _ in range(6)]
+    b = []
+    for _ in range(6):
+        b.append(evaluated.step())
+        evaluated.evaluate()
+    assert a == b
+
+
+def test_warm_start_starts_from_the_given_network():
+    from learners.network_file import Network, dumps_json
+
+    arch = MLPArchitecture(hidden=6, distance_scale_m=3.0)
+    params = init_params(arch, np.random.default_rng(5))
+    doc = __import__("json").loads(dumps_json(Network.from_params(arch, params)))
+    ne = make_learner("neuroevolution", {"initial_network": doc}, np.random.default_rng(0))
+    assert ne.arch == arch
+    np.testing.assert_array_equal(ne.population[0], params)
+    assert not np.array_equal(ne.population[1], params)  # the rest are mutants around it
+    pg = make_learner("policy-gradient", {"initial_network": doc}, np.random.default_rng(0))
+    np.testing.assert_array_equal(pg.best_network()[1], params)
+
+
+def test_bad_learner_parameters_name_the_field_and_the_range():
+    with pytest.raises(ValueError, match="epsilon"):
+        learner_params("neuroevolution", {"epsilon": 2})
+    with pytest.raises(ValueError, match="allowed: random, rule-based"):
+        learner_params("annealing")
+    with pytest.raises(ValueError, match="initial_network"):
+        make_learner("neuroevolution", {"initial_network": {"format": "nope"}}, np.random.default_rng(0))
+
+
+def test_every_learner_is_described_with_defaults_and_ranges():
+    described = {d["kind"]: d for d in describe_learners()}
+    assert set(described) == set(LEARNERS)
+    eps = described["neuroevolution"]["parameters"]["properties"]["epsilon"]
+    assert eps["default"] == 0.1 and eps["minimum"] == 0 and eps["maximum"] == 1
+    assert described["neuroevolution"]["parameters"]["properties"]["population"]["default"] == 20
+
+
+def test_the_fast_olpomdp_step_equals_the_numpy_reference():
+    from learners.policy_gradient import StochasticPathPolicy
+    from sim.policy import PathState
+
+    rng = np.random.default_rng(3)
+    arch = MLPArchitecture(hidden=10)
+    for trial in range(20):
+        params = init_params(arch, rng) * (1 + trial % 3)
+        state = PathState(distance=rng.uniform(0, 5, 360), heading_diff=rng.uniform(-180, 180, 360))
+        policy = StochasticPathPolicy(arch, params, temperature=0.05, trace_decay=0.9, rng=np.random.default_rng(trial))
+        policy.trace[:] = rng.normal(size=arch.n_params)
+        before = policy.trace.copy()
+        u = np.random.default_rng(trial).random()
+        i, quality = policy.choose_path(state)
+
+        x = scale_inputs(arch, state.distance, state.heading_diff)
+        q, dq = output_and_grad(arch, params, x)
+        p = softmax(q, 0.05)
+        expected = int(np.searchsorted(np.cumsum(p), u, side="right"))
+        assert i == expected and quality == pytest.approx(q[i], abs=1e-12)
+        np.testing.assert_allclose(policy.trace, 0.9 * before + log_softmax_grad(p, dq, 0.05, i), atol=1e-9)
