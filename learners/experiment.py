@@ -63,10 +63,20 @@ def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> Run
     return outcome
 
 
+@dataclass(frozen=True)
+class LearnerEntry:
+    """One learner of an experiment: its kind, its parameters, and the label its curves go under (two
+    entries may share a kind with different parameters)."""
+
+    label: str
+    kind: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+
 @dataclass
 class ExperimentConfig:
     scenario: Scenario
-    learners: list[tuple[str, dict[str, Any]]]
+    learners: list[LearnerEntry]
     episodes: int
     runs: int
     seed: int
@@ -77,11 +87,11 @@ class ExperimentConfig:
     def specs(self) -> list[tuple[str, int, RunSpec]]:
         return [
             (
-                kind,
+                entry.label,
                 r,
                 RunSpec(
-                    learner=kind,
-                    learner_params=params,
+                    learner=entry.kind,
+                    learner_params=entry.params,
                     scenario=self.scenario,
                     episodes=self.episodes,
                     seed=run_seed(self.seed, r),
@@ -90,7 +100,7 @@ class ExperimentConfig:
                 ),
             )
             for r in range(self.runs)
-            for kind, params in self.learners
+            for entry in self.learners
         ]
 
 
@@ -155,7 +165,7 @@ def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Pat
                             e["reached_fraction"]])  # fmt: skip
 
     nets = out / "networks"
-    params = dict(config.learners)
+    entries = {e.label: e for e in config.learners}
     for o in outcomes:
         if o.network is None:
             continue
@@ -165,8 +175,9 @@ def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Pat
         prov = Provenance.current(
             scenario=config.scenario.name,
             platform=config.scenario.platform,
-            learner=o.learner,
-            learner_params=params[o.learner],
+            learner=entries[o.learner].kind,
+            learner_params=entries[o.learner].params,
+            label=o.learner,
             seed=o.seed,
             episodes=config.episodes,
         )
@@ -182,13 +193,15 @@ def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Pat
 
 def summarise(config: ExperimentConfig, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
     learners: dict[str, Any] = {}
-    for kind, params in config.learners:
+    for entry in config.learners:
+        kind = entry.label
         mine = [o for o in outcomes if o.learner == kind]
         finals = np.array([o.final_performance for o in mine])
         evals = np.array([o.evaluations[-1]["objective_mean"] for o in mine if o.evaluations])
         reached = np.mean([np.mean([p["reached"] for p in o.points[-max(1, len(o.points) // 10) :]]) for o in mine])
         learners[kind] = {
-            "params": params,
+            "kind": entry.kind,
+            "params": entry.params,
             "runs": len(mine),
             "final_performance_mean": float(finals.mean()),
             "final_performance_std": float(finals.std()),

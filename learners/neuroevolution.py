@@ -15,7 +15,7 @@ somewhere else), which is what makes epsilon matter.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
@@ -34,6 +34,17 @@ class NeuroevolutionParams(NetworkParams):
         0.01, gt=0, le=10, description="scale of the Cauchy distribution added to every weight"
     )
     mutation_clip: float = Field(10.0, gt=0, le=100, description="Cauchy samples are clipped to +-this")
+    parent_credit: bool = Field(
+        True,
+        description="also count each mutant's objective as one more evaluation of its parent, whose fitness "
+        "becomes the mean of its evaluations (not in figure 4: it keeps one lucky episode from making a "
+        "network the best for good)",
+    )
+    replacement: Literal["always", "if-better"] = Field(
+        "always",
+        description="always: the mutant replaces the worst network (figure 4); if-better: only when its "
+        "objective beats the worst's (a steady-state (mu + 1) evolution strategy)",
+    )
 
 
 class NeuroevolutionLearner(Learner):
@@ -55,7 +66,9 @@ class NeuroevolutionLearner(Learner):
             self.population = np.stack([start] + [self._mutate(start) for _ in range(n - 1)])
         self.fitness = np.full(n, -np.inf)
         self.evaluated = np.zeros(n, dtype=bool)
+        self.evaluations = np.zeros(n, dtype=np.int64)  # episodes behind each fitness (parent_credit)
         self.mutant: np.ndarray | None = None
+        self.parent: int | None = None
 
     def _mutate(self, params: np.ndarray) -> np.ndarray:
         p = self.params
@@ -73,17 +86,27 @@ class NeuroevolutionLearner(Learner):
             parent = int(self.rng.integers(self.params.population))
         else:
             parent = best
+        self.parent = parent
         self.mutant = self._mutate(self.population[parent])
         return MLPPolicy(self.arch, self.mutant)
 
     def learn(self, result: EpisodeResult) -> None:
         if self.mutant is None:
             raise RuntimeError("learn() without a policy_for_episode() before it")
+        r = result.objective
+        p = self.parent
+        if self.params.parent_credit and p is not None and self.evaluated[p]:
+            n = self.evaluations[p]
+            self.fitness[p] = (self.fitness[p] * n + r) / (n + 1)
+            self.evaluations[p] = n + 1
         # the worst: an unevaluated network first (fitness -inf), else the lowest fitness
         worst = int(np.argmin(self.fitness))
+        if self.params.replacement == "if-better" and result.objective <= self.fitness[worst]:
+            return
         self.population[worst] = self.mutant
-        self.fitness[worst] = result.objective
+        self.fitness[worst] = r
         self.evaluated[worst] = True
+        self.evaluations[worst] = 1
 
     def best_network(self) -> tuple[MLPArchitecture, np.ndarray]:
         best = self._best_index()
@@ -100,7 +123,9 @@ class NeuroevolutionLearner(Learner):
             **super().state_dict(),
             "population": self.population.tolist(),
             "fitness": [None if not e else float(f) for f, e in zip(self.fitness, self.evaluated, strict=True)],
+            "evaluations": self.evaluations.tolist(),
             "mutant": None if self.mutant is None else self.mutant.tolist(),
+            "parent": self.parent,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -108,4 +133,6 @@ class NeuroevolutionLearner(Learner):
         self.population = np.array(state["population"], dtype=np.float64)
         self.evaluated = np.array([f is not None for f in state["fitness"]])
         self.fitness = np.array([-np.inf if f is None else f for f in state["fitness"]], dtype=np.float64)
+        self.evaluations = np.array(state["evaluations"], dtype=np.int64)
         self.mutant = None if state["mutant"] is None else np.array(state["mutant"], dtype=np.float64)
+        self.parent = state["parent"]

@@ -36,9 +36,7 @@ def main() -> None:
             placed.append((x, y, r))
     else:
         raise SystemExit(f"placed only {len(placed)} of {COUNT} obstacles: loosen the constraints")
-    obstacles = [
-        {"shape": "circle", "x": round(x, 3), "y": round(y, 3), "radius_m": round(r, 3)} for x, y, r in placed
-    ]
+    obstacles = [{"shape": "circle", "x": round(x, 3), "y": round(y, 3), "radius_m": round(r, 3)} for x, y, r in placed]
     rows = ",\n".join("  " + json.dumps(o) for o in obstacles)
     print('{"obstacles": [\n' + rows + "\n]}")
 

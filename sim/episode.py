@@ -23,7 +23,7 @@ from sim.platform import Platform, get_platform
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
 from sim.recovery import CollisionRecovery
 from sim.scenario import Scenario
-from sim.sonar import make_sonar, nearest_clearance, obstacle_arrays
+from sim.sonar import ClearanceQuery, make_sonar, obstacle_arrays
 from sim.starts import Start, StartSampler
 from sim.state import PathStateBuilder
 from sim.trajectory import Trajectory, TrajectoryRecorder
@@ -71,7 +71,11 @@ class EpisodeResult:
             "t_actual_s": t.t_actual,
             "noise_level": self.noise_level,
             "start": self.start.as_dict(),
-            "end": {"x": self.end[0], "y": self.end[1], "heading_deg": math.degrees(self.end[2])},
+            "end": {
+                "x": self.end[0],
+                "y": self.end[1],
+                "heading_deg": (math.degrees(self.end[2]) + 180.0) % 360.0 - 180.0,
+            },
         }
 
 
@@ -98,16 +102,18 @@ class Simulator:
         self.odometry = Odometry()
         self._n_sonar = len(self.platform.sonar.sonars)
         self._range = self.platform.sonar.range_m
+        self._max_speed = self.platform.max_speed_mps
+        self._reach = self.world.reach
+        self._nearest = ClearanceQuery(self.obstacles).nearest
         self._true = np.zeros(self._n_sonar)
         self._measured = np.zeros(self._n_sonar)
+        self._factor = np.zeros(self._n_sonar)
         self._full_quality = scenario.speed_map.full_speed_quality
         self._rng: np.random.Generator | None = None
 
     # -- stepping interface (used by run_episode and the Gymnasium env) ------------------------------------
 
-    def reset(
-        self, rng: np.random.Generator, noise_level: float = 0.0, start: Start | None = None
-    ) -> PathState:
+    def reset(self, rng: np.random.Generator, noise_level: float = 0.0, start: Start | None = None) -> PathState:
         """Start an episode; returns the first state. `start` None: drawn from the scenario's starts."""
         self._rng = rng
         self.noise = float(noise_level)
@@ -126,6 +132,8 @@ class Simulator:
         self.reached = False
         self.done = False
         self._contact: float | None = None
+        # A lower bound on the free space around the body at self.pose (negative: it overlaps something).
+        self._free = self._nearest(float(self.start.x), float(self.start.y))[0] - self._reach
         self.recorder: TrajectoryRecorder | None = None
         return self._observe()
 
@@ -135,45 +143,57 @@ class Simulator:
 
     def _observe(self) -> PathState:
         x, y, h = self.pose
-        self.sonar.read(x, y, h, self._true)
         m = self._measured
-        m[:] = self._true
         if self.noise > 0.0:
-            m *= 1.0 + self.noise * self._rng.standard_normal(self._n_sonar)
+            self.sonar.read(x, y, h, self._true)
+            # m = true * (1 + noise * N(0, 1)), in place: the draws land in a buffer (the same stream
+            # as standard_normal(n)), so nothing is allocated per step.
+            factor = self._rng.standard_normal(out=self._factor)
+            factor *= self.noise
+            factor += 1.0
+            np.multiply(self._true, factor, out=m)
             np.clip(m, 0.0, self._range, out=m)
+        else:  # without noise the measurement is the true reading: read it in place
+            self.sonar.read(x, y, h, m)
         return self.states.update(m, self.odometry.pose(), self.destination)
 
     def step(self, path: int, quality: float, qualities: np.ndarray | None = None) -> PathState:
         """Drive along `path` (index of the chosen path, degrees CCW from the nose) for one control step."""
         path_rad = math.radians((path + 180) % 360 - 180)
-        speed = speed_from_quality(quality, self.platform.max_speed_mps, self._full_quality)
-        v, omega = self.drive.command(path_rad, speed)
-        turn = self.recovery.override(self._measured, v, self._contact)
+        speed = speed_from_quality(quality, self._max_speed, self._full_quality)
+        target, omega = self.drive.plan(path_rad, speed)
+        turn = self.recovery.override(self._measured, target, self.drive.v, self._contact)
         recovering = turn is not None
         if recovering:
-            omega = turn
-            v = self.drive.limit(0.0)
+            target, omega = 0.0, turn
+        v = self.drive.limit(target)
+        omega = self.drive.turn_within_wheels(omega, v)
+        odo_noise = None
         if self.noise > 0.0:
-            e = self.noise * self._rng.standard_normal(5)
+            # Python floats, not numpy scalars: the same values, cheaper arithmetic downstream.
+            e = (self.noise * self._rng.standard_normal(5)).tolist()
             v *= 1.0 + e[0]
             omega *= 1.0 + e[1]
             odo_noise = (e[2], e[3], e[4])
-        else:
-            odo_noise = None
 
         before = self.pose
-        reach = self.world.reach
-        free = nearest_clearance(self.obstacles, before[0], before[1]) - reach
-        self.world.advance(v, omega, self.dt, free)
-        after = self.world.pose()
+        after = self.world.advance(v, omega, self.dt, self._free)
         self.pose = after
         self.path_length += math.hypot(after[0] - before[0], after[1] - before[1])
         self.odometry.update(before, after, odo_noise)
 
-        self._contact = None
-        if nearest_clearance(self.obstacles, after[0], after[1]) - reach < CONTACT_CHECK_M:
-            self._contact = self.world.contact_bearing()
-        contact = self._contact is not None
+        # The clearance here decides whether to ask pymunk about contact now, and how finely to step
+        # from here next time: one query serves both.
+        reach = self._reach
+        clearance, nearest, second = self._nearest(after[0], after[1])
+        self._free = clearance - reach
+        bearing = None
+        if clearance - reach < CONTACT_CHECK_M:
+            # When nothing else is within touching range, the nearest part is the only one pymunk need check.
+            only = nearest if second - reach >= CONTACT_CHECK_M else None
+            bearing = self.world.contact_bearing(after, only)
+        self._contact = bearing
+        contact = bearing is not None
         self.t_steps += 1
         self.recovery_steps += recovering
         self.contact_steps += contact
@@ -184,9 +204,7 @@ class Simulator:
         self.done = self.reached or self.t_steps >= self.max_steps
         state = self._observe()
         if self.recorder is not None:
-            self.recorder.add(
-                after, self.odometry.pose(), self._measured, qualities, path, speed, recovering, contact
-            )
+            self.recorder.add(after, self.odometry.pose(), self._measured, qualities, path, speed, recovering, contact)
         return state
 
     def result(self) -> EpisodeResult:

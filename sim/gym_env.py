@@ -59,9 +59,7 @@ class NavigationEnv(gym.Env):
         np.clip(self._obs, self.observation_space.low, self.observation_space.high, out=self._obs)
         return self._obs.copy()
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict]:
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         state = self.sim.reset(self.np_random, self.noise_level)
         return self._observation(state), {"start": self.sim.start.as_dict()}

@@ -52,9 +52,5 @@ def objective(
     t_best = d_best / max_speed_mps
     d_actual = path_length_m + remaining_m
     t_actual = time_s + remaining_m / max_speed_mps
-    r = (
-        weights.alpha * (d_best - d_actual)
-        + weights.beta * (t_best - t_actual)
-        - weights.gamma * collision_time_s
-    )
+    r = weights.alpha * (d_best - d_actual) + weights.beta * (t_best - t_actual) - weights.gamma * collision_time_s
     return ObjectiveTerms(d_best, d_actual, t_best, t_actual, collision_time_s, r)

@@ -19,14 +19,14 @@ ROBOT = 1
 OBSTACLE = 2
 # pymunk's default slop (0.1) assumes pixels; our unit is the metre.
 COLLISION_SLOP_M = 0.001
-SUBSTEP_TRAVEL_M = 0.01
+SUBSTEP_TRAVEL_M = 0.005
 MAX_SUBSTEPS = 20
 
-# pymunk routes every attribute assignment on a Body through a Python-level __setattr__ (a typing aid) before
-# the property's setter. Calling the public setters directly makes the same Chipmunk call at half the cost,
-# which counts when the velocity is set a few times every control step.
-_set_velocity = pymunk.Body.velocity.fset
-_set_angular_velocity = pymunk.Body.angular_velocity.fset
+# The per-step reads and writes of the body go straight to Chipmunk through pymunk's own binding (`pymunk.cp`,
+# on the body's Chipmunk handle `Body._body`): the same C functions that pymunk's Body properties call, minus
+# their Python layers (a __setattr__ hook, an assert, a Vec2d per read), which here cost more than the C
+# physics step itself. Everything else (building the world, stepping the space, queries) uses pymunk's API.
+_cp = pymunk.cp
 
 
 class World:
@@ -37,15 +37,22 @@ class World:
         self.space.gravity = (0.0, 0.0)
         self.space.collision_slop = COLLISION_SLOP_M
         self.space.iterations = 20
-        self._add_walls(scenario.arena.width_m, scenario.arena.height_m)
+        walls = self._add_walls(scenario.arena.width_m, scenario.arena.height_m)
+        circles: list[pymunk.Shape] = []
+        squares: list[pymunk.Shape] = []
         for ob in scenario.obstacles:
             if isinstance(ob, Circle):
                 shape = pymunk.Circle(self.space.static_body, ob.radius_m, (ob.x, ob.y))
+                circles.append(shape)
             else:
                 shape = pymunk.Poly(self.space.static_body, ob.corners())
+                squares.append(shape)
             shape.collision_type = OBSTACLE
             shape.friction = 0.0
             self.space.add(shape)
+        # The static shapes numbered as sim.sonar numbers the parts of the world (ClearanceQuery.nearest):
+        # the walls x = 0, x = w, y = 0, y = h, then the circles, then the squares.
+        self.parts = [walls[3], walls[1], walls[0], walls[2]] + circles + squares
 
         self.platform = platform
         self.body, self.shape = self._robot()
@@ -72,13 +79,17 @@ class World:
         shape.elasticity = 0.0
         return body, shape
 
-    def _add_walls(self, w: float, h: float) -> None:
+    def _add_walls(self, w: float, h: float) -> list[pymunk.Segment]:
+        """The walls along y = 0, x = w, y = h and x = 0, in that order."""
         corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+        walls = []
         for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
             wall = pymunk.Segment(self.space.static_body, a, b, 0.0)
             wall.collision_type = OBSTACLE
             wall.friction = 0.0
             self.space.add(wall)
+            walls.append(wall)
+        return walls
 
     def place(self, x: float, y: float, heading: float) -> None:
         # A new body for every episode: pymunk keeps solver state on the old one (the bias velocity of its
@@ -91,8 +102,8 @@ class World:
         self.body.angle = heading
         self.space.add(self.body, self.shape)
 
-    def advance(self, v: float, omega: float, dt: float, clearance: float) -> None:
-        """Drive at forward speed v (m/s) and turn rate omega (rad/s) for dt seconds.
+    def advance(self, v: float, omega: float, dt: float, clearance: float) -> tuple[float, float, float]:
+        """Drive at forward speed v (m/s) and turn rate omega (rad/s) for dt seconds; returns the new pose.
 
         `clearance` is a lower bound on the free space around the body; it decides how finely to step.
         """
@@ -101,19 +112,36 @@ class World:
         if travel > 0 and clearance < travel + SUBSTEP_TRAVEL_M:
             substeps = min(MAX_SUBSTEPS, math.ceil(travel / SUBSTEP_TRAVEL_M))
         h = dt / substeps
-        body = self.body
+        body = self.body._body
         step = self.space.step
+        # The drive's velocity is set once per control step, not before every substep: chipmunk moves the
+        # body with its velocity before it solves contacts, so setting it again each substep would undo the
+        # solver's answer and let the robot push on into what it touches. Set once, the body sinks in by at
+        # most one substep's travel (5 mm) before the solver stops it.
+        a = _cp.cpBodyGetAngle(body)
+        _cp.cpBodySetVelocity(body, (v * math.cos(a), v * math.sin(a)))
+        _cp.cpBodySetAngularVelocity(body, omega)
         for _ in range(substeps):
-            a = body.angle
-            _set_velocity(body, (v * math.cos(a), v * math.sin(a)))
-            _set_angular_velocity(body, omega)
             step(h)
-        _set_velocity(body, (0.0, 0.0))
-        _set_angular_velocity(body, 0.0)
+        # The body keeps the solver's last velocity until the next call sets its own before stepping: nothing
+        # reads it in between, so zeroing it here would be two wasted pymunk calls per control step.
+        return self.pose()
 
-    def contact_bearing(self) -> float | None:
+    def contact_bearing(self, pose: tuple[float, float, float] | None = None, only: int | None = None) -> float | None:
         """Where the body touches an obstacle or a wall: the contact's bearing from the nose in radians,
-        in [-pi, pi); None when it touches nothing."""
+        in [-pi, pi); None when it touches nothing. `pose`: the body's pose, when the caller has it.
+
+        `only`: the index in `parts` of the one wall or obstacle that can be touching, when the caller knows
+        that nothing else is near. The space query runs Chipmunk's pairwise test (cpShapesCollide) on every
+        shape near the body and reports those it finds touching, so with a single candidate that test alone
+        gives the same answer, without the Python objects pymunk builds for each hit (some 4 us a query).
+        """
+        if only is not None:
+            contact = _cp.cpShapesCollide(self.shape._shape, self.parts[only]._shape)
+            if not contact.count:
+                return None
+            p = contact.points[0].pointA
+            return self._bearing(p.x, p.y, pose)
         for hit in self.space.shape_query(self.shape):
             if hit.shape is None or hit.shape.collision_type != OBSTACLE:
                 continue
@@ -121,10 +149,15 @@ class World:
             if not points:
                 continue
             p = points[0].point_a
-            x, y, h = self.pose()
-            return (math.atan2(p.y - y, p.x - x) - h + math.pi) % (2 * math.pi) - math.pi
+            return self._bearing(p.x, p.y, pose)
         return None
 
+    def _bearing(self, px: float, py: float, pose: tuple[float, float, float] | None) -> float:
+        """The bearing of the point (px, py) from the nose, in [-pi, pi)."""
+        x, y, h = pose if pose is not None else self.pose()
+        return (math.atan2(py - y, px - x) - h + math.pi) % (2 * math.pi) - math.pi
+
     def pose(self) -> tuple[float, float, float]:
-        p = self.body.position
-        return p.x, p.y, self.body.angle
+        body = self.body._body
+        p = _cp.cpBodyGetPosition(body)
+        return p.x, p.y, _cp.cpBodyGetAngle(body)

@@ -101,9 +101,7 @@ PRESETS: dict[str, Preset] = {
         Preset("fence", "open run-up, then a row of obstacles with robot-wide gaps", fence),
         Preset("dense", "15 obstacles, starts on the far edge, random heading", dense),
         Preset("dense-noise", "dense with 5% noise ramped to 10% over episodes 900-1100", dense_noise),
-        Preset(
-            "density", "the dense world with a chosen number of obstacles (0-20)", density, ("obstacles",)
-        ),
+        Preset("density", "the dense world with a chosen number of obstacles (0-20)", density, ("obstacles",)),
         Preset("lab", "lab room, 14-inch boxes, starts A-E, Pioneer 3-DX (table 1)", lab),
     )
 }

@@ -101,15 +101,24 @@ class StartPose(_Model):
 
 
 class Starts(_Model):
-    """Where episodes start: a uniform draw over regions, or a fixed list of poses (exactly one of them)."""
+    """Where episodes start: a draw over regions, or a fixed list of poses (exactly one of them).
+
+    With regions, `count` limits the possible start positions to that many, drawn once over the regions from
+    `layout_seed` (the paper lists "the number of possible initial conditions" under each arena); None draws
+    a new position every episode. The heading is random every episode either way.
+    """
 
     regions: list[Rect] = Field(default_factory=list, max_length=16)
     poses: list[StartPose] = Field(default_factory=list, max_length=64)
+    count: int | None = Field(None, ge=1, le=10_000, description="number of possible start positions")
+    layout_seed: int = Field(0, ge=0, lt=2**32, description="seeds the draw of the `count` positions")
 
     @model_validator(mode="after")
     def _one_kind(self) -> Starts:
         if bool(self.regions) == bool(self.poses):
             raise ValueError("give either start regions or start poses (exactly one of them)")
+        if self.count is not None and self.poses:
+            raise ValueError("count: only start regions take a count; start poses are a fixed list already")
         return self
 
 
@@ -143,9 +152,7 @@ class Scenario(_Model):
         from sim.platform import get_platform
 
         if self.platform not in PLATFORMS:
-            raise ValueError(
-                f"platform: unknown platform {self.platform!r}; allowed: {', '.join(sorted(PLATFORMS))}"
-            )
+            raise ValueError(f"platform: unknown platform {self.platform!r}; allowed: {', '.join(sorted(PLATFORMS))}")
         w, h = self.arena.width_m, self.arena.height_m
         for i, ob in enumerate(self.obstacles):
             if not (0 <= ob.x <= w and 0 <= ob.y <= h):
@@ -153,8 +160,7 @@ class Scenario(_Model):
         d = self.destination
         if not (0 < d.x < w and 0 < d.y < h):
             raise ValueError(
-                f"destination: ({d.x}, {d.y}) is outside the {w} x {h} m arena; "
-                f"allowed: 0 < x < {w}, 0 < y < {h}"
+                f"destination: ({d.x}, {d.y}) is outside the {w} x {h} m arena; allowed: 0 < x < {w}, 0 < y < {h}"
             )
         for i, ob in enumerate(self.obstacles):
             if ob.clearance(d.x, d.y) < 0:
@@ -169,13 +175,14 @@ class Scenario(_Model):
                     f"{body + START_MARGIN_M:.2f} m of clearance from obstacles and walls)"
                 )
         for i, p in enumerate(self.starts.poses):
-            if not (body <= p.x <= w - body and body <= p.y <= h - body):
+            room = body + START_MARGIN_M
+            if not (room <= p.x <= w - room and room <= p.y <= h - room):
                 raise ValueError(
                     f"starts.poses.{i}: ({p.x}, {p.y}) leaves no room for the {self.platform} "
                     f"robot (radius {body:.2f} m) inside the arena"
                 )
             for j, ob in enumerate(self.obstacles):
-                if ob.clearance(p.x, p.y) < body:
+                if ob.clearance(p.x, p.y) < room:
                     raise ValueError(f"starts.poses.{i}: ({p.x}, {p.y}) puts the robot inside obstacles.{j}")
         return self
 

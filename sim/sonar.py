@@ -244,9 +244,7 @@ class FastSonar:
         for i, sonar in enumerate(ring.sonars):
             a = math.radians(sonar.angle_deg)
             self._ring[:6, i] = (
-                (sonar.x, sonar.y)
-                + (math.cos(a - half), math.sin(a - half))
-                + (math.cos(a + half), math.sin(a + half))
+                (sonar.x, sonar.y) + (math.cos(a - half), math.sin(a - half)) + (math.cos(a + half), math.sin(a + half))
             )
         # Private writable copies, one obstacle a column. Writable because numba's dispatcher checks
         # read-only arrays more slowly, which shows at a microsecond a call.
@@ -294,6 +292,57 @@ def nearest_clearance(obstacles: ObstacleArrays, x: float, y: float) -> float:
     return float(_clearance(ob.circles, ob.squares, ob.width, ob.height, float(x), float(y)))
 
 
+# The parts of a world, in the order `ClearanceQuery.nearest` numbers them: the walls x = 0, x = width, y = 0
+# and y = height (parts 0-3), then the circles, then the squares, each in the order of ObstacleArrays.
+N_WALLS = 4
+
+
+@njit(cache=True)
+def _part_clearance(circles, squares, width, height, x, y, k):
+    """The clearance from (x, y) of part k alone, by the formulas of _clearance."""
+    if k < N_WALLS:
+        return (x, width - x, y, height - y)[k]
+    j = k - N_WALLS
+    if j < circles.shape[0]:
+        return math.hypot(x - circles[j, 0], y - circles[j, 1]) - circles[j, 2]
+    j -= circles.shape[0]
+    dx = max(squares[j, 0] - x, x - squares[j, 2])
+    dy = max(squares[j, 1] - y, y - squares[j, 3])
+    return math.hypot(max(dx, 0.0), max(dy, 0.0)) + min(max(dx, dy), 0.0)
+
+
+@njit(cache=True)
+def _nearest_parts(circles, squares, width, height, x, y):
+    """(clearance, its part, the clearance of the second-nearest part); the first is _clearance's value, the
+    minimum of the same numbers."""
+    best = np.inf
+    second = np.inf
+    nearest = -1
+    for k in range(N_WALLS + circles.shape[0] + squares.shape[0]):
+        d = _part_clearance(circles, squares, width, height, x, y, k)
+        if d < best:
+            best, second, nearest = d, best, k
+        elif d < second:
+            second = d
+    return best, nearest, second
+
+
+class ClearanceQuery:
+    """`nearest_clearance` bound to one world for the simulator's per-step query, which also wants to know
+    whether more than one part of the world is near (see World.contact_bearing).
+
+    It holds private writable copies of the arrays, which numba's dispatcher takes faster than the shared
+    read-only ones (as in FastSonar). x and y must be Python floats.
+    """
+
+    def __init__(self, obstacles: ObstacleArrays) -> None:
+        self._args = (obstacles.circles.copy(), obstacles.squares.copy(), obstacles.width, obstacles.height)
+
+    def nearest(self, x: float, y: float) -> tuple[float, int, float]:
+        """(clearance at (x, y), the nearest part's number, the second-nearest part's clearance)."""
+        return _nearest_parts(*self._args, x, y)
+
+
 # --------------------------------------------------------------------------------------------------
 # Reference sonar (pymunk)
 
@@ -316,12 +365,9 @@ class PymunkSonar:
         self.range_m = float(ring.range_m)
         self.space = pymunk.Space()
         body = self.space.static_body
-        shapes: list[pymunk.Shape] = [
-            pymunk.Circle(body, r, (cx, cy)) for cx, cy, r in obstacles.circles.tolist()
-        ]
+        shapes: list[pymunk.Shape] = [pymunk.Circle(body, r, (cx, cy)) for cx, cy, r in obstacles.circles.tolist()]
         shapes += [
-            pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-            for x0, y0, x1, y1 in obstacles.squares.tolist()
+            pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]) for x0, y0, x1, y1 in obstacles.squares.tolist()
         ]
         w, h = obstacles.width, obstacles.height
         corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]

@@ -31,6 +31,11 @@ class StartSampler:
         self.needed = reach + START_MARGIN_M
         areas = np.array([r.area for r in self.regions], dtype=np.float64)
         self.weights = areas / areas.sum() if self.regions and areas.sum() > 0 else None
+        self.positions: list[tuple[float, float]] | None = None
+        if self.regions and scenario.starts.count is not None:
+            layout = np.random.default_rng(scenario.starts.layout_seed)
+            drawn = (self._draw(layout) for _ in range(scenario.starts.count))
+            self.positions = [(s.x, s.y) for s in drawn]
 
     def labels(self) -> list[str]:
         return [p.label for p in self.poses]
@@ -46,6 +51,12 @@ class StartSampler:
     def sample(self, rng: np.random.Generator) -> Start:
         if self.poses:
             return self.pose(self.poses[int(rng.integers(len(self.poses)))].label, rng)
+        if self.positions is not None:
+            x, y = self.positions[int(rng.integers(len(self.positions)))]
+            return Start(x, y, float(rng.uniform(-180.0, 180.0)))
+        return self._draw(rng)
+
+    def _draw(self, rng: np.random.Generator) -> Start:
         for _ in range(MAX_TRIES):
             r = self.regions[int(rng.choice(len(self.regions), p=self.weights))]
             x = float(rng.uniform(r.x_min, r.x_max))

@@ -50,9 +50,7 @@ class TrajectoryRecorder:
         self.true.append(pose)
         self.est.append(estimate)
         self.sonar.append(sonar.copy())
-        self.quality.append(
-            np.full(360, np.nan, np.float32) if qualities is None else qualities.astype(np.float32)
-        )
+        self.quality.append(np.full(360, np.nan, np.float32) if qualities is None else qualities.astype(np.float32))
         self.path.append(path)
         self.speed.append(speed)
         self.recovering.append(recovering)

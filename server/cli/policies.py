@@ -22,6 +22,8 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def scenario_from(args: argparse.Namespace) -> Scenario:
+    if args.noise is not None and not 0.0 <= args.noise <= 1.0:
+        raise ValueError(f"--noise {args.noise} is out of range; allowed: 0 to 1 (0.05 = 5%)")
     params = {"obstacles": args.obstacles} if args.obstacles is not None else {}
     overrides = {"platform": args.platform} if args.platform else None
     return load_preset(args.scenario, overrides, **params)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
 
-from learners.experiment import ExperimentConfig, run_experiment, write_outputs
+from learners.experiment import ExperimentConfig, LearnerEntry, run_experiment, write_outputs
 from learners.registry import LEARNERS, learner_params
 from server.cli.policies import add_scenario_arguments, scenario_from
 
@@ -18,7 +19,15 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--learners",
         default="random,rule-based,neuroevolution,policy-gradient",
-        help=f"comma-separated, from: {', '.join(LEARNERS)}",
+        help=f"comma-separated kinds, from: {', '.join(LEARNERS)}; LABEL=KIND runs a kind under another "
+        "label (to compare two settings of one learner)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="LABEL.PARAM=VALUE",
+        help="a learner parameter, VALUE as JSON (e.g. --set neuroevolution.epsilon=0.2); repeatable",
     )
     p.add_argument("--episodes", type=int, default=2000)
     p.add_argument("--runs", type=int, default=10)
@@ -31,9 +40,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    kinds = [k.strip() for k in args.learners.split(",") if k.strip()]
-    for k in kinds:
-        learner_params(k)  # fails early with the allowed names
+    entries = _learners(args.learners, args.set)
     for name, value, low, high in (("episodes", args.episodes, 1, 1_000_000), ("runs", args.runs, 1, 1000),
                                    ("workers", args.workers, 1, 256)):  # fmt: skip
         if not low <= value <= high:
@@ -43,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.model_copy(update={"noise": scenario.noise.model_copy(update={"level": args.noise})})
     config = ExperimentConfig(
         scenario=scenario,
-        learners=[(k, {}) for k in kinds],
+        learners=entries,
         episodes=args.episodes,
         runs=args.runs,
         seed=args.seed,
@@ -58,3 +65,30 @@ def run(args: argparse.Namespace) -> int:
     for kind, s in summary["learners"].items():
         print(f"  {kind:<16} final {s['final_performance_mean']:8.2f} +- {s['final_performance_std']:.2f}")
     return 0
+
+
+def _learners(spec: str, settings: list[str]) -> list[LearnerEntry]:
+    """`a,b,label=kind` and `--set label.param=value` to learner entries, validated."""
+    pairs = []
+    for item in (s.strip() for s in spec.split(",")):
+        if item:
+            label, _, kind = item.partition("=") if "=" in item else (item, "", item)
+            pairs.append((label.strip(), kind.strip()))
+    labels = [label for label, _ in pairs]
+    if not pairs or len(set(labels)) != len(labels):
+        raise ValueError(f"--learners {spec!r}: give one or more distinct labels")
+    params: dict[str, dict] = {label: {} for label in labels}
+    for s in settings:
+        key, eq, raw = s.partition("=")
+        label, dot, name = key.partition(".")
+        if not eq or not dot or label not in params:
+            raise ValueError(f"--set {s!r}: expected LABEL.PARAM=VALUE with LABEL one of {', '.join(labels)}")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw
+        params[label][name] = value
+    entries = [LearnerEntry(label, kind, params[label]) for label, kind in pairs]
+    for e in entries:
+        learner_params(e.kind, e.params)  # fails early, naming the field and what is allowed
+    return entries

@@ -17,22 +17,31 @@ def _evonav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
 def test_train_writes_curves_summary_networks_and_figure(tmp_path):
     out = tmp_path / "exp"
     p = _evonav(
-        "train", "--scenario", "no-obstacles", "--learners", "rule-based,neuroevolution", "--episodes", "30",
-        "--runs", "2", "--workers", "2", "--seed", "4", "--eval-every", "10", "--out", str(out), "--quiet",
+        "train", "--scenario", "no-obstacles", "--learners", "rule-based,neuroevolution,literal=neuroevolution",
+        "--set", "literal.parent_credit=false", "--episodes", "30", "--runs", "2", "--workers", "2", "--seed", "4",
+        "--eval-every", "10", "--out", str(out), "--quiet",
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
     rows = list(csv.DictReader((out / "curves.csv").open()))
     assert {"learner", "run", "episode", "objective"} <= set(rows[0])
     keys = {(r["learner"], r["run"], r["episode"]) for r in rows}
-    assert len(keys) == len(rows) == 2 * 2 * 30  # one row per learner, run and episode
+    assert len(keys) == len(rows) == 3 * 2 * 30  # one row per learner, run and episode
     summary = json.loads((out / "summary.json").read_text())
     for kind in ("rule-based", "neuroevolution"):
         s = summary["learners"][kind]
         assert s["runs"] == 2 and isinstance(s["final_performance_mean"], float)
         assert s["final_performance_std"] >= 0
     assert summary["scenario"]["name"] == "no-obstacles" and summary["episodes"] == 30
+    assert summary["learners"]["literal"] == {**summary["learners"]["literal"], "kind": "neuroevolution",
+                                              "params": {"parent_credit": False}}  # fmt: skip
+    # the two settings of one learner really differ (same seeds, same starts)
+    ne = [r["objective"] for r in rows if r["learner"] == "neuroevolution"]
+    assert ne != [r["objective"] for r in rows if r["learner"] == "literal"]
     nets = sorted((out / "networks").iterdir())
-    assert [n.name for n in nets] == ["neuroevolution-run00.json", "neuroevolution-run01.json"]
+    assert [n.name for n in nets] == [
+        "literal-run00.json", "literal-run01.json", "neuroevolution-run00.json", "neuroevolution-run01.json"
+    ]  # fmt: skip
+    nets = nets[2:]
     net = load(nets[0])
     assert net.provenance.learner == "neuroevolution" and net.provenance.episodes == 30
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -56,6 +65,10 @@ def test_train_identical_seeds_give_identical_curves(tmp_path):
 def test_bad_arguments_are_refused_with_what_is_allowed(tmp_path):
     p = _evonav("train", "--scenario", "dense", "--learners", "annealing", "--out", str(tmp_path / "x"))
     assert p.returncode == 2 and "allowed: random, rule-based" in p.stderr and "Traceback" not in p.stderr
+    p = _evonav("train", "--scenario", "dense", "--set", "nobody.epsilon=1", "--out", str(tmp_path / "x"))
+    assert p.returncode == 2 and "LABEL one of" in p.stderr
+    p = _evonav("train", "--scenario", "dense", "--set", "neuroevolution.epsilon=7", "--out", str(tmp_path / "x"))
+    assert p.returncode == 2 and "epsilon" in p.stderr and "Traceback" not in p.stderr
     p = _evonav("evaluate", "--scenario", "lab")
     assert p.returncode == 2 and "NETWORK_FILE or --policy" in p.stderr
     bad = tmp_path / "bad.json"

@@ -1,0 +1,67 @@
+"""Shared test helpers: scripted policies and small hand-made scenarios."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sim import N_PATHS, PathQualityPolicy, PathState, Scenario
+
+
+class ScriptedPolicy(PathQualityPolicy):
+    """Picks the path and quality `script(step)` gives, step counted from 0 each episode.
+
+    Every other path gets quality -1, so the scripted path is the argmax even when its quality is 0.
+    """
+
+    def __init__(self, script: Callable[[int], tuple[int, float]]) -> None:
+        self.script = script
+        self.step = 0
+        self._q = np.empty(N_PATHS)
+
+    def begin_episode(self) -> None:
+        self.step = 0
+
+    def path_quality(self, state: PathState) -> np.ndarray:
+        path, quality = self.script(self.step)
+        self.step += 1
+        self._q.fill(-1.0)
+        self._q[path] = quality
+        return self._q
+
+
+def fixed_path(path: int, quality: float = 1.0) -> ScriptedPolicy:
+    return ScriptedPolicy(lambda _step: (path, quality))
+
+
+def open_scenario(
+    start: tuple[float, float, float],
+    destination: tuple[float, float],
+    **fields: Any,
+) -> Scenario:
+    """A 5 x 5 m arena (unless `fields` says otherwise) with one fixed start pose (x, y, heading_deg)."""
+    x, y, heading = start
+    data = {
+        "destination": {"x": destination[0], "y": destination[1]},
+        "starts": {"poses": [{"label": "S", "x": x, "y": y, "heading_deg": heading}]},
+        **fields,
+    }
+    return Scenario.model_validate(data)
+
+
+@pytest.fixture
+def scripted() -> type[ScriptedPolicy]:
+    return ScriptedPolicy
+
+
+@pytest.fixture
+def fixed() -> Callable[..., ScriptedPolicy]:
+    return fixed_path
+
+
+@pytest.fixture
+def open_world() -> Callable[..., Scenario]:
+    return open_scenario
