@@ -1,6 +1,6 @@
 """Print the measured-results table of docs/results.md from the summary.json files `evonav train` wrote.
 
-    python scripts/results_table.py out/no-obstacles out/fence out/dense out/dense-noise
+python scripts/results_table.py out/no-obstacles out/fence out/dense out/dense-noise
 """
 
 import json
