@@ -17,10 +17,10 @@ $(VENV)/.stamp-test: pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $@ $(VENV)/.stamp-run
 
-# Until the web service exists, `make run` shows the simulator at work: the presets, then one episode.
+# `make run` starts the web service on http://127.0.0.1:8000 (docs at /docs) with the embedded SQLite database
+# under ./data; `evonav serve` applies the migrations itself. EVONAV_* variables change it (docs/service.md).
 run: $(VENV)/.stamp-run
-	$(VENV)/bin/evonav scenarios
-	$(VENV)/bin/evonav simulate --scenario dense --policy rule-based --seed 1
+	$(VENV)/bin/evonav serve
 
 test: $(VENV)/.stamp-test
 	$(VENV)/bin/ruff check .

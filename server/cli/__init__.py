@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from server.cli import evaluate, scenarios, simulate, train
+from server.cli import evaluate, scenarios, serve, simulate, train
 
-COMMANDS = (scenarios, simulate, train, evaluate)
+COMMANDS = (scenarios, simulate, train, evaluate, serve)
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,0 +1,98 @@
+"""The FastAPI application: settings in, routers mounted, and a lifespan that owns the database and the workers.
+
+Start-up migrates the database to the newest schema, takes the one-server-per-database lock, puts back in the
+queue whatever a previous server left running (it resumes from its checkpoints) and starts the supervisor.
+Shut-down asks every worker to stop and leaves their runs queued for the next start.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+import anyio
+from fastapi import APIRouter, Depends, FastAPI
+
+from learners.network_file import evonav_version
+from server import errors
+from server.db import migrate
+from server.db.engine import Database
+from server.db.lock import InstanceLock
+from server.deps import AppState
+from server.executor.local import LocalExecutor
+from server.executor.recorder import Recorder
+from server.executor.supervisor import Supervisor
+from server.limits import RequestSizeLimit
+from server.routers import catalog, curves, experiments, health, networks
+from server.security import require_token
+from server.settings import Settings
+from server.timing import ServerTiming
+
+log = logging.getLogger(__name__)
+
+DESCRIPTION = """\
+Run, watch and compare robot-navigation learning experiments: the system of Knudson & Tumer, *Adaptive
+navigation for autonomous robots*. An experiment runs learners (neuro-evolution, policy gradient, and the
+rule-based and random baselines) on one scenario for a number of runs and episodes; the service queues its runs
+to worker processes, stores their learning curves, greedy evaluations and converged networks, and survives
+workers and servers that die (runs resume from their checkpoints).
+
+Errors are `{"detail": ...}`; an invalid field is a 422 whose detail lists each problem with its `loc` and `msg`.
+When the server has a token (EVONAV_API_TOKEN), requests that change something need `Authorization: Bearer`.
+"""
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
+    settings: Settings = app.state.settings
+    lock = None
+    if settings.sqlite_path is not None:
+        lock = InstanceLock(settings.sqlite_path)
+        lock.acquire()
+    await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
+    db = Database(settings.database_url)
+    supervisor = Supervisor(
+        Recorder(db, retry_limit=settings.retry_limit, checkpoint_every=settings.checkpoint_every),
+        LocalExecutor(batch=settings.curve_batch, grace_s=settings.cancel_grace_s, nice=settings.worker_nice),
+        workers=settings.workers,
+        grace_s=settings.cancel_grace_s,
+    )
+    supervisor.start()
+    if supervisor.recovered:
+        log.info("resuming %d runs left running by the previous server", supervisor.recovered)
+    try:
+        yield {"db": db, "supervisor": supervisor}
+    finally:
+        await anyio.to_thread.run_sync(supervisor.stop)
+        db.dispose()
+        if lock is not None:
+            lock.release()
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+    app = FastAPI(
+        title="evonav",
+        version=evonav_version(),
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        openapi_tags=[
+            {"name": "experiments", "description": "experiments and their runs"},
+            {"name": "curves", "description": "learning curves and greedy evaluations over runs"},
+            {"name": "networks", "description": "converged networks and their files"},
+            {"name": "catalog", "description": "what can be run: presets and learner kinds"},
+            {"name": "health", "description": "is the service working"},
+        ],
+    )
+    app.state.settings = settings
+    errors.install(app)
+    app.add_middleware(RequestSizeLimit, max_bytes=settings.max_request_bytes)
+    app.add_middleware(ServerTiming)
+    # The guard only exists when there is a token, so the OpenAPI document says exactly what the server demands.
+    guard = [Depends(require_token)] if settings.token() else []
+    api = APIRouter(prefix="/api")
+    for router in (health.router, catalog.router, experiments.build(guard, settings), curves.router, networks.router):
+        api.include_router(router)
+    app.include_router(api)
+    return app

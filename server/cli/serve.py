@@ -1,0 +1,55 @@
+"""`evonav serve`: the web service (REST API and OpenAPI docs at /docs) on 127.0.0.1 by default."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "serve",
+        help="run the web service: migrates the database, resumes unfinished runs, serves /api and /docs",
+        description="Settings also come from EVONAV_* environment variables (EVONAV_DATABASE_URL, EVONAV_DATA_DIR, "
+        "EVONAV_WORKERS, EVONAV_API_TOKEN, limits); command-line options win.",
+    )
+    p.add_argument("--host", help="bind address (default 127.0.0.1: only this machine)")
+    p.add_argument("--port", type=int, help="port (default 8000)")
+    p.add_argument("--workers", type=int, help="worker processes, i.e. runs training at once (default 2)")
+    p.add_argument("--data-dir", help="where the default SQLite database lives (default ./data)")
+    p.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from server.app import create_app
+    from server.db.lock import DatabaseInUse, InstanceLock
+    from server.settings import Settings
+
+    overrides = {k: v for k, v in (("host", args.host), ("port", args.port), ("workers", args.workers),
+                                   ("data_dir", args.data_dir)) if v is not None}  # fmt: skip
+    settings = Settings(**overrides)
+    if settings.sqlite_path is not None:
+        # Say so plainly before uvicorn starts (the app takes the lock again for as long as it runs).
+        lock = InstanceLock(settings.sqlite_path)
+        try:
+            lock.acquire()
+        except (DatabaseInUse, OSError) as e:  # in use, or a data directory we may not write
+            print(f"evonav: error: {e}", file=sys.stderr)
+            return 2
+        lock.release()
+    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    print(
+        f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {settings.database_url}"
+    )
+    uvicorn.run(
+        create_app(settings),
+        host=settings.host,
+        port=settings.port,
+        log_level=args.log_level,
+        timeout_graceful_shutdown=int(settings.cancel_grace_s) + 5,
+    )
+    return 0

@@ -1,0 +1,1 @@
+"""Persistence: ORM models, engines with SQLite pragmas, Alembic migrations, the compact curve store."""

@@ -1,0 +1,120 @@
+"""Curve points, stored compactly: blocks of CURVE_BLOCK episodes per run, one little-endian float64 array per metric.
+
+Episode e of a run lives in block e // CURVE_BLOCK at slot e % CURVE_BLOCK, so each (run, episode) has exactly
+one place: writing a point again overwrites it (nothing doubled), and a slot never written reads as NaN
+(nothing invented). Resuming a run from a checkpoint first truncates the curve to the checkpoint's episode,
+then the resumed worker writes the rest.
+
+Why blocks and not a row per point: the curves endpoint reads every point of an experiment (4 learners x 40 runs
+x 2000 episodes is 320,000 points) on every poll; as rows that is ~200 ms in SQLite alone, as blocks of one
+metric it is 320 blobs read in about 3 ms.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+from sqlalchemy import delete, select
+from sqlalchemy.orm import Session
+
+from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, Run
+
+DTYPE = np.dtype("<f8")
+
+
+def _decode(blob: bytes, size: int) -> np.ndarray:
+    values = np.full(size, np.nan)
+    stored = np.frombuffer(blob, dtype=DTYPE)
+    values[: stored.size] = stored
+    return values
+
+
+def write_points(session: Session, run_id: int, points: Iterable[Mapping[str, Any]]) -> int:
+    """Store curve points ({"episode", "objective", "reached", ...}); returns the highest episode written + 1."""
+    by_block: dict[int, list[Mapping[str, Any]]] = defaultdict(list)
+    for p in points:
+        by_block[int(p["episode"]) // CURVE_BLOCK].append(p)
+    if not by_block:
+        return 0
+    rows = session.scalars(
+        select(CurveBlock).where(CurveBlock.run_id == run_id, CurveBlock.block.in_(list(by_block)))
+    ).all()
+    existing = {row.block: row for row in rows}
+    end = 0
+    for block, pts in by_block.items():
+        first = block * CURVE_BLOCK
+        row = existing.get(block)
+        stored = 0 if row is None else row.count
+        size = max(stored, max(int(p["episode"]) - first for p in pts) + 1)
+        columns = {m: _decode(getattr(row, m), size) if row else np.full(size, np.nan) for m in CURVE_METRICS}
+        for p in pts:
+            slot = int(p["episode"]) - first
+            for m in CURVE_METRICS:
+                columns[m][slot] = float(p[m])
+        blobs = {m: columns[m].astype(DTYPE, copy=False).tobytes() for m in CURVE_METRICS}
+        if row is None:
+            session.add(CurveBlock(run_id=run_id, block=block, count=size, **blobs))
+        else:
+            row.count = size
+            for m, blob in blobs.items():
+                setattr(row, m, blob)
+        end = max(end, first + size)
+    return end
+
+
+def truncate(session: Session, run_id: int, episodes: int) -> None:
+    """Forget every point of episode >= `episodes` (what a resumed run will produce again)."""
+    keep_blocks, partial = divmod(episodes, CURVE_BLOCK)
+    first_dropped = keep_blocks + (1 if partial else 0)
+    session.execute(delete(CurveBlock).where(CurveBlock.run_id == run_id, CurveBlock.block >= first_dropped))
+    if partial:
+        row = session.get(CurveBlock, (run_id, keep_blocks))
+        if row is not None and row.count > partial:
+            row.count = partial
+            for m in CURVE_METRICS:
+                setattr(row, m, getattr(row, m)[: partial * DTYPE.itemsize])
+    session.flush()
+
+
+def _assemble(rows: Iterable[tuple[int, int, int, bytes]]) -> dict[int, np.ndarray]:
+    blocks: dict[int, list[tuple[int, int, bytes]]] = defaultdict(list)
+    for run_id, block, count, blob in rows:
+        blocks[run_id].append((block, count, blob))
+    out: dict[int, np.ndarray] = {}
+    for run_id, parts in blocks.items():
+        size = max(block * CURVE_BLOCK + count for block, count, _ in parts)
+        values = np.full(size, np.nan)
+        for block, count, blob in parts:
+            first = block * CURVE_BLOCK
+            values[first : first + count] = np.frombuffer(blob, dtype=DTYPE, count=count)
+        out[run_id] = values
+    return out
+
+
+def read_run(session: Session, run_id: int, metric: str = "objective") -> np.ndarray:
+    """One run's values of `metric` by episode (NaN where there is no point)."""
+    column = getattr(CurveBlock, _checked(metric))
+    rows = session.execute(
+        select(CurveBlock.run_id, CurveBlock.block, CurveBlock.count, column).where(CurveBlock.run_id == run_id)
+    )
+    return _assemble(rows).get(run_id, np.empty(0))
+
+
+def read_experiment(session: Session, experiment_id: int, metric: str = "objective") -> dict[int, np.ndarray]:
+    """Every run's values of `metric` by episode, keyed by run id (runs without points are absent)."""
+    column = getattr(CurveBlock, _checked(metric))
+    rows = session.execute(
+        select(CurveBlock.run_id, CurveBlock.block, CurveBlock.count, column)
+        .join(Run, Run.id == CurveBlock.run_id)
+        .where(Run.experiment_id == experiment_id)
+    )
+    return _assemble(rows)
+
+
+def _checked(metric: str) -> str:
+    if metric not in CURVE_METRICS:
+        raise ValueError(f"unknown curve metric {metric!r}; allowed: {', '.join(CURVE_METRICS)}")
+    return metric

@@ -1,0 +1,155 @@
+"""The stored state of the service: experiments, their runs, and what the runs produced.
+
+An experiment is a set of runs (learners x run indices); a run is one learner, one seed, N episodes. Runs
+produce curve points (one per episode), greedy evaluation points, checkpoints (only the latest is kept: it is
+what a restart resumes from) and, at the end, a network. Everything a run produced goes with it (ON DELETE
+CASCADE), and deleting an experiment deletes its runs.
+
+Curve points are stored in blocks of `CURVE_BLOCK` consecutive episodes, one float64 array per metric: a
+point's (run, episode) fixes its block and its slot in the block, so a point can only ever exist once (a point
+sent again overwrites its slot), and reading a 2000-episode curve is 2 rows, not 2000. See
+server/db/curve_store.py.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import (
+    JSON,
+    BigInteger,
+    CheckConstraint,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+)
+from sqlalchemy.orm import Mapped, mapped_column, relationship
+
+from server.db.base import Base, utcnow
+from server.status import Status
+
+CURVE_BLOCK = 1024  # episodes per stored curve block; part of the stored format (changing it needs a migration)
+CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level")
+
+_STATUS_CHECK = "status IN ({})".format(", ".join(f"'{s.value}'" for s in Status))
+
+
+class Experiment(Base):
+    __tablename__ = "experiments"
+    __table_args__ = (
+        CheckConstraint(_STATUS_CHECK, name="status"),
+        Index("ix_experiments_status_id", "status", "id"),
+        {"sqlite_autoincrement": True},  # ids are never reused: a deleted experiment's URL stays dead
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    status: Mapped[str] = mapped_column(String(16), default=Status.queued)
+    cancel_requested: Mapped[bool] = mapped_column(default=False)
+    scenario_request: Mapped[dict[str, Any]] = mapped_column(JSON, doc="the scenario as posted: preset + changes")
+    scenario: Mapped[dict[str, Any]] = mapped_column(JSON, doc="the full scenario the runs use")
+    learners: Mapped[list[dict[str, Any]]] = mapped_column(JSON, doc="[{label, kind, params (all fields)}]")
+    episodes: Mapped[int]
+    runs_per_learner: Mapped[int]
+    seed: Mapped[int] = mapped_column(BigInteger)
+    eval_every: Mapped[int]
+    eval_starts: Mapped[int]
+    checkpoint_every: Mapped[int]
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow)
+    finished_at: Mapped[datetime | None]
+
+    runs: Mapped[list[Run]] = relationship(
+        back_populates="experiment", cascade="all, delete-orphan", passive_deletes=True, order_by="Run.id"
+    )
+
+
+class Run(Base):
+    __tablename__ = "runs"
+    __table_args__ = (
+        CheckConstraint(_STATUS_CHECK, name="status"),
+        Index("ix_runs_status_id", "status", "id"),
+        {"sqlite_autoincrement": True},  # never reused, so a stale event can never land on a newer run
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    experiment_id: Mapped[int] = mapped_column(ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
+    run_index: Mapped[int] = mapped_column(doc="run number r within its learner; run r of every learner shares a seed")
+    learner: Mapped[str] = mapped_column(String(40), doc="the learner's label in its experiment")
+    kind: Mapped[str] = mapped_column(String(40))
+    seed: Mapped[int] = mapped_column(BigInteger)
+    episodes: Mapped[int]
+    status: Mapped[str] = mapped_column(String(16), default=Status.queued)
+    attempts: Mapped[int] = mapped_column(default=0, doc="worker processes started for this run")
+    deaths: Mapped[int] = mapped_column(default=0, doc="workers that died without finishing")
+    episodes_done: Mapped[int] = mapped_column(default=0)
+    resumed_from: Mapped[int] = mapped_column(default=0, doc="the episode the current attempt started at")
+    worker_pid: Mapped[int | None]
+    final_performance: Mapped[float | None] = mapped_column(Float)
+    error: Mapped[str | None] = mapped_column(Text)
+    started_at: Mapped[datetime | None] = mapped_column(doc="when the current attempt started")
+    finished_at: Mapped[datetime | None]
+
+    experiment: Mapped[Experiment] = relationship(back_populates="runs")
+
+
+class CurveBlock(Base):
+    """Episodes [block * CURVE_BLOCK, block * CURVE_BLOCK + count) of one run; NaN objective = no point."""
+
+    __tablename__ = "curve_blocks"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    block: Mapped[int] = mapped_column(primary_key=True)
+    count: Mapped[int] = mapped_column(doc="slots stored (the last filled slot + 1)")
+    # The objective first: SQLite reads a row's columns in order, so the curves query never touches the rest.
+    objective: Mapped[bytes] = mapped_column(LargeBinary)
+    reached: Mapped[bytes] = mapped_column(LargeBinary)
+    time_s: Mapped[bytes] = mapped_column(LargeBinary)
+    path_length_m: Mapped[bytes] = mapped_column(LargeBinary)
+    collision_time_s: Mapped[bytes] = mapped_column(LargeBinary)
+    noise_level: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class EvaluationPoint(Base):
+    """The run's best policy so far, driven greedily from the fixed evaluation starts after `episode` episodes."""
+
+    __tablename__ = "evaluation_points"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    episode: Mapped[int] = mapped_column(primary_key=True)
+    objective_mean: Mapped[float] = mapped_column(Float)
+    objective_std: Mapped[float] = mapped_column(Float)
+    reached_fraction: Mapped[float] = mapped_column(Float)
+
+
+class Checkpoint(Base):
+    """The latest checkpoint of a run: the learner's full state after `episode` episodes."""
+
+    __tablename__ = "checkpoints"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    episode: Mapped[int]
+    state: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class NetworkRecord(Base):
+    """The converged network of a run (learners with a network only)."""
+
+    __tablename__ = "networks"
+    __table_args__ = ({"sqlite_autoincrement": True},)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
+    experiment_id: Mapped[int] = mapped_column(ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
+    learner: Mapped[str] = mapped_column(String(40))
+    kind: Mapped[str] = mapped_column(String(40))
+    architecture: Mapped[dict[str, Any]] = mapped_column(JSON, doc="learners.mlp.MLPArchitecture fields")
+    params: Mapped[list[float]] = mapped_column(JSON, doc="the flat parameter vector of learners.mlp")
+    provenance: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)

@@ -1,0 +1,116 @@
+"""The service's errors and, in one place, how each becomes an HTTP answer: always {"detail": ...}.
+
+Services raise these (never HTTPException), so they read as domain code; `install` maps them. A validation
+problem is a list of {loc, msg, type}, the shape FastAPI uses for its own 422s, so a client handles both alike.
+Anything unexpected becomes a logged 500 with no internals in the body.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Sequence
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import ValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+log = logging.getLogger(__name__)
+
+Loc = tuple[str | int, ...]
+
+
+class ServiceError(Exception):
+    status_code = 500
+    headers: dict[str, str] | None = None
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(detail)
+        self.detail = detail
+
+
+class NotFound(ServiceError):
+    status_code = 404
+
+
+class Conflict(ServiceError):
+    status_code = 409
+
+
+class LimitExceeded(ServiceError):
+    """The server's queue is full; try again when runs have finished."""
+
+    status_code = 429
+    headers = {"Retry-After": "60"}
+
+
+class Unauthorized(ServiceError):
+    status_code = 401
+    headers = {"WWW-Authenticate": "Bearer"}
+
+
+class InvalidInput(ServiceError):
+    """One or more fields of a request are wrong; each problem names its field and what is allowed."""
+
+    status_code = 422
+
+    def __init__(self, problems: Sequence[dict[str, Any]]) -> None:
+        super().__init__("; ".join(f"{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in problems))
+        self.problems = list(problems)
+
+    @classmethod
+    def at(cls, loc: Loc, msg: str, type_: str = "value_error") -> InvalidInput:
+        return cls([{"loc": list(loc), "msg": msg, "type": type_}])
+
+    @classmethod
+    def from_pydantic(cls, error: ValidationError, prefix: Loc) -> InvalidInput:
+        return cls([_problem(e, prefix) for e in error.errors()])
+
+
+def _problem(e: Any, prefix: Loc = ()) -> dict[str, Any]:
+    # Only loc, msg and type: `input` may be bytes or huge, and `ctx` may hold exceptions, none of it JSON.
+    return {"loc": [*prefix, *e.get("loc", ())], "msg": str(e.get("msg", "invalid")), "type": str(e.get("type"))}
+
+
+def _allowed_methods(request: Request) -> set[str]:
+    """The methods the OpenAPI document lists for the request's path: what the resource supports."""
+    app = request.app
+    if getattr(app.state, "path_methods", None) is None:
+        app.state.path_methods = [
+            # The API's paths are plain [a-z/_-] with {parameters}: no other character needs escaping.
+            (re.compile("^" + re.sub(r"\{[^/]+\}", "[^/]+", path) + "$"), {m.upper() for m in ops})
+            for path, ops in app.openapi()["paths"].items()
+        ]
+    for pattern, methods in app.state.path_methods:
+        if pattern.match(request.url.path):
+            return methods
+    return set()
+
+
+def install(app: FastAPI) -> None:
+    @app.exception_handler(ServiceError)
+    async def _service_error(_request: Request, exc: ServiceError) -> JSONResponse:
+        if isinstance(exc, InvalidInput):
+            return JSONResponse({"detail": exc.problems}, status_code=422)
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+
+    @app.exception_handler(RequestValidationError)
+    async def _request_invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        return JSONResponse({"detail": [_problem(e) for e in exc.errors()]}, status_code=422)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        headers = dict(exc.headers or {})
+        if exc.status_code == 405:
+            # Starlette's Allow names the methods of the first route on the path only; a path with GET and POST
+            # routes must say both.
+            headers["Allow"] = ", ".join(sorted(_allowed_methods(request)))
+        return JSONResponse({"detail": str(exc.detail)}, status_code=exc.status_code, headers=headers)
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        log.exception("unexpected error answering %s %s", request.method, request.url.path)
+        return JSONResponse({"detail": "internal error; the server log has the details"}, status_code=500)

@@ -1,0 +1,224 @@
+"""The local executor: one `spawn` process per run, at most `workers` at once, one pipe each.
+
+The contract (design notes section 5): `submit`, `cancel` (a cooperative flag, then a hard kill after a grace
+period), `poll() -> events`, `shutdown`. `poll` also reports {"type": "exited", "exitcode", "finished"} when a
+worker's process has ended, after every message it sent: `finished` is False when it died without a last word
+(kill -9, out of memory), which is how the supervisor knows to resume the run from its checkpoint.
+
+Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
+would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
+
+Starting a Python process that imports the simulator takes about a second; to keep that out of the critical
+path, the executor can keep one spare worker that has already imported everything and waits for a run.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import signal
+import time
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from multiprocessing.process import BaseProcess
+from multiprocessing.synchronize import Event
+from typing import Any
+
+from server.executor import worker
+
+log = logging.getLogger(__name__)
+
+ExecutorEvent = tuple[int, dict[str, Any]]  # (run id, event)
+TERMINAL_MESSAGES = frozenset({"done", "failed", "stopped"})
+SPARE_BACKOFF_S = 30.0
+
+
+@dataclass
+class _Worker:
+    process: BaseProcess
+    conn: Connection
+    stop: Event
+    run_id: int | None = None  # None: a spare, waiting for a run
+    kill_at: float | None = None
+    finished: bool = False  # sent done, failed or stopped
+    conn_open: bool = True
+
+
+class LocalExecutor:
+    def __init__(self, *, batch: int = 25, grace_s: float = 5.0, nice: int = 0) -> None:
+        self._ctx = mp.get_context("spawn")  # never fork a threaded server
+        self._batch = batch
+        self._grace_s = grace_s
+        self._nice = nice
+        self._busy: dict[int, _Worker] = {}  # training, by run id
+        self._exiting: list[_Worker] = []  # said their last word; the process is ending (its slot is free)
+        self._spares: list[_Worker] = []
+        self._no_spares_until = 0.0
+
+    # -- the contract ---------------------------------------------------------------------------------------
+
+    def submit(self, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None) -> int:
+        """Start `run_id` in a worker (a spare when there is one); returns the worker's pid."""
+        if run_id in self._busy:
+            raise RuntimeError(f"run {run_id} is already running")
+        w = self._take_spare() or self._spawn()
+        w.run_id = run_id
+        self._busy[run_id] = w
+        try:
+            w.conn.send({"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch})
+        except OSError:
+            # The process died before it got its run: `poll` will report it as an unfinished exit.
+            log.warning("worker %s for run %s died before it started", w.process.pid, run_id)
+        assert w.process.pid is not None
+        return w.process.pid
+
+    def cancel(self, run_id: int, grace_s: float | None = None) -> None:
+        """Ask the run's worker to stop; kill it when it has not stopped after the grace period."""
+        w = self._busy.get(run_id)
+        if w is None:
+            return
+        w.stop.set()
+        deadline = time.monotonic() + (self._grace_s if grace_s is None else grace_s)
+        w.kill_at = deadline if w.kill_at is None else min(w.kill_at, deadline)
+
+    def kill(self, run_id: int) -> None:
+        w = self._busy.get(run_id)
+        if w is not None and w.process.is_alive():
+            w.process.kill()
+
+    def poll(self, timeout: float, wake: list[Any] | None = None) -> list[ExecutorEvent]:
+        """Events from all workers, waiting at most `timeout` s for the first (or for one of `wake` to be ready)."""
+        self._enforce_deadlines()
+        workers = list(self._busy.values()) + self._exiting + self._spares
+        ready = set(
+            wait(
+                [w.conn for w in workers if w.conn_open] + [w.process.sentinel for w in workers] + list(wake or ()),
+                timeout,
+            )
+        )
+        events: list[ExecutorEvent] = []
+        for w in workers:
+            if w.conn_open and w.conn in ready:
+                events.extend(self._read(w, limit=1000))
+            if w.process.sentinel in ready:
+                events.extend(self._read(w, limit=None))  # a dead process sends nothing more: read to the end
+                events.extend(self._reap(w))
+        return events
+
+    def shutdown(self, grace_s: float) -> list[ExecutorEvent]:
+        """Stop every worker (cooperatively, then by force), returning what they sent meanwhile."""
+        for run_id in list(self._busy):
+            self.cancel(run_id, grace_s)
+        self.keep_spares(0)
+        events: list[ExecutorEvent] = []
+        deadline = time.monotonic() + grace_s + 2.0
+        while (self._busy or self._exiting or self._spares) and time.monotonic() < deadline:
+            events.extend(self.poll(0.1))
+        for w in list(self._busy.values()) + self._exiting + self._spares:
+            w.process.kill()
+            events.extend(self._read(w, limit=None))
+            events.extend(self._reap(w))
+        return events
+
+    # -- state ----------------------------------------------------------------------------------------------
+
+    @property
+    def running(self) -> set[int]:
+        """Runs whose workers are training (a worker that has reported its end no longer counts)."""
+        return set(self._busy)
+
+    def keep_spares(self, n: int) -> None:
+        """Keep `n` idle workers ready (0 when nothing is waiting, so idle servers hold no extra processes)."""
+        while len(self._spares) > n:
+            w = self._spares.pop()
+            self._retire(w)
+            self._exiting.append(w)  # reaped by `poll` when it has gone
+        # A spare that died by itself (a broken install, say) is not replaced at once, or forever, every turn.
+        while len(self._spares) < n and time.monotonic() >= self._no_spares_until:
+            self._spares.append(self._spawn())
+
+    # -- internals ------------------------------------------------------------------------------------------
+
+    def _spawn(self) -> _Worker:
+        parent_conn, child_conn = self._ctx.Pipe(duplex=True)
+        stop = self._ctx.Event()
+        process = self._ctx.Process(
+            target=worker.main, args=(child_conn, stop, os.getpid(), self._nice), name="evonav-worker", daemon=True
+        )
+        process.start()
+        child_conn.close()  # only the child holds its end, so its death is an end-of-file here
+        return _Worker(process, parent_conn, stop)
+
+    def _take_spare(self) -> _Worker | None:
+        while self._spares:
+            w = self._spares.pop(0)
+            if w.process.is_alive():
+                return w
+            self._reap(w)
+        return None
+
+    def _retire(self, w: _Worker) -> None:
+        try:
+            w.conn.send(None)
+        except OSError:
+            w.process.kill()
+
+    def _read(self, w: _Worker, limit: int | None) -> list[ExecutorEvent]:
+        events: list[ExecutorEvent] = []
+        while w.conn_open and (limit is None or len(events) < limit):
+            try:
+                if not w.conn.poll():
+                    break
+                message = w.conn.recv()
+            except (EOFError, OSError):
+                # End of file, or a message cut short by the process's death: the worker said all it will.
+                w.conn_open = False
+                break
+            if w.run_id is None:
+                continue  # a spare has nothing to say
+            if message.get("type") in TERMINAL_MESSAGES and not w.finished:
+                # Its run is over: the slot is free now, not when the interpreter has finished tearing down.
+                w.finished = True
+                if self._busy.get(w.run_id) is w:
+                    del self._busy[w.run_id]
+                    self._exiting.append(w)
+            events.append((w.run_id, message))
+        return events
+
+    def _reap(self, w: _Worker) -> list[ExecutorEvent]:
+        w.process.join(1.0)
+        if w.conn_open:
+            w.conn.close()
+            w.conn_open = False
+        if w in self._spares:
+            self._spares.remove(w)
+            log.warning("a spare worker died before it had a run (%s)", _describe(w.process.exitcode))
+            self._no_spares_until = time.monotonic() + SPARE_BACKOFF_S
+        if w in self._exiting:
+            self._exiting.remove(w)
+        elif w.run_id is not None and self._busy.get(w.run_id) is w:
+            del self._busy[w.run_id]
+        if w.run_id is None:
+            return []
+        code = w.process.exitcode
+        return [(w.run_id, {"type": "exited", "exitcode": code, "finished": w.finished, "reason": _describe(code)})]
+
+    def _enforce_deadlines(self) -> None:
+        now = time.monotonic()
+        for w in self._busy.values():
+            if w.kill_at is not None and now >= w.kill_at and w.process.is_alive():
+                log.warning("run %s did not stop within its grace period; killing worker %s", w.run_id, w.process.pid)
+                w.process.kill()
+                w.kill_at = None
+
+
+def _describe(exitcode: int | None) -> str:
+    if exitcode is None:
+        return "still running"
+    if exitcode < 0:
+        try:
+            return f"killed by signal {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exited with code {exitcode}"

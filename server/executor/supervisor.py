@@ -1,0 +1,213 @@
+"""The supervisor thread: starts queued runs in worker processes, records their events, restarts the fallen.
+
+One thread owns the executor and is the database's event pump. Each turn it takes commands from the API
+(wake up, cancel runs, forget deleted runs), fills free worker slots with queued runs, waits for worker events
+(or a command) and records everything that arrived in one transaction. Keeping all of this in one thread means
+a run's events are applied in order and a slot is never handed out twice.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import queue
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from server.executor.local import ExecutorEvent, LocalExecutor
+from server.executor.recorder import CANCEL, SHUTDOWN, Recorder
+
+log = logging.getLogger(__name__)
+
+POLL_S = 0.25
+RETRY_PAUSE_S = 1.0
+APPLY_ATTEMPTS = 5
+# Progress (curve points, evaluations, checkpoints) is written at most this long after it arrives, many events
+# per transaction; a run's end is written at once. Holding points back loses nothing if the server dies: a run
+# resumes from its last stored checkpoint, and every point after it is produced again.
+COALESCE_S = 0.5
+URGENT = frozenset({"done", "failed", "stopped", "exited"})
+
+
+@dataclass(frozen=True)
+class _Cancel:
+    run_ids: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class _Forget:
+    run_ids: tuple[int, ...]
+    done: threading.Event = field(default_factory=threading.Event)
+
+
+class Supervisor:
+    def __init__(self, recorder: Recorder, executor: LocalExecutor, *, workers: int, grace_s: float) -> None:
+        self.recorder = recorder
+        self.executor = executor
+        self.workers = workers
+        self.grace_s = grace_s
+        self._commands: queue.SimpleQueue[_Cancel | _Forget] = queue.SimpleQueue()
+        self._doorbell_r, self._doorbell_w = os.pipe()
+        os.set_blocking(self._doorbell_w, False)
+        os.set_blocking(self._doorbell_r, False)
+        self._stop_reasons: dict[int, str] = {}
+        self._pending: list[ExecutorEvent] = []  # received, not yet written
+        self._pending_since = 0.0
+        self._look_for_work = True  # set when a slot frees or runs are queued; cleared when we have looked
+        self._backlog = False  # more runs queued than there were free slots, last time we looked
+        self._doorbell_lock = threading.Lock()
+        self._doorbell_closed = False
+        self._stopping = threading.Event()
+        self._thread = threading.Thread(target=self._main, name="evonav-supervisor", daemon=True)
+        self.recovered = 0
+
+    # -- what the API calls (any thread) --------------------------------------------------------------------
+
+    def start(self) -> None:
+        self.recovered = self.recorder.recover()
+        self._thread.start()
+
+    def wake(self) -> None:
+        """New runs are queued."""
+        self._look_for_work = True
+        self._ring()
+
+    def cancel(self, run_ids: Iterable[int]) -> None:
+        """Stop these runs (they are already marked cancelled-to-be in the database); returns at once."""
+        self._commands.put(_Cancel(tuple(run_ids)))
+        self._ring()
+
+    def forget(self, run_ids: Iterable[int], timeout: float = 10.0) -> None:
+        """These runs were deleted: kill their workers now and drop whatever they still send."""
+        command = _Forget(tuple(run_ids))
+        self._commands.put(command)
+        self._ring()
+        if self._thread.is_alive():
+            command.done.wait(timeout)
+
+    def stop(self) -> None:
+        """Stop every worker cooperatively (their runs resume at the next start), then end the thread."""
+        self._stopping.set()
+        self._ring()
+        self._thread.join(self.grace_s + 15.0)
+        with self._doorbell_lock:  # no API thread may write to a closed (and maybe reused) descriptor
+            self._doorbell_closed = True
+            os.close(self._doorbell_r)
+            os.close(self._doorbell_w)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    # -- the thread -----------------------------------------------------------------------------------------
+
+    def _main(self) -> None:
+        while not self._stopping.is_set():
+            try:
+                self._turn()
+            except Exception:
+                log.exception("supervisor turn failed; carrying on")
+                time.sleep(RETRY_PAUSE_S)
+        self._shut_down()
+
+    def _turn(self) -> None:
+        self._handle_commands()
+        self._fill_slots()
+        timeout = POLL_S
+        if self._pending:
+            timeout = max(0.0, min(POLL_S, self._pending_since + COALESCE_S - time.monotonic()))
+        events = self.executor.poll(timeout, wake=[self._doorbell_r])
+        self._drain_doorbell()
+        if events and not self._pending:
+            self._pending_since = time.monotonic()
+        self._pending.extend(events)
+        urgent = any(e.get("type") in URGENT for _, e in events)
+        if self._pending and (urgent or time.monotonic() >= self._pending_since + COALESCE_S):
+            pending, self._pending = self._pending, []
+            self._record(pending)
+
+    def _handle_commands(self) -> None:
+        while True:
+            try:
+                command = self._commands.get_nowait()
+            except queue.Empty:
+                return
+            if isinstance(command, _Cancel):
+                for run_id in command.run_ids:
+                    if run_id in self.executor.running:
+                        self._stop_reasons[run_id] = CANCEL
+                        self.executor.cancel(run_id)
+            else:
+                for run_id in command.run_ids:
+                    if run_id in self.executor.running:
+                        self._stop_reasons[run_id] = CANCEL
+                        self.executor.kill(run_id)
+                command.done.set()
+
+    def _fill_slots(self) -> None:
+        if not self._look_for_work:
+            self.executor.keep_spares(1 if self._backlog else 0)
+            return
+        self._look_for_work = False
+        free = max(0, self.workers - len(self.executor.running))
+        ids = self.recorder.queued(free + 1)
+        self._backlog = len(ids) > free
+        for run_id in ids[:free]:
+            assignment = self.recorder.claim(run_id)
+            if assignment is None:
+                continue  # cancelled or deleted since we looked
+            try:
+                self.executor.submit(run_id, assignment.spec_json, assignment.checkpoint)
+            except Exception:
+                log.exception("could not start a worker for run %s; it stays queued", run_id)
+                self.recorder.unclaim(run_id)
+                self._look_for_work = True
+                time.sleep(RETRY_PAUSE_S)
+                break
+        # With runs still waiting, a spare worker imports the simulator while the others train, so the next run
+        # starts without the import's second of delay. Without a backlog, an idle server holds no extra process.
+        self.executor.keep_spares(1 if self._backlog else 0)
+
+    def _record(self, events: list[ExecutorEvent]) -> None:
+        for attempt in range(1, APPLY_ATTEMPTS + 1):
+            try:
+                self.recorder.apply(events, self._stop_reasons)
+                break
+            except Exception:
+                if attempt == APPLY_ATTEMPTS:
+                    log.exception("could not record %d worker events; dropping them", len(events))
+                    break
+                log.warning("recording worker events failed (attempt %d); retrying", attempt, exc_info=True)
+                time.sleep(RETRY_PAUSE_S)
+        for run_id, event in events:
+            kind = event.get("type")
+            if kind in ("done", "failed", "stopped", "exited"):
+                self._look_for_work = True  # a slot is free (and a died run may be queued again)
+            if kind == "exited":
+                self._stop_reasons.pop(run_id, None)
+
+    def _shut_down(self) -> None:
+        for run_id in self.executor.running:
+            self._stop_reasons.setdefault(run_id, SHUTDOWN)
+        self.executor.keep_spares(0)
+        events = self._pending + self.executor.shutdown(self.grace_s)
+        self._pending = []
+        if events:
+            self._record(events)
+
+    def _ring(self) -> None:
+        with self._doorbell_lock:
+            if self._doorbell_closed:
+                return
+            with contextlib.suppress(BlockingIOError):  # a full pipe is ringing already
+                os.write(self._doorbell_w, b"x")
+
+    def _drain_doorbell(self) -> None:
+        try:
+            while os.read(self._doorbell_r, 4096):
+                pass
+        except BlockingIOError:
+            pass

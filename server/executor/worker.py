@@ -1,0 +1,52 @@
+"""The worker process: receives one run, trains it with learners.training.execute, sends every event back.
+
+A worker never opens the database. It talks to the server over its own pipe: first it imports the simulator
+and learners (so a spare worker can be started before there is a run for it), then waits for its assignment
+(None: exit), then sends {"type": "started", "pid"}, the events of `execute`, and at the end nothing more
+(`done` came from execute), {"type": "stopped"} (asked to stop) or {"type": "failed", "error": traceback}.
+
+It stops cooperatively when its stop flag is set, and by itself when the server has gone away (its parent pid
+changes, or the pipe breaks): an orphaned worker must not keep burning a core.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import traceback
+from multiprocessing.connection import Connection
+from multiprocessing.synchronize import Event
+from typing import Any
+
+
+def main(conn: Connection, stop: Event, parent_pid: int, nice: int) -> None:
+    # Ctrl-C in the server's terminal reaches the whole process group; the server decides how its workers stop.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Training is batch work and the API is interactive: on a machine whose cores all train, a request should
+    # not wait for a time slice behind the workers.
+    os.nice(nice)
+    try:
+        from learners.training import RunSpec, execute
+
+        assignment: dict[str, Any] | None = conn.recv()
+        if assignment is None:
+            return
+        spec = RunSpec.model_validate_json(assignment["spec"])
+        conn.send({"type": "started", "pid": os.getpid()})
+
+        def should_stop() -> bool:
+            return stop.is_set() or os.getppid() != parent_pid
+
+        finished = execute(
+            spec, conn.send, checkpoint=assignment["checkpoint"], should_stop=should_stop, batch=assignment["batch"]
+        )
+        if not finished:
+            conn.send({"type": "stopped"})
+    except (EOFError, BrokenPipeError, ConnectionResetError):
+        pass  # the server is gone: there is nobody to report to
+    except BaseException:
+        with contextlib.suppress(OSError):
+            conn.send({"type": "failed", "error": traceback.format_exc()})
+    finally:
+        conn.close()

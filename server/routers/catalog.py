@@ -1,0 +1,49 @@
+"""What can be run: GET /api/presets, GET /api/learners, GET /api/scenario-schema."""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+from fastapi import APIRouter
+
+from learners.registry import describe_learners
+from server.schemas.catalog import LearnerOut, PresetOut
+from sim.presets import PRESETS, load_preset
+from sim.scenario import Scenario
+
+router = APIRouter(tags=["catalog"])
+
+
+@cache
+def _presets() -> list[PresetOut]:
+    return [
+        PresetOut(
+            name=p.name,
+            summary=p.summary,
+            parameters=list(p.parameters),
+            scenario=load_preset(p.name).model_dump(mode="json"),
+        )
+        for p in PRESETS.values()
+    ]
+
+
+@router.get("/presets", summary="Preset scenarios")
+def presets() -> list[PresetOut]:
+    """Every preset (the paper's experiments) with its full scenario: every parameter at its default.
+
+    An experiment names a preset and may change any field of its scenario (see POST /api/experiments).
+    """
+    return _presets()
+
+
+@router.get("/learners", summary="Learner kinds")
+def learners() -> list[LearnerOut]:
+    """Every learner kind with its parameters as a JSON schema: defaults, allowed ranges, descriptions."""
+    return [LearnerOut(**d) for d in describe_learners()]
+
+
+@router.get("/scenario-schema", summary="The scenario's JSON schema")
+def scenario_schema() -> dict[str, Any]:
+    """Every field of a scenario, with types, ranges and defaults: what an experiment's scenario may change."""
+    return Scenario.model_json_schema()

@@ -1,0 +1,31 @@
+"""What can be run: the presets (scenarios of the paper's experiments) and the learner kinds."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, Field
+
+
+class PresetOut(BaseModel):
+    name: str
+    summary: str
+    parameters: list[str] = Field(description="preset parameters, given as scenario.parameters (e.g. obstacles)")
+    scenario: dict[str, Any] = Field(description="the full scenario with every default (see /api/scenario-schema)")
+
+
+class LearnerOut(BaseModel):
+    kind: str
+    summary: str
+    uses_network: bool = Field(description="whether runs of this learner produce a downloadable network")
+    parameters: dict[str, Any] = Field(description="JSON schema of the parameters: defaults, ranges, descriptions")
+
+
+class HealthOut(BaseModel):
+    status: str = Field(description="'ok' when the database answers and the supervisor runs")
+    version: str
+    database: str
+    supervisor: bool
+    workers: int
+    runs_running: int
+    runs_queued: int

@@ -1,0 +1,63 @@
+"""Learning curves: per learner and episode (or bucket of episodes), statistics over runs, column by column.
+
+Columns rather than rows: a plotting library takes them as they are, and 2000 points x 4 learners stay small.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, Field
+
+Metric = Literal["objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level"]
+
+
+class RunValues(BaseModel):
+    run_id: int
+    index: int
+    values: list[float | None] = Field(description="this run's mean over each bucket (null: no point yet)")
+
+
+class LearnerCurve(BaseModel):
+    learner: str
+    kind: str
+    runs: int = Field(description="runs of this learner")
+    episode: list[int] = Field(description="first episode of each bucket (0-based)")
+    episode_last: list[int] = Field(description="last episode of each bucket (= episode without downsampling)")
+    mean: list[float] = Field(description="mean over runs and the bucket's episodes")
+    std: list[float] = Field(description="between-run standard deviation (root mean of per-episode variances)")
+    min: list[float] = Field(description="smallest value of any run in the bucket")
+    max: list[float] = Field(description="largest value of any run in the bucket")
+    mean_min: list[float] = Field(description="lowest per-episode mean in the bucket (keeps dips visible)")
+    mean_max: list[float] = Field(description="highest per-episode mean in the bucket (keeps peaks visible)")
+    n: list[int] = Field(description="runs with a value in the bucket")
+    run_values: list[RunValues] | None = Field(None, description="per run, when asked for with runs=true")
+
+
+class CurvesOut(BaseModel):
+    experiment_id: int
+    metric: Metric
+    episodes: int = Field(description="episodes per run in the experiment")
+    points: int | None = Field(description="requested points per learner (null: every episode)")
+    learners: list[LearnerCurve]
+
+
+class LearnerEvaluation(BaseModel):
+    learner: str
+    kind: str
+    runs: int
+    episode: list[int] = Field(description="episodes trained when the evaluation ran")
+    mean: list[float] = Field(description="mean over runs of the greedy evaluation's mean objective")
+    std: list[float] = Field(description="standard deviation over runs")
+    min: list[float]
+    max: list[float]
+    reached_fraction: list[float] = Field(description="mean over runs of the fraction of starts that reached")
+    n: list[int]
+    run_values: list[RunValues] | None = None
+
+
+class EvaluationsOut(BaseModel):
+    experiment_id: int
+    eval_every: int
+    eval_starts: int
+    learners: list[LearnerEvaluation]

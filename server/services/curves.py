@@ -1,0 +1,124 @@
+"""An experiment's learning curves and greedy-evaluation curves, as JSON-ready columns or as CSV."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, NamedTuple
+
+import numpy as np
+import orjson
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.db import curve_store
+from server.db.models import EvaluationPoint, Experiment, Run
+from server.services import aggregate
+
+CURVE_COLUMNS = ("episode", "episode_last", "mean", "std", "min", "max", "mean_min", "mean_max", "n")
+EVALUATION_COLUMNS = ("episode", "mean", "std", "min", "max", "reached_fraction", "n")
+
+
+class _Run(NamedTuple):
+    id: int
+    index: int
+    kind: str
+
+
+def _runs_by_learner(s: Session, exp: Experiment) -> dict[str, list[_Run]]:
+    rows = s.execute(
+        select(Run.learner, Run.id, Run.run_index, Run.kind).where(Run.experiment_id == exp.id).order_by(Run.run_index)
+    )
+    out: dict[str, list[_Run]] = defaultdict(list)
+    for learner, run_id, index, kind in rows:
+        out[learner].append(_Run(run_id, index, kind))
+    return out
+
+
+def _run_values(runs: list[_Run], values: np.ndarray) -> list[dict[str, Any]]:
+    # Rows of a 2-D array are views; orjson writes only contiguous arrays.
+    return [{"run_id": r.id, "index": r.index, "values": np.ascontiguousarray(values[i])} for i, r in enumerate(runs)]
+
+
+def learning_curves(s: Session, exp: Experiment, metric: str, points: int | None, per_run: bool) -> dict[str, Any]:
+    """Per learner, the statistics over runs of `metric` by episode, downsampled to `points` buckets.
+
+    Values are numpy arrays (NaN where a run has no value), for orjson to write as they are.
+    """
+    data = curve_store.read_experiment(s, exp.id, metric)
+    length = min(exp.episodes, max((v.size for v in data.values()), default=0))
+    starts = aggregate.bucket_starts(exp.episodes, points)
+    runs_of = _runs_by_learner(s, exp)
+    learners = []
+    for learner in exp.learners:
+        runs = runs_of.get(learner["label"], [])
+        m = aggregate.matrix([data.get(r.id, np.empty(0)) for r in runs], length)
+        stats = aggregate.summarise(m, starts, per_run=per_run)
+        curve: dict[str, Any] = {"learner": learner["label"], "kind": learner["kind"], "runs": len(runs)}
+        curve |= {k: stats[k] for k in CURVE_COLUMNS}
+        curve["run_values"] = _run_values(runs, stats["run_values"]) if per_run else None
+        learners.append(curve)
+    return {"experiment_id": exp.id, "metric": metric, "episodes": exp.episodes, "points": points, "learners": learners}
+
+
+def evaluation_curves(s: Session, exp: Experiment, per_run: bool) -> dict[str, Any]:
+    """Per learner and evaluation episode, the statistics over runs of the greedy evaluation."""
+    rows = s.execute(
+        select(EvaluationPoint.run_id, EvaluationPoint.episode, EvaluationPoint.objective_mean,
+               EvaluationPoint.reached_fraction)
+        .join(Run, Run.id == EvaluationPoint.run_id)
+        .where(Run.experiment_id == exp.id)
+    ).all()  # fmt: skip
+    episodes = np.array(sorted({episode for _, episode, _, _ in rows}), dtype=np.int64)
+    column = {int(e): i for i, e in enumerate(episodes)}
+    runs_of = _runs_by_learner(s, exp)
+    row_of = {r.id: (learner, i) for learner, runs in runs_of.items() for i, r in enumerate(runs)}
+    objective = {learner: np.full((len(runs), episodes.size), np.nan) for learner, runs in runs_of.items()}
+    reached = {learner: np.full((len(runs), episodes.size), np.nan) for learner, runs in runs_of.items()}
+    for run_id, episode, value, fraction in rows:
+        learner, i = row_of[run_id]
+        objective[learner][i, column[episode]] = value
+        reached[learner][i, column[episode]] = fraction
+    learners = []
+    for learner in exp.learners:
+        label = learner["label"]
+        runs = runs_of.get(label, [])
+        m = objective.get(label, np.empty((0, episodes.size)))
+        stats = aggregate.across_runs(m)
+        keep = stats["keep"]
+        curve: dict[str, Any] = {
+            "learner": label,
+            "kind": learner["kind"],
+            "runs": len(runs),
+            "episode": episodes[keep],
+        }
+        curve |= {k: stats[k] for k in ("mean", "std", "min", "max", "n")}
+        r = reached.get(label, np.empty((0, episodes.size)))[:, keep]
+        curve["reached_fraction"] = aggregate.across_runs(r)["mean"] if r.size else np.empty(0)
+        curve["run_values"] = _run_values(runs, m[:, keep]) if per_run else None
+        learners.append(curve)
+    return {"experiment_id": exp.id, "eval_every": exp.eval_every, "eval_starts": exp.eval_starts, "learners": learners}
+
+
+def to_csv(result: dict[str, Any], columns: tuple[str, ...]) -> bytes:
+    """One row per learner and point; with per-run values, one more column per run (run_<index>).
+
+    Labels and kinds are [a-z0-9._-] (the schema says so), so no cell needs quoting.
+    """
+    run_indices = sorted({rv["index"] for c in result["learners"] for rv in c["run_values"] or ()})
+    header = ["learner", "kind", *columns, *(f"run_{i}" for i in run_indices)]
+    lines = [",".join(header).encode()]
+    for c in result["learners"]:
+        n = len(c[columns[0]])
+        per_run = {rv["index"]: rv["values"] for rv in c["run_values"] or ()}
+        cells = [_cells(c[k]) for k in columns]
+        cells += [_cells(per_run[i]) if i in per_run else [b""] * n for i in run_indices]
+        lines.extend(b",".join(row) for row in zip([f"{c['learner']},{c['kind']}".encode()] * n, *cells, strict=True))
+    return b"\n".join(lines) + b"\n"
+
+
+def _cells(values: Any) -> list[bytes]:
+    # orjson writes each float in its shortest exact form, ten times faster than str(); NaN (null) is an empty cell.
+    a = np.ascontiguousarray(values)
+    if a.size == 0:
+        return []
+    return orjson.dumps(a, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].replace(b"null", b"").split(b",")

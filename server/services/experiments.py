@@ -1,0 +1,282 @@
+"""Creating, reading, cancelling and deleting experiments (the supervisor does the running)."""
+
+from __future__ import annotations
+
+import re
+from collections import defaultdict
+from datetime import datetime
+from typing import Any
+
+from pydantic import ValidationError
+from sqlalchemy import func, select, update
+from sqlalchemy.orm import Session
+
+from learners.experiment import run_seed
+from learners.network_file import Network
+from learners.registry import learner_class
+from server.db.base import utcnow
+from server.db.engine import Database
+from server.db.models import Checkpoint, Experiment, NetworkRecord, Run
+from server.errors import Conflict, InvalidInput, LimitExceeded, NotFound
+from server.executor.supervisor import Supervisor
+from server.schemas.experiments import ExperimentCreate, Progress
+from server.settings import Settings
+from server.status import TERMINAL, Status, experiment_status
+from sim.presets import load_preset
+
+_FIELD_PREFIX = re.compile(r"^(?:Value error, )?(?P<path>[a-z_][a-z0-9_]*(?:\.[a-z0-9_]+)*): (?P<msg>.+)$", re.DOTALL)
+
+
+def _located(problems: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Move a field named at the start of a message ("destination: outside the arena") into its loc.
+
+    The scenario's cross-field checks and the presets name the field they reject that way; a client that
+    highlights fields by `loc` should find it there.
+    """
+    for p in problems:
+        match = _FIELD_PREFIX.match(p["msg"])
+        if match:
+            path = [int(part) if part.isdigit() else part for part in match["path"].split(".")]
+            p["loc"] = [*p["loc"], *path]
+            p["msg"] = f"{match['path']}: {match['msg']}"
+    return problems
+
+
+def _scenario(request: ExperimentCreate) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    choice = request.scenario
+    try:
+        scenario = load_preset(choice.preset, choice.model_extra or None, **choice.parameters)
+    except ValidationError as e:
+        return {}, _located(InvalidInput.from_pydantic(e, ("body", "scenario")).problems)
+    except (ValueError, TypeError) as e:  # a preset parameter out of range or unknown
+        return {}, _located(InvalidInput.at(("body", "scenario", "parameters"), str(e)).problems)
+    return scenario.model_dump(mode="json"), []
+
+
+def _learners(request: ExperimentCreate) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    learners: list[dict[str, Any]] = []
+    problems: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    for i, choice in enumerate(request.learners):
+        label = choice.label or choice.kind
+        if label in seen:
+            problems += InvalidInput.at(
+                ("body", "learners", i, "label"),
+                f"label {label!r} is used twice; give each learner of an experiment its own label",
+            ).problems
+        seen.add(label)
+        try:
+            params = learner_class(choice.kind).Params.model_validate(choice.params, strict=True)
+        except ValidationError as e:
+            problems += InvalidInput.from_pydantic(e, ("body", "learners", i, "params")).problems
+            continue
+        # A warm-start network is checked here, not in the worker: a bad one is the request's fault.
+        network = getattr(params, "initial_network", None)
+        if network is not None:
+            where = ("body", "learners", i, "params", "initial_network")
+            try:
+                Network.model_validate(network)
+                params.warm_start()
+            except ValidationError as e:
+                problems += InvalidInput.from_pydantic(e, where).problems
+                continue
+            except ValueError as e:
+                problems += InvalidInput.at(where, str(e)).problems
+                continue
+        learners.append({"label": label, "kind": choice.kind, "params": params.model_dump(mode="json")})
+    return learners, problems
+
+
+def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
+    """Validate against the presets, the learners and this server's limits; store the experiment and its runs."""
+    problems: list[dict[str, Any]] = []
+    if request.episodes > settings.max_episodes:
+        problems += InvalidInput.at(
+            ("body", "episodes"), f"at most {settings.max_episodes} episodes per run on this server", "less_than_equal"
+        ).problems
+    if request.runs > settings.max_runs:
+        problems += InvalidInput.at(
+            ("body", "runs"), f"at most {settings.max_runs} runs per learner on this server", "less_than_equal"
+        ).problems
+    scenario, bad = _scenario(request)
+    learners, bad_learners = _learners(request)
+    problems += bad + bad_learners
+    if problems:
+        raise InvalidInput(problems)
+
+    new_runs = len(learners) * request.runs
+    with db.write.begin() as s:
+        queued = s.scalar(select(func.count()).select_from(Run).where(Run.status == Status.queued)) or 0
+        if queued + new_runs > settings.max_queued_runs:
+            raise LimitExceeded(
+                f"the queue is full: {queued} runs are waiting and this experiment adds {new_runs}; this server "
+                f"queues at most {settings.max_queued_runs}. Try again when runs have finished."
+            )
+        now = utcnow()
+        exp = Experiment(
+            name=request.name,
+            status=Status.queued,
+            cancel_requested=False,
+            scenario_request=request.scenario.model_dump(mode="json"),
+            scenario=scenario,
+            learners=learners,
+            episodes=request.episodes,
+            runs_per_learner=request.runs,
+            seed=request.seed,
+            eval_every=request.eval_every,
+            eval_starts=request.eval_starts,
+            checkpoint_every=settings.checkpoint_every,
+            created_at=now,
+            updated_at=now,
+        )
+        # Run r of every learner before run r + 1: partial results soon cover every learner.
+        exp.runs = [
+            Run(run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(request.seed, r),
+                episodes=request.episodes, status=Status.queued)
+            for r in range(request.runs)
+            for le in learners
+        ]  # fmt: skip
+        s.add(exp)
+        s.flush()
+        return exp.id
+
+
+def get(s: Session, experiment_id: int) -> Experiment:
+    exp = s.get(Experiment, experiment_id)
+    if exp is None:
+        raise NotFound(f"no experiment {experiment_id}")
+    return exp
+
+
+def page(s: Session, status: Status | None, limit: int, offset: int) -> tuple[list[Experiment], int]:
+    """Newest first."""
+    query = select(Experiment)
+    count = select(func.count()).select_from(Experiment)
+    if status is not None:
+        query = query.where(Experiment.status == status)
+        count = count.where(Experiment.status == status)
+    items = s.scalars(query.order_by(Experiment.id.desc()).limit(limit).offset(offset)).all()
+    return list(items), s.scalar(count) or 0
+
+
+def progress(s: Session, experiments: list[Experiment]) -> dict[int, Progress]:
+    """Runs and episodes done of total, the current rate and an ETA, for each experiment (two queries)."""
+    ids = [e.id for e in experiments]
+    counts: dict[int, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    episodes_done: dict[int, int] = defaultdict(int)
+    for exp_id, status, n, done in s.execute(
+        select(Run.experiment_id, Run.status, func.count(), func.sum(Run.episodes_done))
+        .where(Run.experiment_id.in_(ids))
+        .group_by(Run.experiment_id, Run.status)
+    ):
+        counts[exp_id][status] = n
+        episodes_done[exp_id] += int(done or 0)
+    now = utcnow()
+    rate: dict[int, float] = defaultdict(float)
+    for exp_id, done, resumed, started in s.execute(
+        select(Run.experiment_id, Run.episodes_done, Run.resumed_from, Run.started_at).where(
+            Run.experiment_id.in_(ids), Run.status == Status.running
+        )
+    ):
+        elapsed = _seconds(now, started)
+        if elapsed > 0:
+            rate[exp_id] += max(0, done - resumed) / elapsed
+    out = {}
+    for e in experiments:
+        c = counts[e.id]
+        total_runs = sum(c.values())
+        total = total_runs * e.episodes
+        done = episodes_done[e.id]
+        r = rate.get(e.id) or None
+        out[e.id] = Progress(
+            runs_total=total_runs,
+            runs_done=c[Status.done],
+            runs_running=c[Status.running],
+            runs_queued=c[Status.queued],
+            runs_failed=c[Status.failed],
+            runs_cancelled=c[Status.cancelled],
+            episodes_total=total,
+            episodes_done=done,
+            fraction=min(1.0, done / total) if total else 0.0,
+            rate_episodes_per_s=r,
+            eta_s=(total - done) / r if r and c[Status.running] else None,
+        )
+    return out
+
+
+def _seconds(now: datetime, then: datetime | None) -> float:
+    return 0.0 if then is None else (now - then).total_seconds()
+
+
+def runs(s: Session, experiment_id: int) -> list[dict[str, Any]]:
+    get(s, experiment_id)
+    networks = dict(
+        s.execute(
+            select(NetworkRecord.run_id, NetworkRecord.id).where(NetworkRecord.experiment_id == experiment_id)
+        ).all()
+    )
+    checkpoints = dict(
+        s.execute(
+            select(Checkpoint.run_id, Checkpoint.episode)
+            .join(Run, Run.id == Checkpoint.run_id)
+            .where(Run.experiment_id == experiment_id)
+        ).all()
+    )
+    rows = s.scalars(select(Run).where(Run.experiment_id == experiment_id).order_by(Run.id)).all()
+    return [
+        {
+            "id": r.id,
+            "experiment_id": r.experiment_id,
+            "index": r.run_index,
+            "learner": r.learner,
+            "kind": r.kind,
+            "seed": r.seed,
+            "status": r.status,
+            "episodes": r.episodes,
+            "episodes_done": r.episodes_done,
+            "attempts": r.attempts,
+            "deaths": r.deaths,
+            "checkpoint_episode": checkpoints.get(r.id),
+            "final_performance": r.final_performance,
+            "network_id": networks.get(r.id),
+            "error": r.error,
+            "worker_pid": r.worker_pid,
+            "started_at": r.started_at,
+            "finished_at": r.finished_at,
+        }
+        for r in rows
+    ]
+
+
+def cancel(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
+    """Queued runs are cancelled at once; running ones are asked to stop and keep what they produced."""
+    with db.write.begin() as s:
+        exp = get(s, experiment_id)
+        if exp.status in (Status.done, Status.failed):
+            raise Conflict(
+                f"experiment {experiment_id} has already finished ({exp.status}); there is nothing to cancel"
+            )
+        now = utcnow()
+        exp.cancel_requested = True
+        s.execute(
+            update(Run)
+            .where(Run.experiment_id == experiment_id, Run.status == Status.queued)
+            .values(status=Status.cancelled, finished_at=now)
+        )
+        statuses = s.scalars(select(Run.status).where(Run.experiment_id == experiment_id)).all()
+        running = s.scalars(select(Run.id).where(Run.experiment_id == experiment_id, Run.status == Status.running))
+        running_ids = list(running)
+        exp.status = experiment_status(True, statuses)
+        exp.updated_at = now
+        if exp.finished_at is None and set(statuses) <= TERMINAL:
+            exp.finished_at = now
+    supervisor.cancel(running_ids)
+
+
+def delete(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
+    """Delete the experiment and all it produced; its workers, if any, are killed."""
+    with db.write.begin() as s:
+        exp = get(s, experiment_id)
+        run_ids = list(s.scalars(select(Run.id).where(Run.experiment_id == experiment_id)))
+        s.delete(exp)
+    supervisor.forget(run_ids)

@@ -1,0 +1,122 @@
+"""Workers and servers that die: runs resume from their checkpoints, and every episode has exactly one point.
+
+The resumed curves are compared with a direct, uninterrupted run of learners.training.execute: a resumed
+run must not only be complete, it must be the same run.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from server_harness import LiveServer, experiment_body, pid_alive, wait_until
+
+from learners.experiment import run_seed
+from learners.training import RunSpec, execute
+from sim.scenario import Scenario
+
+# Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator).
+EPISODES = 300
+
+
+def direct_objectives(config: dict, label: str, index: int) -> list[float]:
+    learner = next(le for le in config["learners"] if le["label"] == label)
+    spec = RunSpec(learner=learner["kind"], learner_params=learner["params"],
+                   scenario=Scenario.model_validate(config["scenario"]), episodes=config["episodes"],
+                   seed=run_seed(config["seed"], index), eval_every=config["eval_every"],
+                   eval_starts=config["eval_starts"])  # fmt: skip
+    events: list[dict] = []
+    execute(spec, events.append)
+    return [p["objective"] for e in events if e["type"] == "curve" for p in e["points"]]
+
+
+def per_run_curves(server: LiveServer, experiment_id: int) -> dict[tuple[str, int], list]:
+    body = server.get(f"/api/experiments/{experiment_id}/curves", params={"runs": "true"}).json()
+    return {(c["learner"], rv["index"]): rv["values"] for c in body["learners"] for rv in c["run_values"]}
+
+
+def assert_complete(server: LiveServer, experiment_id: int, runs: int) -> None:
+    body = server.get(f"/api/experiments/{experiment_id}/curves").json()
+    for curve in body["learners"]:
+        assert curve["episode"] == list(range(EPISODES)), curve["learner"]
+        assert curve["n"] == [runs] * EPISODES, curve["learner"]
+    for key, values in per_run_curves(server, experiment_id).items():
+        assert len(values) == EPISODES and None not in values, key
+    evaluations = server.get(f"/api/experiments/{experiment_id}/evaluations").json()
+    for curve in evaluations["learners"]:
+        assert curve["episode"] == list(range(50, EPISODES + 1, 50)) and set(curve["n"]) == {runs}
+
+
+def running_run(server: LiveServer, experiment_id: int, past_episode: int) -> dict | None:
+    """A run that is running, has a checkpoint and is past `past_episode`, with its worker's pid."""
+    for r in server.runs(experiment_id):
+        checkpointed = (r["checkpoint_episode"] or 0) >= 20
+        if r["status"] == "running" and r["worker_pid"] and checkpointed and past_episode <= r["episodes_done"]:
+            return r if r["episodes_done"] < EPISODES - 60 else None  # too late to be "mid-run"
+    return None
+
+
+def test_a_worker_killed_mid_run_resumes_from_its_checkpoint(live_server: Callable[..., LiveServer]) -> None:
+    server = live_server(workers=1)
+    exp = server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
+                                        runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
+    victim = wait_until(lambda: running_run(server, exp["id"], past_episode=45), 60, "the run to get going")
+    os.kill(victim["worker_pid"], signal.SIGKILL)
+
+    done = server.wait_status(exp["id"], {"done", "failed"}, timeout=90)
+    (run,) = server.runs(exp["id"])
+    assert done["status"] == "done", run
+    assert (run["attempts"], run["deaths"], run["episodes_done"]) == (2, 1, EPISODES)
+    assert run["error"] is None  # cleared when it finished; `deaths` keeps the story
+    assert_complete(server, exp["id"], runs=1)
+    resumed = per_run_curves(server, exp["id"])[("neuroevolution", 0)]
+    assert resumed == direct_objectives(done["config"], "neuroevolution", 0)
+
+
+def test_a_run_whose_worker_keeps_dying_fails_with_the_reason(live_server: Callable[..., LiveServer]) -> None:
+    server = live_server(workers=1, retry_limit=1)
+    exp = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=1, episodes=5000))
+
+    def worker(attempt: int) -> int | None:
+        (r,) = server.runs(exp["id"])
+        return r["worker_pid"] if r["attempts"] == attempt and r["status"] == "running" else None
+
+    for attempt in (1, 2):
+        os.kill(wait_until(lambda a=attempt: worker(a), 60, f"worker {attempt}"), signal.SIGKILL)
+    failed = server.wait_status(exp["id"], {"failed"}, timeout=30)
+    (run,) = server.runs(exp["id"])
+    assert failed["progress"]["runs_failed"] == 1
+    assert run["status"] == "failed" and run["deaths"] == 2
+    assert "SIGKILL" in run["error"] and "retry limit 1" in run["error"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["killed", "stopped"])
+def test_a_server_stopped_mid_experiment_finishes_it_after_a_restart(
+    live_server: Callable[..., LiveServer], sig: signal.Signals
+) -> None:
+    server = live_server(workers=2)
+    exp = server.create(experiment_body(scenario={"preset": "dense"}, runs=2, episodes=EPISODES, eval_every=50))
+    wait_until(lambda: running_run(server, exp["id"], past_episode=30), 60, "a run to get going")
+    workers = [r["worker_pid"] for r in server.runs(exp["id"]) if r["worker_pid"]]
+    interrupted = {(r["learner"], r["index"]) for r in server.runs(exp["id"]) if r["status"] == "running"}
+    assert workers
+
+    server.stop(sig)
+    # Orphaned workers notice their server is gone and stop by themselves (a stopped server stops them).
+    wait_until(lambda: not any(pid_alive(p) for p in workers), 20, f"workers {workers} to exit")
+
+    server.start()
+    done = server.wait_status(exp["id"], {"done", "failed"}, timeout=120)
+    assert done["status"] == "done", server.runs(exp["id"])
+    runs = server.runs(exp["id"])
+    assert all(r["episodes_done"] == EPISODES and r["deaths"] == 0 for r in runs), runs
+    resumed = {(r["learner"], r["index"]) for r in runs if r["attempts"] == 2}
+    assert resumed == interrupted
+    assert_complete(server, exp["id"], runs=2)
+    label, index = sorted(interrupted)[0]
+    assert per_run_curves(server, exp["id"])[(label, index)] == direct_objectives(done["config"], label, index)
+    nets = server.get("/api/networks", params={"experiment": exp["id"]}).json()
+    assert nets["total"] == 2 and np.all([n["kind"] == "neuroevolution" for n in nets["items"]])

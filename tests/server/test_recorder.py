@@ -1,0 +1,166 @@
+"""The supervisor's bookkeeping on a real SQLite file, event by event, without worker processes.
+
+The live-server tests show the whole path works; these pin down each rule: a claim resumes from the latest
+checkpoint and drops what came after it, a worker's exception fails its run, a death requeues it until the
+retry limit, a stop is a cancel or a wait, events of runs that are gone change nothing, a restart requeues.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sqlalchemy import select
+
+from server.db import curve_store, migrate
+from server.db.engine import Database
+from server.db.models import Checkpoint, EvaluationPoint, Experiment, NetworkRecord, Run
+from server.executor.recorder import CANCEL, SHUTDOWN, Recorder
+from server.settings import Settings
+from sim.presets import load_preset
+
+
+@pytest.fixture
+def db(tmp_path: Path) -> Iterator[Database]:
+    url = f"sqlite:///{tmp_path / 'evonav.db'}"
+    migrate.upgrade(url)
+    database = Database(url)
+    yield database
+    database.dispose()
+
+
+@pytest.fixture
+def recorder(db: Database) -> Recorder:
+    return Recorder(db, retry_limit=1, checkpoint_every=10)
+
+
+def new_experiment(db: Database, runs: int = 1, episodes: int = 30) -> list[int]:
+    from server.schemas.experiments import ExperimentCreate
+    from server.services.experiments import create
+
+    body = ExperimentCreate(name="unit", scenario={"preset": "no-obstacles"}, learners=[{"kind": "neuroevolution"}],
+                            episodes=episodes, runs=runs)  # fmt: skip
+    create(db, Settings(checkpoint_every=10), body)
+    with db.read() as s:
+        return list(s.scalars(select(Run.id).order_by(Run.id)))
+
+
+def points(first: int, last: int, value: float = 1.0) -> dict:
+    return {"type": "curve", "points": [{"episode": e, "objective": value + e, "reached": True, "time_s": 1.0,
+                                         "path_length_m": 1.0, "collision_time_s": 0.0, "noise_level": 0.0}
+                                        for e in range(first, last)]}  # fmt: skip
+
+
+def run(db: Database, run_id: int) -> Run:
+    with db.read() as s:
+        return s.get_one(Run, run_id)
+
+
+def test_a_claim_builds_the_run_spec_and_marks_the_run_running(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    assert recorder.queued(5) == [run_id]
+    a = recorder.claim(run_id)
+    assert a is not None and a.checkpoint is None and a.start_episode == 0
+    from learners.training import RunSpec
+
+    spec = RunSpec.model_validate_json(a.spec_json)
+    assert spec.learner == "neuroevolution" and spec.episodes == 30 and spec.checkpoint_every == 10
+    assert spec.scenario == load_preset("no-obstacles")
+    r = run(db, run_id)
+    assert (r.status, r.attempts) == ("running", 1)
+    assert recorder.claim(run_id) is None  # not queued any more: nobody can start it twice
+    assert recorder.queued(5) == []
+
+
+def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    recorder.apply([(run_id, {"type": "started", "pid": 4242}), (run_id, points(0, 10)),
+                    (run_id, {"type": "evaluation", "episode": 10, "objective_mean": 1.0, "objective_std": 0.0,
+                              "reached_fraction": 1.0}),
+                    (run_id, {"type": "checkpoint", "episode": 10, "state": {"learner": {"x": 2**70}}}),
+                    (run_id, points(10, 17)),
+                    (run_id, {"type": "evaluation", "episode": 15, "objective_mean": 2.0, "objective_std": 0.0,
+                              "reached_fraction": 1.0})], {})  # fmt: skip
+    assert run(db, run_id).worker_pid == 4242 and run(db, run_id).episodes_done == 17
+    recorder.apply([(run_id, {"type": "exited", "exitcode": -9, "finished": False, "reason": "killed by SIGKILL"})], {})
+    r = run(db, run_id)
+    assert (r.status, r.deaths, r.worker_pid) == ("queued", 1, None) and "SIGKILL" in r.error
+
+    a = recorder.claim(run_id)
+    assert a is not None and a.start_episode == 10 and a.checkpoint == {"learner": {"x": 2**70}}  # exact ints
+    with db.read() as s:
+        np.testing.assert_array_equal(curve_store.read_run(s, run_id), np.arange(10) + 1.0)
+        assert s.scalars(select(EvaluationPoint.episode).where(EvaluationPoint.run_id == run_id)).all() == [10]
+    assert run(db, run_id).episodes_done == 10 and run(db, run_id).attempts == 2
+
+
+def test_done_stores_the_network_and_the_final_performance(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    network = {"architecture": {"hidden": 2, "distance_scale_m": 4.0}, "params": [0.5] * 9}
+    recorder.apply([(run_id, points(0, 30, value=0.0)), (run_id, {"type": "done", "episodes": 30, "network": network})],
+                   {})  # fmt: skip
+    r = run(db, run_id)
+    assert (r.status, r.episodes_done, r.error) == ("done", 30, None)
+    assert r.final_performance == pytest.approx(np.mean([27, 28, 29]))  # the last 10% of episodes
+    with db.read() as s:
+        net = s.scalars(select(NetworkRecord)).one()
+        assert net.run_id == run_id and net.params == [0.5] * 9 and net.provenance["seed"] == r.seed
+        assert s.get_one(Experiment, r.experiment_id).status == "done"
+
+
+def test_an_exception_in_the_worker_fails_the_run_with_its_traceback(db: Database, recorder: Recorder) -> None:
+    run_ids = new_experiment(db, runs=2)
+    for run_id in run_ids:
+        recorder.claim(run_id)
+    recorder.apply([(run_ids[0], {"type": "failed", "error": "Traceback ...\nZeroDivisionError: division by zero"})],
+                   {})  # fmt: skip
+    assert run(db, run_ids[0]).status == "failed" and "ZeroDivisionError" in run(db, run_ids[0]).error
+    with db.read() as s:
+        assert s.get_one(Experiment, 1).status == "running"  # the other run still trains
+    recorder.apply([(run_ids[1], {"type": "done", "episodes": 30, "network": None})], {})
+    with db.read() as s:
+        assert s.get_one(Experiment, 1).status == "failed"
+
+
+def test_deaths_beyond_the_retry_limit_fail_the_run(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    for death in (1, 2):
+        assert recorder.claim(run_id) is not None
+        recorder.apply([(run_id, {"type": "exited", "exitcode": -9, "finished": False, "reason": "killed"})], {})
+        assert run(db, run_id).deaths == death
+    r = run(db, run_id)
+    assert r.status == "failed" and "2 times" in r.error and "retry limit 1" in r.error
+
+
+def test_a_stop_is_a_cancel_or_a_wait_and_never_a_death(db: Database, recorder: Recorder) -> None:
+    a, b = new_experiment(db, runs=2)
+    recorder.claim(a)
+    recorder.claim(b)
+    recorder.apply([(a, {"type": "stopped"}), (b, {"type": "exited", "exitcode": -9, "finished": False,
+                                                   "reason": "killed after its grace period"})],
+                   {a: CANCEL, b: SHUTDOWN})  # fmt: skip
+    assert run(db, a).status == "cancelled" and run(db, b).status == "queued"
+    assert run(db, a).deaths == run(db, b).deaths == 0
+
+
+def test_events_of_deleted_or_cancelled_runs_change_nothing(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    with db.write.begin() as s:
+        s.delete(s.get_one(Experiment, 1))
+    recorder.apply([(run_id, points(0, 5)), (run_id, {"type": "checkpoint", "episode": 5, "state": {}})], {})
+    with db.read() as s:
+        assert s.scalars(select(Checkpoint)).all() == [] and curve_store.read_experiment(s, 1) == {}
+
+
+def test_a_restart_requeues_running_runs_and_keeps_their_checkpoints(db: Database, recorder: Recorder) -> None:
+    a, b = new_experiment(db, runs=2)
+    recorder.claim(a)
+    recorder.apply([(a, points(0, 10)), (a, {"type": "checkpoint", "episode": 10, "state": {"k": 1}})], {})
+    assert Recorder(db, retry_limit=1, checkpoint_every=10).recover() == 1
+    assert run(db, a).status == "queued" and run(db, b).status == "queued"
+    assert recorder.claim(a).start_episode == 10  # type: ignore[union-attr]
