@@ -136,3 +136,36 @@ def test_the_fast_olpomdp_step_equals_the_numpy_reference():
         expected = int(np.searchsorted(np.cumsum(p), u, side="right"))
         assert i == expected and quality == pytest.approx(q[i], abs=1e-12)
         np.testing.assert_allclose(policy.trace, 0.9 * before + log_softmax_grad(p, dq, 0.05, i), atol=1e-9)
+
+
+def _result(objective: float):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(objective=objective)
+
+
+def test_neuroevolution_bookkeeping_parent_credit_and_replacement():
+    ne = make_learner("neuroevolution", {"population": 3, "parent_credit": False}, np.random.default_rng(0))
+    for r in (-10.0, -20.0, -40.0):  # fill the population: every mutant replaces an unevaluated network
+        ne.policy_for_episode()
+        ne.learn(_result(r))
+    assert sorted(ne.fitness) == [-40.0, -20.0, -10.0]
+    # from now on: parent credit, and always the best (-10) as the parent
+    ne.params = ne.params.model_copy(update={"epsilon": 0.0, "parent_credit": True})
+    ne.policy_for_episode()
+    parent = ne.parent
+    assert ne.fitness[parent] == -10.0
+    ne.learn(_result(-50.0))  # its mutant did badly: the parent's mean falls to (-10 - 50) / 2
+    assert ne.fitness[parent] == -30.0 and ne.evaluations[parent] == 2
+    assert sorted(ne.fitness) == [-50.0, -30.0, -20.0]  # and the mutant replaced the worst anyway (figure 4)
+
+    strict = make_learner("neuroevolution", {"population": 2, "replacement": "if-better", "parent_credit": False},
+                          np.random.default_rng(0))  # fmt: skip
+    for r in (-10.0, -20.0):
+        strict.policy_for_episode()
+        strict.learn(_result(r))
+    before = strict.population.copy()
+    strict.policy_for_episode()
+    strict.learn(_result(-99.0))  # worse than the worst: if-better keeps the population
+    np.testing.assert_array_equal(strict.population, before)
+    assert sorted(strict.fitness) == [-20.0, -10.0]
