@@ -13,11 +13,23 @@ from learners.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim.policy import PathQualityPolicy
 
 
+class FixedPolicyLearner(Learner):
+    """A learner that drives the same policy every episode and learns nothing."""
+
+    policy: PathQualityPolicy
+
+    def policy_for_episode(self) -> PathQualityPolicy:
+        return self.policy
+
+    def best_policy(self) -> PathQualityPolicy:
+        return self.policy
+
+
 class RandomParams(LearnerParams):
     pass
 
 
-class RandomLearner(Learner):
+class RandomLearner(FixedPolicyLearner):
     kind = "random"
     summary = "random driver: a random path at every step (the paper's baseline)"
     Params = RandomParams
@@ -26,18 +38,12 @@ class RandomLearner(Learner):
         super().__init__(params, rng)
         self.policy = RandomPolicy(rng)
 
-    def policy_for_episode(self) -> PathQualityPolicy:
-        return self.policy
-
-    def best_policy(self) -> PathQualityPolicy:
-        return self.policy
-
 
 class RuleBasedLearnerParams(RuleBasedParams):
     """The rule-based navigator's parameters (figure 2): fixed for the whole run."""
 
 
-class RuleBasedLearner(Learner):
+class RuleBasedLearner(FixedPolicyLearner):
     kind = "rule-based"
     summary = "rule-based navigation: quality = P_direct x P_safe, no learning (figure 2)"
     Params = RuleBasedLearnerParams
@@ -45,9 +51,3 @@ class RuleBasedLearner(Learner):
     def __init__(self, params: RuleBasedLearnerParams, rng: np.random.Generator) -> None:
         super().__init__(params, rng)
         self.policy = RuleBasedPolicy(RuleBasedParams(**params.model_dump()))
-
-    def policy_for_episode(self) -> PathQualityPolicy:
-        return self.policy
-
-    def best_policy(self) -> PathQualityPolicy:
-        return self.policy

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from learners.mlp import MLPArchitecture
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
 
@@ -105,7 +106,7 @@ class ExperimentConfig:
 
 
 def run_experiment(config: ExperimentConfig, *, show_progress: bool = True) -> list[RunOutcome]:
-    from tqdm import tqdm
+    from tqdm import tqdm  # here, not at the top: spawned workers import this module and never draw bars
 
     specs = config.specs()
     totals: dict[str, int] = {}
@@ -146,6 +147,7 @@ CURVE_COLUMNS = ["learner", "run", "episode", "objective", "reached", "time_s", 
 
 
 def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
+    # here, not at the top: onnx and matplotlib would add to every spawned worker's start-up
     from learners.network_file import Network, Provenance, save_json
     from learners.plots import plot_curves
 
@@ -169,8 +171,6 @@ def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Pat
     for o in outcomes:
         if o.network is None:
             continue
-        from learners.mlp import MLPArchitecture
-
         arch = MLPArchitecture(**o.network["architecture"])
         prov = Provenance.current(
             scenario=config.scenario.name,

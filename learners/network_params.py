@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from pydantic import Field
 
 from learners.base import LearnerParams
@@ -22,10 +23,11 @@ class NetworkParams(LearnerParams):
     def architecture(self) -> MLPArchitecture:
         return MLPArchitecture(hidden=self.hidden, distance_scale_m=self.distance_scale_m)
 
-    def warm_start(self):
+    def warm_start(self) -> tuple[MLPArchitecture, np.ndarray] | None:
         """(architecture, params) of the initial network, or None."""
         if self.initial_network is None:
             return None
+        # here, not at the top: network_file imports onnx, which a worker only needs for a warm start
         from learners.network_file import Network, NetworkFileError
 
         try:

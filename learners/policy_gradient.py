@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import Field
 
 from learners.base import Learner
-from learners.mlp import MLPArchitecture, MLPPolicy, init_params, output_and_grad, scale_inputs
+from learners.mlp import MLPArchitecture, MLPPolicy, forward, init_params, scale_inputs
 from learners.network_params import NetworkParams
 from sim.episode import EpisodeResult
 from sim.policy import PathQualityPolicy, PathState
@@ -40,6 +40,9 @@ class PolicyGradientParams(NetworkParams):
     max_update_norm: float = Field(
         10.0, gt=0, le=1000, description="clip each update's norm to this (an objective can be ~-100)"
     )
+
+
+# The numpy reference of what `_sample_and_trace` computes in one pass; the tests check the kernel against it.
 
 
 def softmax(q: np.ndarray, temperature: float) -> np.ndarray:
@@ -136,9 +139,7 @@ class StochasticPathPolicy(PathQualityPolicy):
         self.trace[:] = 0.0
 
     def path_quality(self, state: PathState) -> np.ndarray:
-        x = scale_inputs(self.arch, state.distance, state.heading_diff)
-        q, _ = output_and_grad(self.arch, self.params, x)
-        return q
+        return forward(self.arch, self.params, scale_inputs(self.arch, state.distance, state.heading_diff))
 
     def choose_path(self, state: PathState, qualities: np.ndarray | None = None) -> tuple[int, float]:
         i = _sample_and_trace(

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.policy import N_PATHS
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -50,7 +52,7 @@ class TrajectoryRecorder:
         self.true.append(pose)
         self.est.append(estimate)
         self.sonar.append(sonar.copy())
-        self.quality.append(np.full(360, np.nan, np.float32) if qualities is None else qualities.astype(np.float32))
+        self.quality.append(np.full(N_PATHS, np.nan, np.float32) if qualities is None else qualities.astype(np.float32))
         self.path.append(path)
         self.speed.append(speed)
         self.recovering.append(recovering)
@@ -63,7 +65,7 @@ class TrajectoryRecorder:
             true_pose=np.array(self.true, dtype=np.float64),
             estimated_pose=np.array(self.est, dtype=np.float64),
             sonar=np.array(self.sonar, dtype=np.float64).reshape(n, -1),
-            quality=np.array(self.quality, dtype=np.float32).reshape(n, 360),
+            quality=np.array(self.quality, dtype=np.float32).reshape(n, N_PATHS),
             path=np.array(self.path, dtype=np.int16),
             speed=np.array(self.speed, dtype=np.float64),
             recovering=np.array(self.recovering, dtype=bool),
