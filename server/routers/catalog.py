@@ -9,10 +9,27 @@ from fastapi import APIRouter
 
 from learners.registry import describe_learners
 from server.schemas.catalog import LearnerOut, PresetOut
-from sim.presets import PRESETS, load_preset
+from sim.platform import PLATFORMS
+from sim.presets import DENSE_OBSTACLES, MAX_DENSITY, PRESETS, load_preset
 from sim.scenario import Scenario
 
 router = APIRouter(tags=["catalog"])
+
+# The presets' own parameters, as JSON schema, so a client can check them before it posts (sim/presets.py).
+PRESET_PARAMETERS: dict[str, dict[str, Any]] = {
+    "obstacles": {
+        "type": "integer",
+        "minimum": 0,
+        "maximum": MAX_DENSITY,
+        "default": DENSE_OBSTACLES,
+        "description": "obstacles of the dense world's nested list (figure 10)",
+    },
+}
+
+
+def _parameter_schema(names: tuple[str, ...]) -> dict[str, Any]:
+    properties = {n: PRESET_PARAMETERS.get(n, {"type": "integer"}) for n in names}
+    return {"type": "object", "properties": properties, "additionalProperties": False}
 
 
 @cache
@@ -22,6 +39,7 @@ def _presets() -> list[PresetOut]:
             name=p.name,
             summary=p.summary,
             parameters=list(p.parameters),
+            parameter_schema=_parameter_schema(p.parameters),
             scenario=load_preset(p.name).model_dump(mode="json"),
         )
         for p in PRESETS.values()
@@ -46,4 +64,7 @@ def learners() -> list[LearnerOut]:
 @router.get("/scenario-schema", summary="The scenario's JSON schema")
 def scenario_schema() -> dict[str, Any]:
     """Every field of a scenario, with types, ranges and defaults: what an experiment's scenario may change."""
-    return Scenario.model_json_schema()
+    schema = Scenario.model_json_schema()
+    # The model checks the platform's name in its validator; the schema names the choices too.
+    schema["properties"]["platform"]["enum"] = list(PLATFORMS)
+    return schema

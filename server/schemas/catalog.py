@@ -11,6 +11,7 @@ class PresetOut(BaseModel):
     name: str
     summary: str
     parameters: list[str] = Field(description="preset parameters, given as scenario.parameters (e.g. obstacles)")
+    parameter_schema: dict[str, Any] = Field(description="JSON schema of the preset's parameters: ranges, defaults")
     scenario: dict[str, Any] = Field(description="the full scenario with every default (see /api/scenario-schema)")
 
 

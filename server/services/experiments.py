@@ -19,7 +19,7 @@ from server.db.engine import Database
 from server.db.models import Checkpoint, Experiment, NetworkRecord, Run
 from server.errors import Conflict, InvalidInput, LimitExceeded, NotFound
 from server.executor.supervisor import Supervisor
-from server.schemas.experiments import ExperimentCreate, Progress
+from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
 from server.settings import Settings
 from server.status import TERMINAL, Status, experiment_status
 from sim.presets import load_preset
@@ -42,14 +42,16 @@ def _located(problems: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return problems
 
 
-def _scenario(request: ExperimentCreate) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    choice = request.scenario
+def resolve_scenario(
+    choice: ScenarioChoice, where: tuple[str, ...] = ("body", "scenario")
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The full scenario of a preset, its parameters and changes; or the problems, located under `where`."""
     try:
         scenario = load_preset(choice.preset, choice.model_extra or None, **choice.parameters)
     except ValidationError as e:
-        return {}, _located(InvalidInput.from_pydantic(e, ("body", "scenario")).problems)
+        return {}, _located(InvalidInput.from_pydantic(e, where).problems)
     except (ValueError, TypeError) as e:  # a preset parameter out of range or unknown
-        return {}, _located(InvalidInput.at(("body", "scenario", "parameters"), str(e)).problems)
+        return {}, _located(InvalidInput.at((*where, "parameters"), str(e)).problems)
     return scenario.model_dump(mode="json"), []
 
 
@@ -98,7 +100,7 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
         problems += InvalidInput.at(
             ("body", "runs"), f"at most {settings.max_runs} runs per learner on this server", "less_than_equal"
         ).problems
-    scenario, bad = _scenario(request)
+    scenario, bad = resolve_scenario(request.scenario)
     learners, bad_learners = _learners(request)
     problems += bad + bad_learners
     if problems:

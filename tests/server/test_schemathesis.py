@@ -41,7 +41,7 @@ def test_the_live_server_serves_this_document(api: LiveServer) -> None:
 @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
 def test_no_input_breaks_the_api(case: schemathesis.Case, api: LiveServer) -> None:
     excluded = []
-    if (case.method, case.path) == ("POST", "/api/experiments"):
+    if (case.method, case.path) in (("POST", "/api/experiments"), ("POST", "/api/scenario-preview")):
         # A scenario's cross-field rules (the destination inside the arena, room for the robot at the starts) and
         # a learner's (a warm-start network that fits) are beyond JSON schema: a schema-valid body may rightly be
         # a 422. Its body is still checked against the documented 422 schema, like every other response.

@@ -1,0 +1,37 @@
+"""Several experiments side by side: what differs between them, and each learner's final performance."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field
+
+Value = float | int | str | bool | None
+
+
+class FinalPerformance(BaseModel):
+    learner: str
+    kind: str
+    runs: int = Field(description="runs of this learner")
+    n: int = Field(description="runs that have a final performance (finished runs)")
+    mean: float | None = Field(description="mean over runs of the final performance (null: no run finished)")
+    std: float | None = Field(description="population standard deviation over runs")
+    min: float | None
+    max: float | None
+
+
+class ComparedExperiment(BaseModel):
+    id: int
+    name: str
+    status: str
+    episodes: int
+    parameters: dict[str, Value] = Field(
+        description="the experiment's settings, flattened: scenario fields by dotted path (lists by their length "
+        "as <path>.count, e.g. obstacles.count), learners.<label>.<parameter>, episodes, runs, seed"
+    )
+    final: list[FinalPerformance]
+
+
+class ComparisonOut(BaseModel):
+    differing: list[str] = Field(description="parameters whose values are not the same in every experiment")
+    numeric: list[str] = Field(description="the differing parameters that are numbers in every experiment")
+    final_performance: str = Field(description="how a run's final performance is defined")
+    experiments: list[ComparedExperiment]

@@ -1,0 +1,85 @@
+"""Compare experiments: flatten each one's settings, find those that differ, and summarise final performance.
+
+This is what the paper's figures 10 and 14 plot: the final performance of each learner against a parameter
+(obstacle count, noise level) that changes from one experiment to the next.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from learners.experiment import FINAL_FRACTION
+from server.db.models import Experiment, Run
+from server.services import experiments
+
+FINAL_PERFORMANCE = f"a run's mean objective (equation 1) over its last {int(FINAL_FRACTION * 100)}% of episodes"
+
+
+def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
+    """Scalars by dotted path; a list by its length (`obstacles.count`), since its items have no stable name."""
+    if isinstance(value, dict):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            out |= flatten(v, f"{prefix}{k}.")
+        return out
+    if isinstance(value, list):
+        return {f"{prefix}count": len(value)}
+    return {prefix.rstrip("."): value}
+
+
+def parameters(exp: Experiment) -> dict[str, Any]:
+    scenario = {k: v for k, v in exp.scenario.items() if k not in ("name", "description")}
+    flat = {"preset": exp.scenario_request.get("preset", ""), **flatten(scenario)}
+    for learner in exp.learners:
+        for k, v in learner["params"].items():
+            if not isinstance(v, dict | list):  # a warm-start network is not a parameter one plots against
+                flat[f"learners.{learner['label']}.{k}"] = v
+    return flat | {"episodes": exp.episodes, "runs": exp.runs_per_learner, "seed": exp.seed}
+
+
+def _final(s: Session, exp: Experiment) -> list[dict[str, Any]]:
+    values: dict[str, list[float]] = defaultdict(list)
+    runs: dict[str, int] = defaultdict(int)
+    for learner, final in s.execute(select(Run.learner, Run.final_performance).where(Run.experiment_id == exp.id)):
+        runs[learner] += 1
+        if final is not None:
+            values[learner].append(final)
+    out = []
+    for learner in exp.learners:
+        label = learner["label"]
+        v = np.array(values[label])
+        stats = (
+            {"mean": float(v.mean()), "std": float(v.std()), "min": float(v.min()), "max": float(v.max())}
+            if v.size
+            else {"mean": None, "std": None, "min": None, "max": None}
+        )
+        out.append({"learner": label, "kind": learner["kind"], "runs": runs[label], "n": int(v.size), **stats})
+    return out
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def compare(s: Session, experiment_ids: list[int]) -> dict[str, Any]:
+    """Experiments in the order asked; a missing one is a 404 naming it."""
+    exps = [experiments.get(s, i) for i in dict.fromkeys(experiment_ids)]
+    flat = [parameters(e) for e in exps]
+    keys = list(dict.fromkeys(k for f in flat for k in f))
+    differing = [k for k in keys if len({repr(f.get(k)) for f in flat}) > 1]
+    numeric = [k for k in differing if all(_is_number(f.get(k)) for f in flat)]
+    return {
+        "differing": differing,
+        "numeric": numeric,
+        "final_performance": FINAL_PERFORMANCE,
+        "experiments": [
+            {"id": e.id, "name": e.name, "status": e.status, "episodes": e.episodes, "parameters": f}
+            | {"final": _final(s, e)}
+            for e, f in zip(exps, flat, strict=True)
+        ],
+    }
