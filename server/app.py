@@ -24,7 +24,7 @@ from server.executor.local import LocalExecutor
 from server.executor.recorder import Recorder
 from server.executor.supervisor import Supervisor
 from server.limits import RequestSizeLimit
-from server.routers import catalog, curves, experiments, health, networks
+from server.routers import catalog, compare, curves, experiments, health, networks, scenario_preview, web
 from server.security import require_token
 from server.settings import Settings
 from server.timing import ServerTiming
@@ -94,5 +94,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     api = APIRouter(prefix="/api")
     for router in (health.router, catalog.router, experiments.build(guard, settings), curves.router, networks.router):
         api.include_router(router)
+    api.include_router(compare.router)
+    api.include_router(scenario_preview.router)
     app.include_router(api)
+    web.install(app)
     return app

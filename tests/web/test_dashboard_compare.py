@@ -1,0 +1,44 @@
+"""The compare page: two experiments' curves on one chart, and final performance against the parameter that
+differs between them (here the obstacle count, as in the paper's figure 10)."""
+
+from __future__ import annotations
+
+from server_harness import LiveServer, experiment_body
+
+
+def test_compare_draws_two_experiments(server: LiveServer, page) -> None:  # noqa: ANN001
+    ids = []
+    for obstacles in (5, 0):
+        body = experiment_body(
+            name=f"density {obstacles}",
+            scenario={"preset": "density", "parameters": {"obstacles": obstacles}},
+            learners=[{"kind": "random"}, {"kind": "rule-based"}],
+            episodes=10,
+            runs=2,
+            eval_every=5,
+            eval_starts=1,
+        )
+        ids.append(server.create(body)["id"])
+    for i in ids:
+        server.wait_status(i, {"done"}, timeout=120)
+
+    # Chosen on the experiments page, like a user would.
+    page.goto(server.url)
+    for i in ids:
+        page.locator(f"#pick-{i}").check()
+    page.get_by_role("button", name="Compare selected").click()
+    page.wait_for_url(f"{server.url}/compare?ids={','.join(map(str, sorted(ids)))}")
+
+    page.wait_for_function("() => document.getElementById('compare-final')?.data?.length > 0")
+    curves = page.evaluate("() => document.getElementById('compare-curves').data.map(t => t.legendgroup)")
+    assert set(curves) == {f"{i}:{learner}" for i in ids for learner in ("random", "rule-based")}
+    assert page.get_by_label("parameter (differs between the experiments)").input_value() == "obstacles.count"
+    final = page.evaluate("() => document.getElementById('compare-final').data.map(t => [t.name, t.x, t.y.length])")
+    assert sorted(final) == [["random", [0, 5], 2], ["rule-based", [0, 5], 2]]
+    xaxis = page.evaluate("() => document.getElementById('compare-final').layout.xaxis.title.text")
+    assert xaxis == "obstacles.count"
+    # The same numbers as the API's, in the table under the chart.
+    api = server.get("/api/compare", params={"experiments": ids}).json()
+    rule_based_0 = next(f for f in api["experiments"][1]["final"] if f["learner"] == "rule-based")
+    row = page.locator("section[aria-labelledby=cmp-final-h] tbody tr", has_text="density 0")
+    assert f"{rule_based_0['mean']:.2f} ± {rule_based_0['std']:.2f}" in row.inner_text()

@@ -1,0 +1,68 @@
+"""Bad values: the page checks ranges itself and sends nothing; what only the server can judge comes back as a
+422 whose message appears beside the field its loc names. Either way no experiment is created."""
+
+from __future__ import annotations
+
+from server_harness import LiveServer
+
+
+def _total(server: LiveServer) -> int:
+    return server.get("/api/experiments").json()["total"]
+
+
+def _open_form(server: LiveServer, page) -> list[str]:  # noqa: ANN001
+    posts: list[str] = []
+    creates = f"{server.url}/api/experiments"
+    page.on("request", lambda r: posts.append(r.url) if r.method == "POST" and r.url == creates else None)
+    page.goto(f"{server.url}/new")
+    page.get_by_label("preset", exact=True).select_option("no-obstacles")
+    page.get_by_label("episodes", exact=True).fill("5")
+    page.get_by_label("runs", exact=True).fill("1")
+    return posts
+
+
+def _message(page, field) -> str:  # noqa: ANN001
+    """The error beside a field: the element its aria-describedby names after the hint."""
+    return page.locator("#" + field.get_attribute("aria-describedby").split()[1]).inner_text()
+
+
+def test_the_servers_message_appears_beside_its_field(server: LiveServer, page) -> None:  # noqa: ANN001
+    before = _total(server)
+    posts = _open_form(server, page)
+    # Inside the schema's range (0 to 100 m), outside this arena: only the server knows.
+    destination = page.get_by_role("group", name="destination")
+    destination.get_by_label("x", exact=True).fill("6")
+    page.get_by_role("button", name="Launch experiment").click()
+    error = destination.locator(":scope > .field-error")
+    error.wait_for()
+    assert "destination: (6.0, 4.25) is outside the 5.0 x 5.0 m arena" in error.inner_text()
+    assert "outside the 5.0 x 5.0 m arena" in page.locator(".error-summary").inner_text()
+    assert page.url == f"{server.url}/new" and len(posts) == 1
+    assert _total(server) == before
+
+    # Two learners with one label: the server names learners.3.label, shown on the fourth learner.
+    destination.get_by_label("x", exact=True).fill("2.5")
+    for _ in range(2):
+        page.get_by_label("learner kind").select_option("random")
+        page.get_by_role("button", name="Add learner").click()
+    page.get_by_role("button", name="Launch experiment").click()
+    fourth = page.get_by_role("group", name="Learner 4: random")
+    label_error = fourth.get_by_role("textbox", name="label").locator("xpath=..").locator(".field-error")
+    label_error.wait_for()
+    assert "label 'random' is used twice" in label_error.inner_text()
+    assert _total(server) == before
+
+
+def test_the_page_checks_ranges_before_sending(server: LiveServer, page) -> None:  # noqa: ANN001
+    before = _total(server)
+    posts = _open_form(server, page)
+    epsilon = page.get_by_role("group", name="Learner 1: neuroevolution").get_by_label("epsilon", exact=True)
+    epsilon.fill("1.5")
+    page.get_by_label("runs", exact=True).fill("0")
+    page.get_by_role("button", name="Launch experiment").click()
+    assert epsilon.get_attribute("aria-invalid") == "true"
+    assert _message(page, epsilon) == "1.5 is out of range; allowed: 0 to 1"
+    assert _message(page, page.get_by_label("runs", exact=True)) == "0 is out of range; allowed: 1 to 100"
+    # The first bad field has the focus, so a keyboard user lands on it.
+    assert page.evaluate("() => document.activeElement.closest('.field').querySelector('label').textContent") == "runs"
+    assert posts == [] and _total(server) == before

@@ -1,0 +1,111 @@
+// Learning curves in the paper's style with plotly.js (loaded by index.html from the plotly wheel):
+// per learner one trace group of a mean line, a +- standard deviation band and, on demand, every run's line.
+// WebGL traces (scattergl) and downsampled curves keep 4 learners x 40 runs x 2000 episodes fast; redraws
+// go through Plotly.react, which changes only what changed and keeps the user's zoom (uirevision).
+
+export const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
+export const DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"];
+export const PERFORMANCE = "performance (equation 1)";
+
+const CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+
+function rgba(hex, alpha) {
+  const n = Number.parseInt(hex.slice(1), 16);
+  return `rgba(${n >> 16}, ${(n >> 8) & 255}, ${n & 255}, ${alpha})`;
+}
+
+// Bucket centres: with points=N each value stands for episodes episode..episode_last.
+function xs(curve) {
+  const last = curve.episode_last ?? curve.episode;
+  return curve.episode.map((e, i) => (e + last[i]) / 2);
+}
+
+// One learner's trace group. Points without a value yet (runs still training) are left out.
+export function learnerTraces(curve, { name, group, color, dash = "solid", perRun = false }) {
+  const x = xs(curve);
+  const keep = curve.mean.map((m, i) => m !== null && curve.n[i] > 0);
+  const kx = x.filter((_, i) => keep[i]);
+  const mean = curve.mean.filter((_, i) => keep[i]);
+  const std = curve.std.filter((_, i) => keep[i]).map((s) => s ?? 0);
+  const upper = mean.map((m, i) => m + std[i]);
+  const lower = mean.map((m, i) => m - std[i]);
+  const traces = [];
+  if (perRun && curve.run_values) {
+    // Every run in one trace, separated by gaps: a handful of WebGL traces draw much faster than 160.
+    const rx = [];
+    const ry = [];
+    for (const run of curve.run_values) {
+      run.values.forEach((v, i) => {
+        rx.push(x[i]);
+        ry.push(v);
+      });
+      rx.push(null);
+      ry.push(null);
+    }
+    traces.push({
+      type: "scattergl",
+      mode: "lines",
+      x: rx,
+      y: ry,
+      name: `${name} runs`,
+      legendgroup: group,
+      showlegend: false,
+      connectgaps: false,
+      line: { color: rgba(color, 0.3), width: 1 },
+      hoverinfo: "skip",
+      meta: { group, role: "runs" },
+    });
+  }
+  traces.push({
+    type: "scattergl",
+    mode: "lines",
+    x: [...kx, ...kx.slice().reverse()],
+    y: [...upper, ...lower.reverse()],
+    fill: "toself",
+    fillcolor: rgba(color, 0.18),
+    line: { width: 0, color: rgba(color, 0) },
+    name: `${name} ± std`,
+    legendgroup: group,
+    showlegend: false,
+    hoverinfo: "skip",
+    meta: { group, role: "band" },
+  });
+  traces.push({
+    type: "scattergl",
+    mode: curve.mean.length < 30 ? "lines+markers" : "lines",
+    x: kx,
+    y: mean,
+    customdata: std,
+    name,
+    legendgroup: group,
+    line: { color, width: 2, dash },
+    hovertemplate: `${name}<br>episode %{x}<br>mean %{y:.2f} ± %{customdata:.2f}<extra></extra>`,
+    meta: { group, role: "mean" },
+  });
+  return traces;
+}
+
+export function layout({ xTitle = "episode", yTitle = PERFORMANCE, title } = {}) {
+  return {
+    title: title ? { text: title, font: { size: 14 } } : undefined,
+    xaxis: { title: { text: xTitle }, zeroline: false },
+    yaxis: { title: { text: yTitle }, zeroline: false },
+    legend: { orientation: "h", y: -0.22 },
+    margin: { l: 64, r: 16, t: title ? 40 : 16, b: 72 },
+    uirevision: "keep",
+    autosize: true,
+  };
+}
+
+// Draw or redraw; resolves once plotly has drawn, and counts the draws on the element for tests and benchmarks.
+export async function draw(el, traces, chartLayout) {
+  const started = performance.now();
+  await window.Plotly.react(el, traces, chartLayout, CONFIG);
+  el.dataset.draws = String(Number(el.dataset.draws ?? 0) + 1);
+  el.dataset.drawMs = (performance.now() - started).toFixed(1);
+  el.dispatchEvent(new CustomEvent("drawn", { bubbles: true }));
+}
+
+export function purge(el) {
+  window.Plotly?.purge(el);
+}

@@ -1,0 +1,162 @@
+// Compare: several experiments' learning curves on one chart, and each learner's final performance against a
+// parameter that differs between them (obstacle count, noise level): the paper's figures 10 and 14.
+
+import { navigate, report } from "../app.js";
+import { api } from "../lib/api.js";
+import { COLORS, DASHES, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
+import { poll } from "../lib/poll.js";
+import { POINTS } from "../panels/curves.js";
+
+const PREFERRED = ["obstacles.count", "noise.level", "noise.ramp_to"];
+const EVERY_MS = 3000;
+
+export async function mount(root, { query, signal }) {
+  const ids = (query.get("ids") ?? "").split(",").map(Number).filter((n) => Number.isInteger(n) && n > 0);
+  const list = await api.experiments(200, 0, { signal });
+  const picks = h(
+    "div",
+    { class: "compare-picks" },
+    list.items.map((e) =>
+      h(
+        "label",
+        {},
+        h("input", { type: "checkbox", value: e.id, checked: ids.includes(e.id) }),
+        ` ${e.name} `,
+        h("span", { class: "muted" }, `#${e.id}`),
+      ),
+    ),
+  );
+  const chooser = h(
+    "form",
+    {
+      class: "panel",
+      onsubmit: (ev) => {
+        ev.preventDefault();
+        const chosen = [...picks.querySelectorAll("input:checked")].map((i) => i.value);
+        navigate(`/compare?ids=${chosen.join(",")}`);
+      },
+    },
+    h("fieldset", { class: "group" }, h("legend", {}, "Experiments to compare"), picks),
+    h("div", { class: "actions" }, h("button", { type: "submit", class: "primary" }, "Compare")),
+  );
+  root.append(h("h1", {}, "Compare experiments"), chooser);
+  if (!list.items.length) {
+    root.append(h("p", { class: "empty" }, "No experiments yet. ", h("a", { href: "/new" }, "Start one")));
+    return;
+  }
+  if (!ids.length) {
+    root.append(h("p", { class: "muted" }, "Choose two or more experiments, then Compare."));
+    return;
+  }
+
+  const curvesChart = h("div", { class: "chart", id: "compare-curves", role: "img", "aria-label": "Learning curves of the chosen experiments" });
+  const finalChart = h("div", { class: "chart", id: "compare-final", role: "img", "aria-label": "Final performance against the chosen parameter" });
+  const paramSelect = h("select", { id: "parameter" });
+  const finalNote = h("p", { class: "muted", "aria-live": "polite" });
+  const table = h("div", { class: "table-wrap" });
+  root.append(
+    h("section", { class: "panel", "aria-labelledby": "cmp-curves-h" }, h("h2", { id: "cmp-curves-h" }, "Learning curves"), curvesChart),
+    h(
+      "section",
+      { class: "panel", "aria-labelledby": "cmp-final-h" },
+      h("h2", { id: "cmp-final-h" }, "Final performance against a parameter"),
+      h("div", { class: "field" }, h("label", { for: "parameter" }, "parameter (differs between the experiments)"), paramSelect),
+      finalChart,
+      finalNote,
+      table,
+    ),
+  );
+
+  let comparison = null;
+  paramSelect.addEventListener("change", () => drawFinal().catch(report));
+
+  async function drawCurves() {
+    const curves = await Promise.all(
+      comparison.experiments.map((e) => api.curves(e.id, { points: Math.min(POINTS, e.episodes) }, { signal })),
+    );
+    const labels = [...new Set(comparison.experiments.flatMap((e) => e.final.map((f) => f.learner)))];
+    const traces = comparison.experiments.flatMap((e, i) =>
+      curves[i].learners.flatMap((c) =>
+        learnerTraces(c, {
+          name: `${e.name} · ${c.learner}`,
+          group: `${e.id}:${c.learner}`,
+          color: COLORS[i % COLORS.length],
+          dash: DASHES[labels.indexOf(c.learner) % DASHES.length],
+        }),
+      ),
+    );
+    await draw(curvesChart, traces, layout({ yTitle: PERFORMANCE }));
+  }
+
+  async function drawFinal() {
+    const key = paramSelect.value;
+    const exps = comparison.experiments;
+    if (!key) {
+      clear(finalChart);
+      finalNote.textContent = "These experiments have the same settings; there is no parameter to plot against.";
+      return;
+    }
+    const numeric = comparison.numeric.includes(key);
+    const labels = [...new Set(exps.flatMap((e) => e.final.map((f) => f.learner)))];
+    const order = [...exps].sort((a, b) => (numeric ? Number(a.parameters[key]) - Number(b.parameters[key]) : 0));
+    const traces = labels.map((label, i) => {
+      const rows = order.map((e) => ({ e, f: e.final.find((f) => f.learner === label) })).filter((r) => r.f && r.f.mean !== null);
+      return {
+        type: "scatter",
+        mode: "lines+markers",
+        name: label,
+        legendgroup: label,
+        x: rows.map((r) => (numeric ? Number(r.e.parameters[key]) : String(r.e.parameters[key]))),
+        y: rows.map((r) => r.f.mean),
+        error_y: { type: "data", array: rows.map((r) => r.f.std), visible: true },
+        customdata: rows.map((r) => [r.e.name, r.f.n, r.f.runs]),
+        hovertemplate: `${label}<br>%{customdata[0]}<br>${key} %{x}<br>%{y:.2f} (%{customdata[1]} of %{customdata[2]} runs)<extra></extra>`,
+        line: { color: COLORS[i % COLORS.length] },
+      };
+    });
+    const chartLayout = layout({ xTitle: key, yTitle: `final ${PERFORMANCE}` });
+    if (!numeric) chartLayout.xaxis.type = "category";
+    await draw(finalChart, traces, chartLayout);
+    finalNote.textContent = `Mean ± standard deviation over runs; ${comparison.final_performance}. Runs not finished yet are left out.`;
+    clear(
+      table,
+      h(
+        "table",
+        {},
+        h("caption", { class: "sr-only" }, "Final performance per experiment and learner"),
+        h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "Experiment"), h("th", { scope: "col" }, key), labels.map((l) => h("th", { scope: "col" }, l)))),
+        h(
+          "tbody",
+          {},
+          order.map((e) =>
+            h(
+              "tr",
+              {},
+              h("td", {}, h("a", { href: `/experiments/${e.id}` }, e.name)),
+              h("td", {}, String(e.parameters[key])),
+              labels.map((l) => {
+                const f = e.final.find((x) => x.learner === l);
+                return h("td", { class: "num" }, f && f.mean !== null ? `${fmtNumber(f.mean)} ± ${fmtNumber(f.std)}` : "–");
+              }),
+            ),
+          ),
+        ),
+      ),
+    );
+  }
+
+  async function refresh() {
+    comparison = await api.compare(ids);
+    const keys = [...comparison.numeric, ...comparison.differing.filter((k) => !comparison.numeric.includes(k))];
+    const previous = paramSelect.value;
+    if (keys.join() !== [...paramSelect.options].map((o) => o.value).join()) {
+      clear(paramSelect, keys.length ? keys.map((k) => h("option", { value: k }, k)) : h("option", { value: "" }, "none differs"));
+      paramSelect.value = keys.includes(previous) ? previous : (PREFERRED.find((k) => keys.includes(k)) ?? keys[0] ?? "");
+    }
+    await Promise.all([drawCurves(), drawFinal()]);
+    return comparison.experiments.some((e) => ACTIVE.has(e.status));
+  }
+
+  poll(refresh, EVERY_MS, signal, report);
+}

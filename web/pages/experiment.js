@@ -1,0 +1,77 @@
+// One experiment: its panels, fed by one polling loop. A panel is a module with
+//   create({ id, signal }) -> { el, update(state) }    state = { experiment, runs }
+// so a new panel (e.g. a live view of a run) is one import and one entry in PANELS.
+
+import { navigate, report } from "../app.js";
+import { api } from "../lib/api.js";
+import { ACTIVE, clear, h, statusBadge } from "../lib/dom.js";
+import { poll } from "../lib/poll.js";
+import * as config from "../panels/config.js";
+import * as curves from "../panels/curves.js";
+import * as progress from "../panels/progress.js";
+import * as runs from "../panels/runs.js";
+
+const PANELS = [progress, curves, runs, config];
+const EVERY_MS = 1500;
+
+export async function mount(root, { params, signal }) {
+  const id = Number(params.id);
+  let experiment = await api.experiment(id, { signal });
+  const status = h("span", {}, statusBadge(experiment.status));
+  const cancel = h("button", { type: "button", onclick: onCancel }, "Cancel");
+  const remove = h("button", { type: "button", class: "danger", onclick: onDelete }, "Delete");
+  const title = h("h1", {}, experiment.name, " ", h("span", { class: "muted" }, `#${id}`));
+  root.append(
+    h(
+      "div",
+      { class: "page-head" },
+      h("div", {}, title, status),
+      h(
+        "div",
+        { class: "actions" },
+        h("a", { class: "button", href: `/new?from=${id}` }, "Re-run with changes"),
+        h("a", { class: "button", href: `/compare?ids=${id}` }, "Compare"),
+        cancel,
+        remove,
+      ),
+    ),
+  );
+  const panels = PANELS.map((panel) => panel.create({ id, signal }));
+  for (const p of panels) root.append(p.el);
+  document.title = `${experiment.name} · evonav`;
+
+  async function onCancel() {
+    if (!confirm(`Cancel "${experiment.name}"? Queued runs stop at once, running ones within seconds.`)) return;
+    try {
+      experiment = await api.cancel(id);
+      await refresh();
+    } catch (error) {
+      report(error);
+    }
+  }
+
+  async function onDelete() {
+    if (!confirm(`Delete "${experiment.name}" and everything it produced (curves, networks)?`)) return;
+    try {
+      await api.remove(id);
+      navigate("/", { replace: true });
+    } catch (error) {
+      report(error);
+    }
+  }
+
+  let finalRefresh = true; // one more round after the experiment ends: its last runs' results
+  async function refresh() {
+    const [exp, runList] = await Promise.all([api.experiment(id, { signal }), api.runs(id, { signal })]);
+    experiment = exp;
+    clear(status, statusBadge(exp.status));
+    cancel.disabled = !ACTIVE.has(exp.status);
+    await Promise.all(panels.map((p) => p.update({ experiment: exp, runs: runList })));
+    if (ACTIVE.has(exp.status)) return true;
+    const more = finalRefresh;
+    finalRefresh = false;
+    return more;
+  }
+
+  poll(refresh, EVERY_MS, signal, report);
+}

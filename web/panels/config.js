@@ -1,0 +1,70 @@
+// The experiment's configuration: what was asked for (preset and changes) and the full result, learner by learner.
+
+import { fmtTime, h } from "../lib/dom.js";
+
+function value(v) {
+  if (v === null || v === undefined) return "none";
+  if (typeof v === "object") return JSON.stringify(v);
+  return String(v);
+}
+
+function noise(n) {
+  if (n.kind === "ramp") return `${n.level * 100}% ramped to ${n.ramp_to * 100}% over episodes ${n.ramp_start}-${n.ramp_end}`;
+  return n.level ? `${n.level * 100}% constant` : "none";
+}
+
+function params(p) {
+  return h(
+    "dl",
+    { class: "params" },
+    Object.entries(p).flatMap(([k, v]) => [h("dt", {}, k), h("dd", {}, k === "initial_network" && v ? "a warm-start network" : value(v))]),
+  );
+}
+
+export function create() {
+  const body = h("div");
+  const el = h(
+    "section",
+    { class: "panel", "aria-labelledby": "config-h" },
+    h("h2", { id: "config-h" }, "Configuration"),
+    body,
+  );
+  let shown = false;
+
+  function update({ experiment: e }) {
+    const finished = el.querySelector("[data-finished]");
+    if (finished) finished.textContent = fmtTime(e.finished_at);
+    if (shown) return;
+    shown = true;
+    const c = e.config;
+    const s = c.scenario;
+    const { preset, parameters, ...changes } = c.scenario_request;
+    const rows = [
+      ["Preset", preset],
+      ["Preset parameters", Object.keys(parameters ?? {}).length ? value(parameters) : "defaults"],
+      ["Changes to the preset", Object.keys(changes).length ? value(changes) : "none"],
+      ["Platform", s.platform],
+      ["Obstacles", String(s.obstacles.length)],
+      ["Destination", `(${s.destination.x}, ${s.destination.y}) m, goal radius ${s.goal_radius_m} m`],
+      ["Noise", noise(s.noise)],
+      ["Objective weights", `alpha ${s.objective.alpha} per m, beta ${s.objective.beta} per s, gamma ${s.objective.gamma} per s`],
+      ["Episode", `${s.episode.duration_s} s at ${s.episode.control_hz} Hz`],
+      ["Episodes × runs", `${c.episodes} episodes × ${c.runs} runs per learner`],
+      ["Seed", String(c.seed)],
+      ["Greedy evaluation", c.eval_every ? `every ${c.eval_every} episodes from ${c.eval_starts} starts` : "off"],
+      ["Created", fmtTime(e.created_at)],
+    ];
+    body.append(
+      h("dl", { class: "summary" }, rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", {}, v)]), h("dt", {}, "Finished"), h("dd", { "data-finished": "" }, fmtTime(e.finished_at))),
+      h("h3", {}, "Learners"),
+      h(
+        "div",
+        { class: "learner-configs" },
+        c.learners.map((l) => h("details", {}, h("summary", {}, `${l.label} (${l.kind})`), params(l.params))),
+      ),
+      h("details", {}, h("summary", {}, "Full scenario (JSON)"), h("pre", { class: "json" }, JSON.stringify(s, null, 2))),
+    );
+  }
+
+  return { el, update };
+}

@@ -1,0 +1,112 @@
+// Learning curves (mean +- std per learner against episodes, per-run lines on demand) and the greedy
+// evaluation curve as a second view; redrawn with Plotly.react as new points arrive.
+
+import { api } from "../lib/api.js";
+import { COLORS, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import { h } from "../lib/dom.js";
+
+// Buckets per learner: a 2000-episode curve as 400 points keeps the page light while every dip stays visible
+// in the band; shorter experiments are drawn episode by episode.
+export const POINTS = 400;
+
+export function create({ id, signal }) {
+  const chart = h("div", { class: "chart", id: "curves-chart", role: "img", "aria-label": "Learning curves" });
+  const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
+  const view = { name: "learning", perRun: false };
+  const radio = (value, label, checked) =>
+    h(
+      "label",
+      {},
+      h("input", { type: "radio", name: "curve-view", value, checked, onchange: () => ((view.name = value), redraw()) }),
+      ` ${label}`,
+    );
+  const perRun = h("input", {
+    type: "checkbox",
+    id: "per-run",
+    onchange: () => ((view.perRun = perRun.checked), redraw()),
+  });
+  const el = h(
+    "section",
+    { class: "panel", "aria-labelledby": "curves-h" },
+    h("h2", { id: "curves-h" }, "Learning curves"),
+    h(
+      "div",
+      { class: "chart-controls" },
+      h(
+        "fieldset",
+        { class: "inline" },
+        h("legend", {}, "View"),
+        radio("learning", "Learning curve", true),
+        radio("evaluation", "Greedy evaluation", false),
+      ),
+      h("label", { for: "per-run" }, perRun, " Show each run"),
+      h(
+        "span",
+        { class: "downloads" },
+        "Download: ",
+        h("a", { href: `/api/experiments/${id}/curves?format=csv`, download: `experiment-${id}-curves.csv` }, "curves (CSV)"),
+        " · ",
+        h(
+          "a",
+          { href: `/api/experiments/${id}/evaluations?format=csv`, download: `experiment-${id}-evaluations.csv` },
+          "greedy evaluations (CSV)",
+        ),
+      ),
+    ),
+    chart,
+    note,
+  );
+
+  let experiment = null;
+  let drawnKey = "";
+  let busy = false;
+
+  async function redraw(force = true) {
+    if (!experiment || busy) return;
+    const p = experiment.progress;
+    const key = `${view.name}|${view.perRun}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
+    if (!force && key === drawnKey) return;
+    busy = true;
+    try {
+      const learners = experiment.config.learners.map((l) => l.label);
+      const colour = (label) => COLORS[learners.indexOf(label) % COLORS.length];
+      let traces;
+      let chartLayout;
+      if (view.name === "learning") {
+        const points = Math.min(POINTS, experiment.episodes);
+        const data = await api.curves(id, { points, runs: view.perRun }, { signal });
+        traces = data.learners.flatMap((c) =>
+          learnerTraces(c, { name: c.learner, group: c.learner, color: colour(c.learner), perRun: view.perRun }),
+        );
+        chartLayout = layout({ yTitle: PERFORMANCE });
+        const bucket = Math.ceil(experiment.episodes / points);
+        note.textContent =
+          `Mean over runs with a ± 1 standard deviation band; ` +
+          (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.");
+      } else {
+        const data = await api.evaluations(id, { runs: view.perRun }, { signal });
+        traces = data.learners.flatMap((c) =>
+          learnerTraces(c, { name: c.learner, group: c.learner, color: colour(c.learner), perRun: view.perRun }),
+        );
+        chartLayout = layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}` });
+        note.textContent =
+          data.eval_every > 0
+            ? `Every ${data.eval_every} episodes each run's best policy drives ${data.eval_starts} fixed starts greedily; mean ± std over runs.`
+            : "This experiment has no greedy evaluation (eval_every is 0).";
+      }
+      await draw(chart, traces, chartLayout);
+      chart.dataset.view = view.name;
+      drawnKey = key;
+    } finally {
+      busy = false;
+    }
+  }
+
+  return {
+    el,
+    update: async (state) => {
+      experiment = state.experiment;
+      await redraw(false);
+    },
+  };
+}
