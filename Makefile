@@ -2,6 +2,11 @@
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
+# What `make test` installs: `test` alone by default, so the Ray and PostgreSQL tests skip (saying why). CI adds
+# the `ray` and `postgres` extras (.ci/setup.d); so can you: make test EXTRAS=test,ray,postgres (docs/deploy.md).
+EXTRAS ?= test
+comma  := ,
+TEST_STAMP := $(VENV)/.stamp-test-$(subst $(comma),-,$(EXTRAS))
 
 .PHONY: run test lint format bench clean
 
@@ -11,10 +16,10 @@ $(VENV)/.stamp-run: pyproject.toml
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
-$(VENV)/.stamp-test: pyproject.toml
+$(TEST_STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
 	touch $@ $(VENV)/.stamp-run
 
 # `make run` starts the web service on http://127.0.0.1:8000 (docs at /docs) with the embedded SQLite database
@@ -22,12 +27,12 @@ $(VENV)/.stamp-test: pyproject.toml
 run: $(VENV)/.stamp-run
 	$(VENV)/bin/evonav serve
 
-test: $(VENV)/.stamp-test
+test: $(TEST_STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(PY) -m pytest
 
-lint: $(VENV)/.stamp-test
+lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 

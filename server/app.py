@@ -18,7 +18,7 @@ from learners.network_file import evonav_version
 from server import errors
 from server.db import migrate
 from server.db.engine import Database
-from server.db.lock import InstanceLock
+from server.db.lock import instance_lock
 from server.deps import AppState
 from server.executor.local import LocalExecutor
 from server.executor.recorder import Recorder
@@ -46,10 +46,9 @@ When the server has a token (EVONAV_API_TOKEN), requests that change something n
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     settings: Settings = app.state.settings
-    lock = None
-    if settings.sqlite_path is not None:
-        lock = InstanceLock(settings.sqlite_path)
-        lock.acquire()
+    lock = instance_lock(settings.database_url, settings.sqlite_path)
+    if lock is not None:
+        await anyio.to_thread.run_sync(lock.acquire)
     await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
     db = Database(settings.database_url)
     supervisor = Supervisor(

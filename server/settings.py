@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import Field, SecretStr, model_validator
+from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+SUPPORTED_DATABASES = (
+    "use sqlite:///path/to/evonav.db (the default) or postgresql+psycopg://user:password@host:5432/database"
+)
 
 
 class Settings(BaseSettings):
@@ -16,7 +20,8 @@ class Settings(BaseSettings):
     data_dir: Path = Field(Path("data"), description="where the default SQLite database (and its lock) live")
     database_url: str = Field(
         "",
-        description="SQLAlchemy URL; empty means sqlite:///<data_dir>/evonav.db. Only SQLite is tested.",
+        description="SQLAlchemy URL: empty means sqlite:///<data_dir>/evonav.db; PostgreSQL is "
+        "postgresql+psycopg://user:password@host:5432/database (pip install 'evonav[postgres]')",
     )
     host: str = Field("127.0.0.1", description="bind address; loopback by default, so nothing is exposed")
     port: int = Field(8000, ge=0, le=65535)
@@ -39,6 +44,26 @@ class Settings(BaseSettings):
     retry_limit: int = Field(3, ge=0, le=100, description="restarts after a worker dies before the run fails")
     cancel_grace_s: float = Field(5.0, gt=0, le=600, description="a cancelled worker is killed after this long")
     curve_batch: int = Field(25, ge=1, le=10_000, description="curve points per event from a worker")
+
+    @field_validator("database_url")
+    @classmethod
+    def _supported_database(cls, url: str) -> str:
+        if not url:
+            return url
+        from sqlalchemy.engine import make_url
+        from sqlalchemy.exc import ArgumentError
+
+        try:
+            parsed = make_url(url)
+        except ArgumentError:
+            raise ValueError(f"{url!r} is not a database URL; {SUPPORTED_DATABASES}") from None
+        backend, _, driver = parsed.drivername.partition("+")
+        if backend == "sqlite":
+            return url
+        # A bare postgresql:// would mean psycopg2; evonav's driver is psycopg 3.
+        if backend in ("postgresql", "postgres") and driver in ("", "psycopg"):
+            return parsed.set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
+        raise ValueError(f"{parsed.drivername!r} databases are not supported; {SUPPORTED_DATABASES}")
 
     @model_validator(mode="after")
     def _default_database(self) -> Settings:

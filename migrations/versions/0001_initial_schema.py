@@ -11,6 +11,10 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
+# Row ids are BIGINT on PostgreSQL (see server/db/models.py); on SQLite this is the INTEGER it always was, so
+# SQLite databases made before PostgreSQL was supported are unchanged.
+ID = sa.Integer().with_variant(sa.BigInteger(), "postgresql")
+
 # revision identifiers, used by Alembic.
 revision: str = "0001"
 down_revision: str | Sequence[str] | None = None
@@ -21,7 +25,7 @@ depends_on: str | Sequence[str] | None = None
 def upgrade() -> None:
     op.create_table(
         "experiments",
-        sa.Column("id", sa.Integer(), nullable=False),
+        sa.Column("id", ID, nullable=False),
         sa.Column("name", sa.String(length=200), nullable=False),
         sa.Column("status", sa.String(length=16), nullable=False),
         sa.Column("cancel_requested", sa.Boolean(), nullable=False),
@@ -48,8 +52,8 @@ def upgrade() -> None:
 
     op.create_table(
         "runs",
-        sa.Column("id", sa.Integer(), nullable=False),
-        sa.Column("experiment_id", sa.Integer(), nullable=False),
+        sa.Column("id", ID, nullable=False),
+        sa.Column("experiment_id", ID, nullable=False),
         sa.Column("run_index", sa.Integer(), nullable=False),
         sa.Column("learner", sa.String(length=40), nullable=False),
         sa.Column("kind", sa.String(length=40), nullable=False),
@@ -80,7 +84,7 @@ def upgrade() -> None:
 
     op.create_table(
         "checkpoints",
-        sa.Column("run_id", sa.Integer(), nullable=False),
+        sa.Column("run_id", ID, nullable=False),
         sa.Column("episode", sa.Integer(), nullable=False),
         sa.Column("state", sa.JSON(), nullable=False),
         sa.Column("created_at", sa.DateTime(), nullable=False),
@@ -89,7 +93,7 @@ def upgrade() -> None:
     )
     op.create_table(
         "curve_blocks",
-        sa.Column("run_id", sa.Integer(), nullable=False),
+        sa.Column("run_id", ID, nullable=False),
         sa.Column("block", sa.Integer(), nullable=False),
         sa.Column("count", sa.Integer(), nullable=False),
         sa.Column("objective", sa.LargeBinary(), nullable=False),
@@ -103,7 +107,7 @@ def upgrade() -> None:
     )
     op.create_table(
         "evaluation_points",
-        sa.Column("run_id", sa.Integer(), nullable=False),
+        sa.Column("run_id", ID, nullable=False),
         sa.Column("episode", sa.Integer(), nullable=False),
         sa.Column("objective_mean", sa.Float(), nullable=False),
         sa.Column("objective_std", sa.Float(), nullable=False),
@@ -115,9 +119,9 @@ def upgrade() -> None:
     )
     op.create_table(
         "networks",
-        sa.Column("id", sa.Integer(), nullable=False),
-        sa.Column("run_id", sa.Integer(), nullable=False),
-        sa.Column("experiment_id", sa.Integer(), nullable=False),
+        sa.Column("id", ID, nullable=False),
+        sa.Column("run_id", ID, nullable=False),
+        sa.Column("experiment_id", ID, nullable=False),
         sa.Column("learner", sa.String(length=40), nullable=False),
         sa.Column("kind", sa.String(length=40), nullable=False),
         sa.Column("architecture", sa.JSON(), nullable=False),

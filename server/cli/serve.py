@@ -22,29 +22,34 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def shown_url(settings) -> str:
+    from sqlalchemy.engine import make_url
+
+    return make_url(settings.database_url).render_as_string(hide_password=True)  # a log is no place for a password
+
+
 def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from server.app import create_app
-    from server.db.lock import DatabaseInUse, InstanceLock
+    from server.db.lock import DatabaseInUse, DatabaseUnavailable, instance_lock
     from server.settings import Settings
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port), ("workers", args.workers),
                                    ("data_dir", args.data_dir)) if v is not None}  # fmt: skip
     settings = Settings(**overrides)
-    if settings.sqlite_path is not None:
-        # Say so plainly before uvicorn starts (the app takes the lock again for as long as it runs).
-        lock = InstanceLock(settings.sqlite_path)
-        try:
+    # Say what is wrong plainly before uvicorn starts (the app takes the lock again for as long as it runs).
+    lock = instance_lock(settings.database_url, settings.sqlite_path)
+    try:
+        if lock is not None:
             lock.acquire()
-        except (DatabaseInUse, OSError) as e:  # in use, or a data directory we may not write
-            print(f"evonav: error: {e}", file=sys.stderr)
-            return 2
-        lock.release()
+            lock.release()
+    # in use, unreachable, a data directory we may not write
+    except (DatabaseInUse, DatabaseUnavailable, OSError) as e:
+        print(f"evonav: error: {e}", file=sys.stderr)
+        return 2
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    print(
-        f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {settings.database_url}"
-    )
+    print(f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {shown_url(settings)}")
     uvicorn.run(
         create_app(settings),
         host=settings.host,

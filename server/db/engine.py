@@ -1,24 +1,45 @@
-"""Engines and sessions. SQLite is set up on every new connection: foreign keys, WAL, a busy timeout.
+"""Engines and sessions for SQLite (the default, one file) and PostgreSQL (EVONAV_DATABASE_URL=postgresql+psycopg://).
 
-Two engines on the same file: readers (the API's GET handlers) open plain deferred transactions; the writer
-(the executor's event pump and the handlers that change something) opens `BEGIN IMMEDIATE`, so a write
-transaction takes the write lock up front and waits its turn under the busy timeout instead of failing with
-"database is locked" when it upgrades from reading to writing.
+Two engines on one database: readers (the API's GET handlers) and the writer (the executor's event pump and the
+handlers that change something). The code above this module was written for one rule: write transactions run
+one at a time and may read, then write, without anyone writing in between. Each dialect keeps that rule:
+
+- SQLite, set up on every new connection (foreign keys, WAL, a busy timeout): the writer opens `BEGIN IMMEDIATE`,
+  so a write transaction takes the write lock up front and waits its turn under the busy timeout instead of
+  failing with "database is locked" when it upgrades from reading to writing.
+- PostgreSQL: the writer's transactions first take one transaction-scoped advisory lock, so they queue like
+  SQLite's (without it, a run deleted while its events are recorded fails the recording with a stale row). Readers
+  run read-only at REPEATABLE READ: one snapshot per request, as SQLite's deferred transactions give.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Engine, create_engine, event, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
 BUSY_TIMEOUT_MS = 10_000
+# Advisory lock keys (any 64-bit numbers, the same in every evonav): one for the writer's turn, one held by the
+# server that owns the database (server/db/lock.py). Advisory locks are per database, so databases never collide.
+WRITER_LOCK_KEY = 0x65766F6E6176_01  # "evonav", 1
+INSTANCE_LOCK_KEY = 0x65766F6E6176_02
 
 
-def make_engine(url: str, *, immediate: bool = False, foreign_keys: bool = True, **kwargs: Any) -> Engine:
+def dialect_of(url: str) -> str:
+    return make_url(url).get_backend_name()
+
+
+def make_engine(
+    url: str, *, immediate: bool = False, snapshot: bool = False, foreign_keys: bool = True, **kwargs: Any
+) -> Engine:
+    """An engine for `url`. `immediate`: its transactions write, one at a time; `snapshot`: they only read, each
+    from one snapshot (see the module's note)."""
+    dialect = dialect_of(url)
+    if dialect == "postgresql":
+        return _postgresql_engine(url, immediate=immediate, snapshot=snapshot, **kwargs)
     engine = create_engine(url, **kwargs)
-    if engine.dialect.name != "sqlite":
+    if dialect != "sqlite":
         return engine
 
     @event.listens_for(engine, "connect")
@@ -39,13 +60,34 @@ def make_engine(url: str, *, immediate: bool = False, foreign_keys: bool = True,
     return engine
 
 
+def _postgresql_engine(url: str, *, immediate: bool, snapshot: bool, **kwargs: Any) -> Engine:
+    # A server restarted under us leaves dead connections in the pool: test each before use.
+    kwargs.setdefault("pool_pre_ping", True)
+    if immediate:
+        engine = create_engine(url, **kwargs)
+
+        @event.listens_for(engine, "begin")
+        def _take_the_writer_turn(connection: Any) -> None:
+            # Released by the transaction's commit or rollback, however it ends. Before the first statement, so
+            # (at READ COMMITTED) everything this transaction reads is what the previous writer committed.
+            connection.exec_driver_sql(f"SELECT pg_advisory_xact_lock({WRITER_LOCK_KEY})")
+
+        return engine
+    if not snapshot:
+        return create_engine(url, **kwargs)
+    return create_engine(
+        url, isolation_level="REPEATABLE READ", execution_options={"postgresql_readonly": True}, **kwargs
+    )
+
+
 class Database:
     """The reader and writer engines of one database, with their session factories."""
 
     def __init__(self, url: str, *, readers: int = 8) -> None:
         self.url = url
+        self.dialect = dialect_of(url)
         self.writer = make_engine(url, immediate=True, pool_size=2, max_overflow=4)
-        self.reader = make_engine(url, pool_size=readers, max_overflow=4 * readers)
+        self.reader = make_engine(url, snapshot=True, pool_size=readers, max_overflow=4 * readers)
         self.write: sessionmaker[Session] = sessionmaker(self.writer, expire_on_commit=False)
         self.read: sessionmaker[Session] = sessionmaker(self.reader, expire_on_commit=False)
 

@@ -36,6 +36,11 @@ from server.status import Status
 CURVE_BLOCK = 1024  # episodes per stored curve block; part of the stored format (changing it needs a migration)
 CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level")
 
+# Row ids: INTEGER on SQLite (its rowid, which AUTOINCREMENT needs), BIGINT on PostgreSQL, so that every id the API
+# accepts (up to 2**62) can be looked up there (PostgreSQL binds a parameter as its column's type: an INTEGER
+# column would make a large id in a URL an out-of-range error instead of a 404).
+ID = Integer().with_variant(BigInteger(), "postgresql")
+
 _STATUS_CHECK = "status IN ({})".format(", ".join(f"'{s.value}'" for s in Status))
 
 
@@ -47,7 +52,7 @@ class Experiment(Base):
         {"sqlite_autoincrement": True},  # ids are never reused: a deleted experiment's URL stays dead
     )
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    id: Mapped[int] = mapped_column(ID, primary_key=True)
     name: Mapped[str] = mapped_column(String(200))
     status: Mapped[str] = mapped_column(String(16), default=Status.queued)
     cancel_requested: Mapped[bool] = mapped_column(default=False)
@@ -77,8 +82,8 @@ class Run(Base):
         {"sqlite_autoincrement": True},  # never reused, so a stale event can never land on a newer run
     )
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    experiment_id: Mapped[int] = mapped_column(ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
+    id: Mapped[int] = mapped_column(ID, primary_key=True)
+    experiment_id: Mapped[int] = mapped_column(ID, ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
     run_index: Mapped[int] = mapped_column(doc="run number r within its learner; run r of every learner shares a seed")
     learner: Mapped[str] = mapped_column(String(40), doc="the learner's label in its experiment")
     kind: Mapped[str] = mapped_column(String(40))
@@ -103,7 +108,7 @@ class CurveBlock(Base):
 
     __tablename__ = "curve_blocks"
 
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
     block: Mapped[int] = mapped_column(primary_key=True)
     count: Mapped[int] = mapped_column(doc="slots stored (the last filled slot + 1)")
     # The objective first: SQLite reads a row's columns in order, so the curves query never touches the rest.
@@ -120,7 +125,7 @@ class EvaluationPoint(Base):
 
     __tablename__ = "evaluation_points"
 
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
     episode: Mapped[int] = mapped_column(primary_key=True)
     objective_mean: Mapped[float] = mapped_column(Float)
     objective_std: Mapped[float] = mapped_column(Float)
@@ -132,7 +137,7 @@ class Checkpoint(Base):
 
     __tablename__ = "checkpoints"
 
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
     episode: Mapped[int]
     state: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
@@ -144,9 +149,9 @@ class NetworkRecord(Base):
     __tablename__ = "networks"
     __table_args__ = ({"sqlite_autoincrement": True},)
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
-    experiment_id: Mapped[int] = mapped_column(ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
+    id: Mapped[int] = mapped_column(ID, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
+    experiment_id: Mapped[int] = mapped_column(ID, ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
     learner: Mapped[str] = mapped_column(String(40))
     kind: Mapped[str] = mapped_column(String(40))
     architecture: Mapped[dict[str, Any]] = mapped_column(JSON, doc="learners.mlp.MLPArchitecture fields")

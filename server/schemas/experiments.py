@@ -70,7 +70,8 @@ class ExperimentCreate(BaseModel):
         },
     )
 
-    name: str = Field(min_length=1, max_length=200)
+    # No NUL characters: PostgreSQL's text cannot hold them.
+    name: str = Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$", description="any text but NUL characters")
     scenario: ScenarioChoice
     learners: list[LearnerChoice] = Field(min_length=1, max_length=8)
     episodes: int = Field(ge=1, le=1_000_000, description="episodes per run (the server may allow fewer)")

@@ -7,15 +7,38 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from databases import KINDS, database_url
 from server_harness import LiveServer
 
 
+@pytest.fixture(params=KINDS)
+def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
+    """A fresh, empty database: an SQLite file, and in a second case a PostgreSQL database (see databases.py)."""
+    with database_url(request.param, tmp_path) as url:
+        yield url
+
+
 @pytest.fixture
-def live_server(tmp_path: Path) -> Iterator[Callable[..., LiveServer]]:
+def server_database(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str | None]:
+    """The database of the servers live_server starts: None (an SQLite file in each one's data directory) unless
+    the module says `pytest.mark.parametrize("server_database", KINDS, indirect=True)`: then each test also runs
+    with a PostgreSQL database."""
+    kind = getattr(request, "param", "sqlite")
+    if kind == "sqlite":
+        yield None
+        return
+    with database_url(kind, tmp_path) as url:
+        yield url
+
+
+@pytest.fixture
+def live_server(tmp_path: Path, server_database: str | None) -> Iterator[Callable[..., LiveServer]]:
     """A factory: live_server(**settings) starts a server on its own data directory under tmp_path."""
     servers: list[LiveServer] = []
 
     def make(data_dir: Path | None = None, **settings: Any) -> LiveServer:
+        if server_database is not None:
+            settings.setdefault("database_url", server_database)
         server = LiveServer(data_dir or tmp_path / f"data{len(servers)}", **settings)
         servers.append(server)
         return server.start()

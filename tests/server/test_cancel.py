@@ -6,7 +6,12 @@ import os
 import time
 from collections.abc import Callable
 
+import pytest
+from databases import KINDS
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
+
+# Each test runs on SQLite and on PostgreSQL (tests/server/databases.py).
+pytestmark = pytest.mark.parametrize("server_database", KINDS, indirect=True)
 
 
 def busy_experiment(server: LiveServer, runs: int = 3) -> dict:

@@ -1,9 +1,8 @@
-"""The compact curve store on a real SQLite file: one slot per (run, episode), overwrite, truncate, read back."""
+"""The compact curve store on a real database (SQLite and PostgreSQL): one slot per (run, episode), overwrite."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,10 +20,9 @@ def point(episode: int, objective: float | None = None) -> dict:
 
 
 @pytest.fixture
-def db(tmp_path: Path) -> Iterator[Database]:
-    url = f"sqlite:///{tmp_path / 'evonav.db'}"
-    migrate.upgrade(url)
-    database = Database(url)
+def db(db_url: str) -> Iterator[Database]:
+    migrate.upgrade(db_url)
+    database = Database(db_url)
     with database.write.begin() as s:
         exp = Experiment(name="e", scenario_request={}, scenario={}, learners=[], episodes=1000, runs_per_learner=2,
                          seed=0, eval_every=0, eval_starts=1, checkpoint_every=10)  # fmt: skip

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from databases import KINDS
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
 from learners.experiment import run_seed
@@ -20,6 +21,10 @@ from sim.scenario import Scenario
 
 # Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator).
 EPISODES = 300
+
+
+# Each test runs on SQLite and on PostgreSQL (tests/server/databases.py).
+pytestmark = pytest.mark.parametrize("server_database", KINDS, indirect=True)
 
 
 def direct_objectives(config: dict, label: str, index: int) -> list[float]:

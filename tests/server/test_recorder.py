@@ -1,4 +1,4 @@
-"""The supervisor's bookkeeping on a real SQLite file, event by event, without worker processes.
+"""The supervisor's bookkeeping on a real database (SQLite, PostgreSQL), event by event, without worker processes.
 
 The live-server tests show the whole path works; these pin down each rule: a claim resumes from the latest
 checkpoint and drops what came after it, a worker's exception fails its run, a death requeues it until the
@@ -8,7 +8,6 @@ retry limit, a stop is a cancel or a wait, events of runs that are gone change n
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,10 +22,9 @@ from sim.presets import load_preset
 
 
 @pytest.fixture
-def db(tmp_path: Path) -> Iterator[Database]:
-    url = f"sqlite:///{tmp_path / 'evonav.db'}"
-    migrate.upgrade(url)
-    database = Database(url)
+def db(db_url: str) -> Iterator[Database]:
+    migrate.upgrade(db_url)
+    database = Database(db_url)
     yield database
     database.dispose()
 
