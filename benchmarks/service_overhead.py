@@ -10,7 +10,7 @@ its workers, the database, answering the polls) - the robust number on a machine
 wall times swing with the neighbours' load. Prints, never asserts.
 
     .venv/bin/python benchmarks/service_overhead.py [--scenario dense] [--learners neuroevolution,rule-based]
-        [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--worker-nice N]
+        [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--worker-nice N] [--worker-reuse-runs N]
 
 The service's workers run at nice 10 by default (so the API stays responsive); `evonav train` does not. On a
 machine shared with other work, that alone slows the service: compare with --worker-nice 0.
@@ -49,8 +49,10 @@ def through_train(args: argparse.Namespace, out: Path) -> float:
 
 
 def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int]:
-    niceness = {} if args.worker_nice is None else {"worker_nice": args.worker_nice}
-    server = Server(data, workers=args.workers, **niceness)
+    settings = {} if args.worker_nice is None else {"worker_nice": args.worker_nice}
+    if args.worker_reuse_runs is not None:
+        settings["worker_reuse_runs"] = args.worker_reuse_runs
+    server = Server(data, workers=args.workers, **settings)
     try:
         body = {"name": "overhead", "scenario": {"preset": args.scenario},
                 "learners": [{"kind": k} for k in args.learners.split(",")], "episodes": args.episodes,
@@ -76,6 +78,8 @@ def main() -> None:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeats", type=int, default=1, help="alternate train and service this many times")
     p.add_argument("--worker-nice", type=int, help="EVONAV_WORKER_NICE for the service (default: its default, 10)")
+    p.add_argument("--worker-reuse-runs", type=int,
+                   help="EVONAV_WORKER_REUSE_RUNS for the service (default: its default; 1: a fresh process per run)")  # fmt: skip
     args = p.parse_args()
     n_runs = args.runs * len(args.learners.split(","))
     print(f"{args.scenario}: {args.learners} x {args.runs} runs x {args.episodes} episodes = {n_runs} runs, "

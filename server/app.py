@@ -53,7 +53,13 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     db = Database(settings.database_url)
     supervisor = Supervisor(
         Recorder(db, retry_limit=settings.retry_limit, checkpoint_every=settings.checkpoint_every),
-        LocalExecutor(batch=settings.curve_batch, grace_s=settings.cancel_grace_s, nice=settings.worker_nice),
+        LocalExecutor(
+            batch=settings.curve_batch,
+            grace_s=settings.cancel_grace_s,
+            nice=settings.worker_nice,
+            reuse_runs=settings.worker_reuse_runs,
+            idle_s=settings.worker_idle_s,
+        ),
         workers=settings.workers,
         grace_s=settings.cancel_grace_s,
     )

@@ -29,6 +29,12 @@ class Settings(BaseSettings):
     worker_nice: int = Field(
         10, ge=0, le=19, description="scheduling niceness of workers: training yields the CPU to the API's requests"
     )
+    worker_reuse_runs: int = Field(
+        25, ge=1, le=10_000, description="runs one worker process trains, one after another (1: a fresh process each)"
+    )
+    worker_idle_s: float = Field(
+        120.0, ge=0, le=86_400, description="a warm worker process left idle this many seconds exits"
+    )
     api_token: SecretStr | None = Field(
         None, description="when set, every request that changes something needs 'Authorization: Bearer <token>'"
     )

@@ -1,4 +1,4 @@
-"""The local executor: one `spawn` process per run, at most `workers` at once, one pipe each.
+"""The local executor: `spawn` worker processes, one run at a time each, at most `workers` at once, one pipe each.
 
 The contract (design notes section 5): `submit`, `cancel` (a cooperative flag, then a hard kill after a grace
 period), `poll() -> events`, `shutdown`. `poll` also reports {"type": "exited", "exitcode", "finished"} when a
@@ -8,8 +8,13 @@ worker's process has ended, after every message it sent: `finished` is False whe
 Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
 would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
 
-Starting a Python process that imports the simulator takes about a second; to keep that out of the critical
-path, the executor can keep one spare worker that has already imported everything and waits for a run.
+Starting a Python process that imports the simulator and loads numba's cache costs about 0.7 s of CPU, which
+on a machine whose cores all train is wall time too. So a worker whose run ended with `done` is kept warm and
+given the next run, up to `reuse_runs` runs (1: a fresh process for every run); `poll` reports such a release
+as {"type": "exited", "exitcode": None, "finished": True} too, so for the supervisor a run's end looks the same
+either way. A warm worker left idle for `idle_s` seconds exits, so an idle server gives its memory back. A run
+that stopped or failed always ends its process. Before any worker is warm, the executor can keep a spare that
+has already imported everything and waits for a run.
 """
 
 from __future__ import annotations
@@ -43,30 +48,42 @@ class _Worker:
     kill_at: float | None = None
     finished: bool = False  # sent done, failed or stopped
     conn_open: bool = True
+    runs: int = 0  # runs given to this process so far
+    last: bool = True  # its current run is its last: it exits after it
+    idle_since: float = 0.0
 
 
 class LocalExecutor:
-    def __init__(self, *, batch: int = 25, grace_s: float = 5.0, nice: int = 0) -> None:
+    def __init__(
+        self, *, batch: int = 25, grace_s: float = 5.0, nice: int = 0, reuse_runs: int = 25, idle_s: float = 120.0
+    ) -> None:
+        if reuse_runs < 1:
+            raise ValueError(f"reuse_runs must be at least 1, got {reuse_runs}")
         self._ctx = mp.get_context("spawn")  # never fork a threaded server
         self._batch = batch
         self._grace_s = grace_s
         self._nice = nice
+        self._reuse_runs = reuse_runs
+        self._idle_s = idle_s
         self._busy: dict[int, _Worker] = {}  # training, by run id
         self._exiting: list[_Worker] = []  # said their last word; the process is ending (its slot is free)
-        self._spares: list[_Worker] = []
+        self._spares: list[_Worker] = []  # fresh, waiting for their first run
+        self._idle: list[_Worker] = []  # warm: finished a run, waiting for the next
         self._no_spares_until = 0.0
 
     # -- the contract ---------------------------------------------------------------------------------------
 
     def submit(self, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None) -> int:
-        """Start `run_id` in a worker (a spare when there is one); returns the worker's pid."""
+        """Start `run_id` in a worker (a warm one or a spare when there is one); returns the worker's pid."""
         if run_id in self._busy:
             raise RuntimeError(f"run {run_id} is already running")
         w = self._take_spare() or self._spawn()
         w.run_id = run_id
+        w.runs += 1
+        w.last = w.runs >= self._reuse_runs
         self._busy[run_id] = w
         try:
-            w.conn.send({"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch})
+            w.conn.send({"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch, "last": w.last})
         except OSError:
             # The process died before it got its run: `poll` will report it as an unfinished exit.
             log.warning("worker %s for run %s died before it started", w.process.pid, run_id)
@@ -90,7 +107,8 @@ class LocalExecutor:
     def poll(self, timeout: float, wake: list[Any] | None = None) -> list[ExecutorEvent]:
         """Events from all workers, waiting at most `timeout` s for the first (or for one of `wake` to be ready)."""
         self._enforce_deadlines()
-        workers = list(self._busy.values()) + self._exiting + self._spares
+        self._retire_idle()
+        workers = list(self._busy.values()) + self._exiting + self._spares + self._idle
         ready = set(
             wait(
                 [w.conn for w in workers if w.conn_open] + [w.process.sentinel for w in workers] + list(wake or ()),
@@ -111,11 +129,12 @@ class LocalExecutor:
         for run_id in list(self._busy):
             self.cancel(run_id, grace_s)
         self.keep_spares(0)
+        self._retire_idle(older_than_s=0.0)
         events: list[ExecutorEvent] = []
         deadline = time.monotonic() + grace_s + 2.0
         while (self._busy or self._exiting or self._spares) and time.monotonic() < deadline:
             events.extend(self.poll(0.1))
-        for w in list(self._busy.values()) + self._exiting + self._spares:
+        for w in list(self._busy.values()) + self._exiting + self._spares + self._idle:
             w.process.kill()
             events.extend(self._read(w, limit=None))
             events.extend(self._reap(w))
@@ -129,7 +148,11 @@ class LocalExecutor:
         return set(self._busy)
 
     def keep_spares(self, n: int) -> None:
-        """Keep `n` idle workers ready (0 when nothing is waiting, so idle servers hold no extra processes)."""
+        """Have `n` workers ready for the next runs: warm ones count, fresh spares make up the rest.
+
+        0 when nothing is waiting, so an idle server starts no extra process (warm ones leave after `idle_s`).
+        """
+        n = max(0, n - len(self._idle) - sum(1 for w in self._busy.values() if not w.last))
         while len(self._spares) > n:
             w = self._spares.pop()
             self._retire(w)
@@ -151,6 +174,11 @@ class LocalExecutor:
         return _Worker(process, parent_conn, stop)
 
     def _take_spare(self) -> _Worker | None:
+        while self._idle:
+            w = self._idle.pop()  # the most recently used: the others may then time out and free their memory
+            if w.process.is_alive():
+                return w
+            self._reap(w)
         while self._spares:
             w = self._spares.pop(0)
             if w.process.is_alive():
@@ -177,14 +205,34 @@ class LocalExecutor:
                 break
             if w.run_id is None:
                 continue  # a spare has nothing to say
+            run_id = w.run_id
+            events.append((run_id, message))
             if message.get("type") in TERMINAL_MESSAGES and not w.finished:
                 # Its run is over: the slot is free now, not when the interpreter has finished tearing down.
                 w.finished = True
-                if self._busy.get(w.run_id) is w:
-                    del self._busy[w.run_id]
+                if self._busy.get(run_id) is w:
+                    del self._busy[run_id]
+                    if message["type"] == "done" and not w.last and not w.stop.is_set():
+                        self._release(w)
+                        events.append((run_id, {"type": "exited", "exitcode": None, "finished": True,
+                                                "reason": "kept warm for the next run"}))  # fmt: skip
+                        break
+                    if message["type"] == "done" and not w.last:
+                        self._retire(w)  # it would wait for another run (cancelled as it finished): there is none
                     self._exiting.append(w)
-            events.append((w.run_id, message))
         return events
+
+    def _release(self, w: _Worker) -> None:
+        w.run_id, w.finished, w.kill_at, w.idle_since = None, False, None, time.monotonic()
+        self._idle.append(w)
+
+    def _retire_idle(self, older_than_s: float | None = None) -> None:
+        limit = self._idle_s if older_than_s is None else older_than_s
+        now = time.monotonic()
+        for w in [w for w in self._idle if now - w.idle_since >= limit]:
+            self._idle.remove(w)
+            self._retire(w)
+            self._exiting.append(w)  # reaped by `poll` when it has gone
 
     def _reap(self, w: _Worker) -> list[ExecutorEvent]:
         w.process.join(1.0)
@@ -195,6 +243,9 @@ class LocalExecutor:
             self._spares.remove(w)
             log.warning("a spare worker died before it had a run (%s)", _describe(w.process.exitcode))
             self._no_spares_until = time.monotonic() + SPARE_BACKOFF_S
+        if w in self._idle:
+            self._idle.remove(w)
+            log.warning("a warm worker died between runs (%s)", _describe(w.process.exitcode))
         if w in self._exiting:
             self._exiting.remove(w)
         elif w.run_id is not None and self._busy.get(w.run_id) is w:

@@ -1,9 +1,14 @@
-"""The worker process: receives one run, trains it with learners.training.execute, sends every event back.
+"""The worker process: trains the runs it is given with learners.training.execute, sends every event back.
 
 A worker never opens the database. It talks to the server over its own pipe: first it imports the simulator
-and learners (so a spare worker can be started before there is a run for it), then waits for its assignment
+and learners (so a spare worker can be started before there is a run for it), then waits for an assignment
 (None: exit), then sends {"type": "started", "pid"}, the events of `execute`, and at the end nothing more
 (`done` came from execute), {"type": "stopped"} (asked to stop) or {"type": "failed", "error": traceback}.
+
+After a run that ended with `done`, and unless its assignment said it was the last, the worker waits for the
+next assignment: a warm process starts a run without a second of imports and numba cache loading, which is
+what `evonav train`'s pool saves too. It trains one run at a time, so a kill -9 still takes down one run only,
+and a run that stopped or failed ends its process, so no half-finished state is ever carried into another run.
 
 It stops cooperatively when its stop flag is set, and by itself when the server has gone away (its parent pid
 changes, or the pipe breaks): an orphaned worker must not keep burning a core.
@@ -17,7 +22,6 @@ import signal
 import traceback
 from multiprocessing.connection import Connection
 from multiprocessing.synchronize import Event
-from typing import Any
 
 
 def main(conn: Connection, stop: Event, parent_pid: int, nice: int) -> None:
@@ -29,20 +33,20 @@ def main(conn: Connection, stop: Event, parent_pid: int, nice: int) -> None:
     try:
         from learners.training import RunSpec, execute
 
-        assignment: dict[str, Any] | None = conn.recv()
-        if assignment is None:
-            return
-        spec = RunSpec.model_validate_json(assignment["spec"])
-        conn.send({"type": "started", "pid": os.getpid()})
-
         def should_stop() -> bool:
             return stop.is_set() or os.getppid() != parent_pid
 
-        finished = execute(
-            spec, conn.send, checkpoint=assignment["checkpoint"], should_stop=should_stop, batch=assignment["batch"]
-        )
-        if not finished:
-            conn.send({"type": "stopped"})
+        while (assignment := conn.recv()) is not None:
+            spec = RunSpec.model_validate_json(assignment["spec"])
+            conn.send({"type": "started", "pid": os.getpid()})
+            finished = execute(
+                spec, conn.send, checkpoint=assignment["checkpoint"], should_stop=should_stop, batch=assignment["batch"]
+            )
+            if not finished:
+                conn.send({"type": "stopped"})
+                return
+            if assignment.get("last", True):
+                return
     except (EOFError, BrokenPipeError, ConnectionResetError):
         pass  # the server is gone: there is nobody to report to
     except BaseException:
