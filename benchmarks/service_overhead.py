@@ -78,8 +78,7 @@ def main() -> None:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeats", type=int, default=1, help="alternate train and service this many times")
     p.add_argument("--worker-nice", type=int, help="EVONAV_WORKER_NICE for the service (default: its default, 10)")
-    p.add_argument("--worker-reuse-runs", type=int,
-                   help="EVONAV_WORKER_REUSE_RUNS for the service (default: its default; 1: a fresh process per run)")  # fmt: skip
+    p.add_argument("--worker-reuse-runs", type=int, help="EVONAV_WORKER_REUSE_RUNS (1: a fresh process per run)")
     args = p.parse_args()
     n_runs = args.runs * len(args.learners.split(","))
     print(f"{args.scenario}: {args.learners} x {args.runs} runs x {args.episodes} episodes = {n_runs} runs, "
