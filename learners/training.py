@@ -151,13 +151,15 @@ def execute(
 
     Events, in order: curve points in batches of `batch` ({"type": "curve", "points": [...]}), evaluation
     points ({"type": "evaluation", ...}), checkpoints every `checkpoint_every` episodes after the curve points
-    they cover ({"type": "checkpoint", "episode", "state"}), and at the end {"type": "done", "network": ...}
+    they cover ({"type": "checkpoint", "episode", "state"}; also when asked to stop, so a graceful stop or a
+    server restart recomputes nothing), and at the end {"type": "done", "network": ...}
     with the converged network's architecture and parameters (None for learners without a network). A
     consumer that keeps the last checkpoint and the points up to it can always resume without loss or
     duplication: points are keyed by episode.
     """
     run = Run(spec, checkpoint)
     points: list[dict] = []
+    checkpointed = run.episode
 
     def flush() -> None:
         if points:
@@ -167,6 +169,8 @@ def execute(
     while not run.done:
         if should_stop():
             flush()
+            if run.episode > checkpointed:
+                emit({"type": "checkpoint", "episode": run.episode, "state": run.checkpoint()})
             return False
         points.append(asdict(run.step()))
         k = run.episode
@@ -178,6 +182,7 @@ def execute(
         if k % spec.checkpoint_every == 0 and k < spec.episodes:
             flush()
             emit({"type": "checkpoint", "episode": k, "state": run.checkpoint()})
+            checkpointed = k
     flush()
     best = run.learner.best_network()
     network = None if best is None else {"architecture": asdict(best[0]), "params": best[1].tolist()}
