@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import re
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -95,10 +96,10 @@ def main() -> None:
             service.append(seconds)
             service_cpu.append(children_cpu_s() - cpu)
             print(f"  evonav serve   {service[-1]:7.1f} s wall   {service_cpu[-1]:7.1f} s CPU   ({episodes} episodes)")
-    t, s = min(train), min(service)
-    tc, sc = min(train_cpu), min(service_cpu)
-    print(f"overhead of the service, best of {args.repeats} each: wall {100 * (s - t) / t:+.1f}%, "
-          f"CPU {100 * (sc - tc) / tc:+.1f}%")  # fmt: skip
+    for name, pick in (("best", min), ("median", statistics.median)):
+        t, s, tc, sc = pick(train), pick(service), pick(train_cpu), pick(service_cpu)
+        print(f"overhead of the service, {name} of {args.repeats} each: wall {100 * (s - t) / t:+.1f}%, "
+              f"CPU {100 * (sc - tc) / tc:+.1f}%")  # fmt: skip
 
 
 if __name__ == "__main__":
