@@ -6,7 +6,8 @@ one process per run (so a kill -9 takes down one run only), checkpoints, and sto
 Wall time: for train, the training time it prints (without writing its output files); for the service, the
 experiment's created_at -> finished_at, measured by the server. CPU time: everything each way costs, start to
 exit, every process included (for train: its pool and writing its files and plot; for the service: the server,
-its workers, the database, answering the polls) - the robust number on a machine shared with other work, where
+its workers, the database, answering the polls; and also without the server's own start-up, which a running
+service pays once, not per experiment) - the robust number on a machine shared with other work, where
 wall times swing with the neighbours' load. Prints, never asserts.
 
     .venv/bin/python benchmarks/service_overhead.py [--scenario dense] [--learners neuroevolution,rule-based]
@@ -19,6 +20,7 @@ machine shared with other work, that alone slows the service: compare with --wor
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import resource
 import statistics
@@ -49,7 +51,13 @@ def through_train(args: argparse.Namespace, out: Path) -> float:
     return float(match.group(1))
 
 
-def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int]:
+def process_cpu_s(pid: int) -> float:
+    """CPU seconds a running process has used so far (user + system, from /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int, float]:
     settings = {} if args.worker_nice is None else {"worker_nice": args.worker_nice}
     if args.worker_reuse_runs is not None:
         settings["worker_reuse_runs"] = args.worker_reuse_runs
@@ -58,6 +66,7 @@ def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int]:
         body = {"name": "overhead", "scenario": {"preset": args.scenario},
                 "learners": [{"kind": k} for k in args.learners.split(",")], "episodes": args.episodes,
                 "runs": args.runs, "seed": 1, "eval_every": 50, "eval_starts": 10}  # fmt: skip
+        start_cpu = process_cpu_s(server.process.pid)  # the server's start-up, before there is an experiment
         exp = httpx.post(f"{server.url}/api/experiments", json=body, timeout=30).json()
         while (detail := httpx.get(f"{server.url}/api/experiments/{exp['id']}", timeout=30).json())["status"] in {
             "queued", "running"
@@ -65,7 +74,7 @@ def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int]:
             time.sleep(0.5)
         assert detail["status"] == "done", detail
         seconds = datetime.fromisoformat(detail["finished_at"]) - datetime.fromisoformat(detail["created_at"])
-        return seconds.total_seconds(), detail["progress"]["episodes_done"]
+        return seconds.total_seconds(), detail["progress"]["episodes_done"], start_cpu
     finally:
         server.close()
 
@@ -84,7 +93,7 @@ def main() -> None:
     n_runs = args.runs * len(args.learners.split(","))
     print(f"{args.scenario}: {args.learners} x {args.runs} runs x {args.episodes} episodes = {n_runs} runs, "
           f"{args.workers} workers")  # fmt: skip
-    train, service, train_cpu, service_cpu = [], [], [], []
+    train, service, train_cpu, service_cpu, experiment_cpu = [], [], [], [], []
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory() as tmp:
             cpu = children_cpu_s()
@@ -92,14 +101,16 @@ def main() -> None:
             train_cpu.append(children_cpu_s() - cpu)
             print(f"  evonav train   {train[-1]:7.1f} s wall   {train_cpu[-1]:7.1f} s CPU")
             cpu = children_cpu_s()
-            seconds, episodes = through_service(args, Path(tmp) / "data")
+            seconds, episodes, start_cpu = through_service(args, Path(tmp) / "data")
             service.append(seconds)
             service_cpu.append(children_cpu_s() - cpu)
-            print(f"  evonav serve   {service[-1]:7.1f} s wall   {service_cpu[-1]:7.1f} s CPU   ({episodes} episodes)")
+            experiment_cpu.append(service_cpu[-1] - start_cpu)
+            print(f"  evonav serve   {service[-1]:7.1f} s wall   {service_cpu[-1]:7.1f} s CPU   "
+                  f"({experiment_cpu[-1]:.1f} s without the server's start-up; {episodes} episodes)")  # fmt: skip
     for name, pick in (("best", min), ("median", statistics.median)):
-        t, s, tc, sc = pick(train), pick(service), pick(train_cpu), pick(service_cpu)
+        t, s, tc, sc, ec = (pick(v) for v in (train, service, train_cpu, service_cpu, experiment_cpu))
         print(f"overhead of the service, {name} of {args.repeats} each: wall {100 * (s - t) / t:+.1f}%, "
-              f"CPU {100 * (sc - tc) / tc:+.1f}%")  # fmt: skip
+              f"CPU {100 * (sc - tc) / tc:+.1f}% ({100 * (ec - tc) / tc:+.1f}% without server start)")  # fmt: skip
 
 
 if __name__ == "__main__":
