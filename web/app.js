@@ -3,6 +3,7 @@
 // stops its polling.
 
 import { ApiError, setToken } from "./lib/api.js";
+import { loadPlotly } from "./lib/charts.js";
 import { clear, h } from "./lib/dom.js";
 
 const ROUTES = [
@@ -72,7 +73,9 @@ async function render() {
     const page = await route.load();
     if (signal.aborted) return;
     clear(main);
-    await page.mount(main, { params, query, signal });
+    const mounting = page.mount(main, { params, query, signal });
+    loadPlotly().catch(report); // after the page's first requests have gone out
+    await mounting;
   } catch (error) {
     report(error);
   }

@@ -29,7 +29,8 @@ def test_compare_draws_two_experiments(server: LiveServer, page) -> None:  # noq
     page.get_by_role("button", name="Compare selected").click()
     page.wait_for_url(f"{server.url}/compare?ids={','.join(map(str, sorted(ids)))}")
 
-    page.wait_for_function("() => document.getElementById('compare-final')?.data?.length > 0")
+    drawn = "['compare-curves', 'compare-final'].every(id => document.getElementById(id)?.data?.length > 0)"
+    page.wait_for_function(f"() => {drawn}")
     curves = page.evaluate("() => document.getElementById('compare-curves').data.map(t => t.legendgroup)")
     assert set(curves) == {f"{i}:{learner}" for i in ids for learner in ("random", "rule-based")}
     assert page.get_by_label("parameter (differs between the experiments)").input_value() == "obstacles.count"

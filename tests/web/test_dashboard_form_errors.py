@@ -66,3 +66,25 @@ def test_the_page_checks_ranges_before_sending(server: LiveServer, page) -> None
     # The first bad field has the focus, so a keyboard user lands on it.
     assert page.evaluate("() => document.activeElement.closest('.field').querySelector('label').textContent") == "runs"
     assert posts == [] and _total(server) == before
+
+
+def test_the_dashboard_works_from_the_keyboard(server: LiveServer, page) -> None:  # noqa: ANN001
+    page.goto(server.url)
+    page.keyboard.press("Tab")
+    assert page.evaluate("() => document.activeElement.textContent") == "Skip to content"
+    for _ in range(10):  # past the skip link and the brand, to the navigation's New experiment
+        page.keyboard.press("Tab")
+        if page.evaluate("() => document.activeElement.textContent") == "New experiment":
+            break
+    outline = page.evaluate("() => getComputedStyle(document.activeElement).outlineStyle")
+    assert outline != "none", "the focused link shows no focus ring"
+    page.keyboard.press("Enter")
+    page.wait_for_url(f"{server.url}/new")
+    page.get_by_label("preset", exact=True).focus()
+    page.keyboard.press("ArrowDown")  # a native select: the keyboard changes the preset
+    assert page.get_by_label("preset", exact=True).input_value() != "no-obstacles"
+    page.get_by_label("runs", exact=True).focus()
+    page.keyboard.press("Control+A")
+    page.keyboard.type("0")
+    page.keyboard.press("Enter")  # submits the form, which refuses and says why beside the field
+    assert _message(page, page.get_by_label("runs", exact=True)).startswith("0 is out of range")

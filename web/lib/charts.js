@@ -1,12 +1,32 @@
-// Learning curves in the paper's style with plotly.js (loaded by index.html from the plotly wheel):
-// per learner one trace group of a mean line, a +- standard deviation band and, on demand, every run's line.
-// WebGL traces (scattergl) and downsampled curves keep 4 learners x 40 runs x 2000 episodes fast; redraws
-// go through Plotly.react, which changes only what changed and keeps the user's zoom (uirevision).
+// Learning curves in the paper's style with plotly.js (served from the plotly wheel): per learner one trace
+// group of a mean line, a +- standard deviation band and, on demand, every run's line. Curves come downsampled
+// (a few hundred buckets), which keeps 4 learners x 40 runs x 2000 episodes fast; redraws go through
+// Plotly.react, which changes only what changed and keeps the user's zoom (uirevision).
 
 export const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
 export const DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"];
 export const PERFORMANCE = "performance (equation 1)";
 
+const PLOTLY = "/vendor/plotly.min.js";
+let plotly = null;
+
+// plotly.js is 4.8 MB: it loads while the page fetches its data, and only a chart waits for it.
+export function loadPlotly() {
+  plotly ??= new Promise((resolve, reject) => {
+    if (window.Plotly) return resolve(window.Plotly);
+    const script = Object.assign(document.createElement("script"), { src: PLOTLY, async: true });
+    script.onload = () => resolve(window.Plotly);
+    script.onerror = () => reject(new Error(`could not load ${PLOTLY}`));
+    document.head.append(script);
+  });
+  return plotly;
+}
+
+// SVG for downsampled curves, WebGL only for very many points: without a GPU (software WebGL, as in headless
+// Chromium) a WebGL chart's first draw took 300-650 ms against 80-150 ms in SVG for the same 8 traces
+// (benchmarks/dashboard_draw.py); one trace of every run's line stays below the threshold up to 125 runs.
+const WEBGL_FROM = 50_000;
+const traceType = (n) => (n > WEBGL_FROM ? "scattergl" : "scatter");
 const CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
 
 function rgba(hex, alpha) {
@@ -43,7 +63,7 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
       ry.push(null);
     }
     traces.push({
-      type: "scattergl",
+      type: traceType(rx.length),
       mode: "lines",
       x: rx,
       y: ry,
@@ -57,7 +77,7 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
     });
   }
   traces.push({
-    type: "scattergl",
+    type: "scatter",
     mode: "lines",
     x: [...kx, ...kx.slice().reverse()],
     y: [...upper, ...lower.reverse()],
@@ -71,7 +91,7 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
     meta: { group, role: "band" },
   });
   traces.push({
-    type: "scattergl",
+    type: traceType(kx.length),
     mode: curve.mean.length < 30 ? "lines+markers" : "lines",
     x: kx,
     y: mean,
@@ -99,10 +119,12 @@ export function layout({ xTitle = "episode", yTitle = PERFORMANCE, title } = {})
 
 // Draw or redraw; resolves once plotly has drawn, and counts the draws on the element for tests and benchmarks.
 export async function draw(el, traces, chartLayout) {
+  const Plotly = await loadPlotly();
   const started = performance.now();
-  await window.Plotly.react(el, traces, chartLayout, CONFIG);
+  await Plotly.react(el, traces, chartLayout, CONFIG);
   el.dataset.draws = String(Number(el.dataset.draws ?? 0) + 1);
   el.dataset.drawMs = (performance.now() - started).toFixed(1);
+  el.dataset.drawnAt = performance.now().toFixed(1); // ms since the page's navigation started
   el.dispatchEvent(new CustomEvent("drawn", { bubbles: true }));
 }
 

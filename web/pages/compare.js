@@ -147,7 +147,7 @@ export async function mount(root, { query, signal }) {
   }
 
   async function refresh() {
-    comparison = await api.compare(ids);
+    comparison = await api.compare(ids, { signal });
     const keys = [...comparison.numeric, ...comparison.differing.filter((k) => !comparison.numeric.includes(k))];
     const previous = paramSelect.value;
     if (keys.join() !== [...paramSelect.options].map((o) => o.value).join()) {

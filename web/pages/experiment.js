@@ -61,8 +61,10 @@ export async function mount(root, { params, signal }) {
   }
 
   let finalRefresh = true; // one more round after the experiment ends: its last runs' results
+  let fresh = experiment; // the first round uses what mount just fetched: one round trip less before the chart
   async function refresh() {
-    const [exp, runList] = await Promise.all([api.experiment(id, { signal }), api.runs(id, { signal })]);
+    const [exp, runList] = await Promise.all([fresh ?? api.experiment(id, { signal }), api.runs(id, { signal })]);
+    fresh = null;
     experiment = exp;
     clear(status, statusBadge(exp.status));
     cancel.disabled = !ACTIVE.has(exp.status);

@@ -60,9 +60,14 @@ export function create({ id, signal }) {
   let experiment = null;
   let drawnKey = "";
   let busy = false;
+  let again = false; // a change of view while a draw is under way is drawn right after it
 
   async function redraw(force = true) {
-    if (!experiment || busy) return;
+    if (!experiment) return;
+    if (busy) {
+      again ||= force;
+      return;
+    }
     const p = experiment.progress;
     const key = `${view.name}|${view.perRun}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
     if (!force && key === drawnKey) return;
@@ -99,6 +104,10 @@ export function create({ id, signal }) {
       drawnKey = key;
     } finally {
       busy = false;
+    }
+    if (again) {
+      again = false;
+      await redraw();
     }
   }
 
