@@ -11,8 +11,10 @@ export class ApiError extends Error {
 }
 
 // Run seeds are 63-bit integers, beyond a double's 53 bits: they are read as BigInt from their source text,
-// so they show and re-run exactly.
-export function parse(text) {
+// so they show and re-run exactly. The reviver costs about 5x the parse, so curves (which have no seeds and
+// are up to 2 MB) are parsed plainly.
+export function parse(text, plain = false) {
+  if (plain) return JSON.parse(text);
   return JSON.parse(text, (_key, value, context) =>
     typeof value === "number" && !Number.isSafeInteger(value) && /^-?\d+$/.test(context?.source ?? "")
       ? BigInt(context.source)
@@ -25,7 +27,7 @@ export function setToken(token) {
   else localStorage.removeItem(TOKEN_KEY);
 }
 
-async function request(method, path, { body, signal } = {}) {
+async function request(method, path, { body, signal, plain = false } = {}) {
   const headers = { accept: "application/json" };
   const token = localStorage.getItem(TOKEN_KEY);
   if (token) headers.authorization = `Bearer ${token}`;
@@ -39,7 +41,7 @@ async function request(method, path, { body, signal } = {}) {
   });
   if (response.status === 204) return null;
   const text = await response.text();
-  const data = response.headers.get("content-type")?.includes("json") ? parse(text) : text;
+  const data = response.headers.get("content-type")?.includes("json") ? parse(text, plain) : text;
   if (!response.ok) throw new ApiError(response.status, data?.detail ?? data);
   return data;
 }
@@ -57,8 +59,9 @@ export const api = {
   experiment: (id, opts) => api.get(`/api/experiments/${id}`, opts),
   runs: (id, opts) => api.get(`/api/experiments/${id}/runs`, opts),
   curves: (id, { points, runs = false } = {}, opts) =>
-    api.get(`/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}`, opts),
-  evaluations: (id, { runs = false } = {}, opts) => api.get(`/api/experiments/${id}/evaluations?runs=${runs}`, opts),
+    api.get(`/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}`, { ...opts, plain: true }),
+  evaluations: (id, { runs = false } = {}, opts) =>
+    api.get(`/api/experiments/${id}/evaluations?runs=${runs}`, { ...opts, plain: true }),
   compare: (ids, opts) => api.get(`/api/compare?${ids.map((i) => `experiments=${i}`).join("&")}`, opts),
   create: (body) => api.post("/api/experiments", body),
   cancel: (id) => api.post(`/api/experiments/${id}/cancel`),

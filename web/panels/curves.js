@@ -3,7 +3,7 @@
 
 import { api } from "../lib/api.js";
 import { COLORS, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
-import { h } from "../lib/dom.js";
+import { ACTIVE, h } from "../lib/dom.js";
 
 // Buckets per learner: a 2000-episode curve as 400 points keeps the page light while every dip stays visible
 // in the band; shorter experiments are drawn episode by episode.
@@ -61,6 +61,8 @@ export function create({ id, signal }) {
   let drawnKey = "";
   let busy = false;
   let again = false; // a change of view while a draw is under way is drawn right after it
+  let lastAt = 0;
+  let lastCost = 0;
 
   async function redraw(force = true) {
     if (!experiment) return;
@@ -71,6 +73,11 @@ export function create({ id, signal }) {
     const p = experiment.progress;
     const key = `${view.name}|${view.perRun}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
     if (!force && key === drawnKey) return;
+    // New points while training: a heavy chart (every run's line) is redrawn at most every 5x what a redraw
+    // costs, so the page stays responsive; the final state is always drawn.
+    const training = ACTIVE.has(experiment.status);
+    if (!force && training && performance.now() - lastAt < 5 * lastCost) return;
+    const started = performance.now();
     busy = true;
     try {
       const learners = experiment.config.learners.map((l) => l.label);
@@ -104,6 +111,8 @@ export function create({ id, signal }) {
       drawnKey = key;
     } finally {
       busy = false;
+      lastAt = performance.now();
+      lastCost = lastAt - started;
     }
     if (again) {
       again = false;
