@@ -167,6 +167,10 @@ def main() -> None:
             thread.join()
             bench = page.evaluate("() => window.bench")
             shown = page.evaluate("() => document.querySelector('section[aria-labelledby=progress-h] progress').value")
+            # Cancelled, so a server started on a kept --data directory does not queue its runs for training.
+            with db.write.begin() as s:
+                s.execute(update(Run).where(Run.id.in_(run_ids)).values(status=Status.cancelled))
+                s.execute(update(Experiment).where(Experiment.id == live_id).values(status=Status.cancelled))
             print(f"live, {args.live_seconds:.0f} s of updates (10 episodes x 160 runs each 0.5 s; per-run lines "
                   f"for the second half), progress bar at {shown:.0%}:")  # fmt: skip
             print(f"  redraws (plotly time):          {ms(bench['draws'])}")

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import json
+
 from server_harness import LiveServer
 
 
@@ -88,3 +90,29 @@ def test_the_dashboard_works_from_the_keyboard(server: LiveServer, page) -> None
     page.keyboard.type("0")
     page.keyboard.press("Enter")  # submits the form, which refuses and says why beside the field
     assert _message(page, page.get_by_label("runs", exact=True)).startswith("0 is out of range")
+
+
+def test_a_preset_parameter_redraws_the_world_and_is_sent_as_such(server: LiveServer, page) -> None:  # noqa: ANN001
+    _open_form(server, page)
+    page.get_by_label("preset", exact=True).select_option("density")
+    obstacles = page.get_by_label("obstacles", exact=True)
+    layout = page.get_by_label("obstacles (JSON list)", exact=True)
+    page.wait_for_function("() => document.querySelector('#preset').value === 'density'")
+    assert obstacles.input_value() == "15"
+    obstacles.fill("21")
+    obstacles.dispatch_event("change")
+    assert _message(page, obstacles) == "21 is out of range; allowed: 0 to 20"
+    page.get_by_role("group", name="noise").get_by_label("level", exact=True).fill("0.1")
+    obstacles.fill("4")
+    obstacles.dispatch_event("change")  # the world of density with 4 obstacles, the noise change kept
+    page.wait_for_function("(el) => JSON.parse(el.value || '[]').length === 4", arg=layout.element_handle())
+    assert page.get_by_role("group", name="noise").get_by_label("level", exact=True).input_value() == "0.1"
+    assert len(json.loads(layout.input_value())) == 4
+    page.get_by_role("button", name="Launch experiment").click()
+    page.wait_for_url(f"{server.url}/experiments/*")
+    created = server.experiment(int(page.url.rsplit("/", 1)[1]))
+    assert created["config"]["scenario_request"] == {
+        "preset": "density", "parameters": {"obstacles": 4}, "noise": {"level": 0.1}
+    }  # fmt: skip
+    assert len(created["config"]["scenario"]["obstacles"]) == 4
+    server.post(f"/api/experiments/{created['id']}/cancel")

@@ -220,7 +220,8 @@ function leaf(s, name, kind) {
   if (kind === "number" && rangeText(s)) hints.push(`allowed: ${rangeText(s)}`);
   if (kind === "json") hints.push(s.nullable ? "JSON, or empty for none" : "JSON");
   const error = h("span", { class: "field-error", id: errorId, "aria-live": "polite" });
-  const label = h("label", { for: id }, labelOf(name ?? s.title ?? ""));
+  const text = labelOf(name ?? s.title ?? "");
+  const label = h("label", { for: id }, kind === "json" ? `${text} (JSON${s.type === "array" ? " list" : ""})` : text);
   const el =
     kind === "checkbox"
       ? h("div", { class: "field check" }, input, label, h("span", { class: "hint", id: hintId }, hints.join("; ")), error)

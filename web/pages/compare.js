@@ -118,7 +118,10 @@ export async function mount(root, { query, signal }) {
     const chartLayout = layout({ xTitle: key, yTitle: `final ${PERFORMANCE}` });
     if (!numeric) chartLayout.xaxis.type = "category";
     await draw(finalChart, traces, chartLayout);
-    finalNote.textContent = `Mean ± standard deviation over runs; ${comparison.final_performance}. Runs not finished yet are left out.`;
+    const finished = traces.some((t) => t.y.length);
+    finalNote.textContent = finished
+      ? `Mean ± standard deviation over runs; ${comparison.final_performance}. Runs not finished yet are left out.`
+      : "No run of these experiments has finished yet: a run's final performance appears when it finishes.";
     clear(
       table,
       h(
