@@ -7,8 +7,10 @@ import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 
 const EVERY_MS = 1500;
+const PAGE = 100;
 
-export async function mount(root, { signal }) {
+export async function mount(root, { query, signal }) {
+  const offset = Math.max(0, Number.parseInt(query.get("offset") ?? "0", 10) || 0);
   const rows = new Map(); // experiment id -> its row's parts, updated in place so focus and ticks survive
   const tbody = h("tbody");
   const table = h(
@@ -40,6 +42,7 @@ export async function mount(root, { signal }) {
     h("p", {}, h("a", { class: "button primary", href: "/new" }, "New experiment")),
   );
   const count = h("p", { class: "muted", "aria-live": "polite" });
+  const pager = h("nav", { class: "actions pager", "aria-label": "Pages of experiments" });
   root.append(
     h(
       "div",
@@ -50,6 +53,7 @@ export async function mount(root, { signal }) {
     count,
     empty,
     h("div", { class: "table-wrap" }, table),
+    pager,
   );
 
   function selected() {
@@ -90,7 +94,7 @@ export async function mount(root, { signal }) {
   }
 
   async function refresh() {
-    const page = await api.experiments(200, 0, { signal });
+    const page = await api.experiments(PAGE, offset, { signal });
     const seen = new Set();
     let before = null; // newest first: each row goes after the one before it
     for (const exp of page.items) {
@@ -117,6 +121,16 @@ export async function mount(root, { signal }) {
         r.tr.remove();
         rows.delete(id);
       }
+    }
+    const shown = `${offset + 1}-${offset + page.items.length} of ${page.total}`;
+    if (pager.dataset.shown !== shown) {
+      pager.dataset.shown = shown;
+      clear(
+        pager,
+        offset > 0 ? h("a", { href: `/?offset=${Math.max(0, offset - PAGE)}` }, "Newer") : null,
+        page.total > PAGE ? h("span", { class: "muted" }, `experiments ${shown}`) : null,
+        offset + PAGE < page.total ? h("a", { href: `/?offset=${offset + PAGE}` }, "Older") : null,
+      );
     }
     empty.hidden = page.total > 0;
     table.hidden = page.total === 0;
