@@ -44,7 +44,7 @@ export async function mount(root, { query, signal }) {
       : null;
     clear(paramsBox, paramsNode?.el);
     paramsNode?.set(values ?? {});
-    paramsNode?.el.addEventListener("change", () => rebase());
+    paramsNode?.el.addEventListener("change", () => rebase().catch(report));
   }
 
   // A new preset or parameter means a new base; what the user changed stays changed on top of it.
