@@ -24,6 +24,9 @@ class FixedPolicyLearner(Learner):
     def best_policy(self) -> PathQualityPolicy:
         return self.policy
 
+    def policy_for_replay(self, network: np.ndarray | None) -> PathQualityPolicy:
+        return self.policy
+
 
 class RandomParams(LearnerParams):
     pass

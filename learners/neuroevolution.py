@@ -118,6 +118,11 @@ class NeuroevolutionLearner(Learner):
     def episode_network(self) -> np.ndarray | None:
         return None if self.mutant is None else self.mutant.copy()
 
+    def policy_for_replay(self, network: np.ndarray | None) -> PathQualityPolicy:
+        if network is None:
+            raise ValueError("a neuro-evolution episode is replayed with the network that drove it")
+        return MLPPolicy(self.arch, network)
+
     def state_dict(self) -> dict[str, Any]:
         return {
             **super().state_dict(),

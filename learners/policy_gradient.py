@@ -205,6 +205,12 @@ class PolicyGradientLearner(Learner):
     def episode_network(self) -> np.ndarray | None:
         return self.policy.params.copy()
 
+    def policy_for_replay(self, network: np.ndarray | None) -> PathQualityPolicy:
+        if network is None:
+            raise ValueError("a policy-gradient episode is replayed with the network that drove it")
+        p = self.params
+        return StochasticPathPolicy(self.arch, network, p.temperature, p.trace_decay, self.rng)
+
     def state_dict(self) -> dict[str, Any]:
         return {
             **super().state_dict(),

@@ -9,13 +9,18 @@ Randomness is split so that resuming is exact and runs compare fairly:
 
 Besides the per-episode objective (the paper's curves), every `eval_every` episodes the learner's best policy
 is run greedily from a fixed set of evaluation starts: a curve not blurred by exploration.
+
+Any episode can be driven again exactly: its start and noise come from episode_rng(seed, k), and what the
+learner contributed is kept per episode as an `EpisodeReplay` (the network that drove it, and the state of the
+learner's generator when the policy draws from it while driving: the random driver, the policy gradient's
+softmax). `Run.replay_episode` rebuilds that policy and drives the same episode, step for step.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -23,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from learners.base import Learner
 from learners.registry import learner_params, make_learner
 from sim.episode import EpisodeResult, Simulator
+from sim.policy import PathQualityPolicy
 from sim.scenario import Scenario
 
 LEARNER_STREAM = 0
@@ -72,6 +78,32 @@ class EvaluationPoint:
     reached_fraction: float
 
 
+@dataclass(frozen=True, slots=True)
+class EpisodeReplay:
+    """What drove episode `episode` beyond the run's spec and seed: with them, enough to drive it again exactly.
+
+    `network`: the flat parameters of the network that drove it (learners with a network; 41 numbers for the
+    paper's 2-10-1). `rng`: the learner's generator state when the episode started, kept only when the policy
+    drew from it while driving (None: the policy is deterministic given its network).
+    """
+
+    episode: int
+    network: list[float] | None
+    rng: dict[str, Any] | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"episode": self.episode, "network": self.network, "rng": self.rng}
+
+
+class EpisodeWatcher(Protocol):
+    """Someone watching a run (the live view): asked between episodes whether to record the next one."""
+
+    def wants_episode(self) -> bool: ...
+
+    def episode(self, point: EpisodePoint, result: EpisodeResult) -> None:
+        """A recorded episode: `result.trajectory` holds it step by step."""
+
+
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(EPISODE_STREAM, episode)))
 
@@ -93,6 +125,8 @@ class Run:
         self.learner: Learner = make_learner(spec.learner, params, learner_rng(spec.seed))
         self.sim = Simulator(spec.scenario)
         self.episode = 0
+        self.last_replay: EpisodeReplay | None = None
+        self.last_result: EpisodeResult | None = None
         if checkpoint is not None:
             self.learner.load_state_dict(checkpoint["learner"])
             self.episode = int(checkpoint["episode"])
@@ -101,17 +135,33 @@ class Run:
     def done(self) -> bool:
         return self.episode >= self.spec.episodes
 
-    def step(self) -> EpisodePoint:
-        """Drive and learn from one episode."""
+    def step(self, *, record: bool = False) -> EpisodePoint:
+        """Drive and learn from one episode (`record`: keep its trajectory in `last_result`)."""
         k = self.episode
         level = self.spec.scenario.noise.level_at(k)
         policy = self.learner.policy_for_episode()
-        result = self.sim.run_episode(policy, episode_rng(self.spec.seed, k), noise_level=level)
+        rng_before = self.learner.rng.bit_generator.state
+        result = self.sim.run_episode(policy, episode_rng(self.spec.seed, k), noise_level=level, record=record)
+        # Kept before learning: learn() may change the network in place.
+        network = self.learner.episode_network()
+        drew = self.learner.rng.bit_generator.state != rng_before
+        self.last_replay = EpisodeReplay(k, None if network is None else network.tolist(), rng_before if drew else None)
+        self.last_result = result
         self.learner.learn(result)
         self.episode = k + 1
         return EpisodePoint.of(k, result)
 
-    def replay(self, episode: int, policy, *, record: bool = True) -> EpisodeResult:
+    def replay_episode(self, replay: EpisodeReplay, *, record: bool = True) -> EpisodeResult:
+        """Drive episode `replay.episode` again exactly as it was trained: same policy, start and noise.
+
+        Uses a learner of its own state (call it on a fresh Run of the same spec, not one that trains on).
+        """
+        if replay.rng is not None:
+            self.learner.rng.bit_generator.state = replay.rng
+        network = None if replay.network is None else np.asarray(replay.network, dtype=np.float64)
+        return self.replay(replay.episode, self.learner.policy_for_replay(network), record=record)
+
+    def replay(self, episode: int, policy: PathQualityPolicy, *, record: bool = True) -> EpisodeResult:
         """Drive episode `episode` again (same start, same noise) with `policy`."""
         level = self.spec.scenario.noise.level_at(episode)
         return self.sim.run_episode(policy, episode_rng(self.spec.seed, episode), noise_level=level, record=record)
@@ -146,25 +196,32 @@ def execute(
     checkpoint: dict[str, Any] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
     batch: int = 25,
+    watcher: EpisodeWatcher | None = None,
 ) -> bool:
     """Run `spec` to the end (or until `should_stop`), reporting through `emit`. True when it finished.
 
-    Events, in order: curve points in batches of `batch` ({"type": "curve", "points": [...]}), evaluation
+    Events, in order: curve points in batches of `batch` ({"type": "curve", "points": [...], "replays": [...]},
+    with each point's `EpisodeReplay.as_dict()` in the same order), evaluation
     points ({"type": "evaluation", ...}), checkpoints every `checkpoint_every` episodes after the curve points
     they cover ({"type": "checkpoint", "episode", "state"}; also when asked to stop, so a graceful stop or a
     server restart recomputes nothing), and at the end {"type": "done", "network": ...}
     with the converged network's architecture and parameters (None for learners without a network). A
     consumer that keeps the last checkpoint and the points up to it can always resume without loss or
     duplication: points are keyed by episode.
+
+    A `watcher` is asked before each episode whether it wants it recorded, and is handed the recorded ones
+    (recording changes nothing about the episode; it only keeps what happened).
     """
     run = Run(spec, checkpoint)
     points: list[dict] = []
     checkpointed = run.episode
+    replays: list[dict] = []
 
     def flush() -> None:
         if points:
-            emit({"type": "curve", "points": list(points)})
+            emit({"type": "curve", "points": list(points), "replays": list(replays)})
             points.clear()
+            replays.clear()
 
     while not run.done:
         if should_stop():
@@ -172,7 +229,12 @@ def execute(
             if run.episode > checkpointed:
                 emit({"type": "checkpoint", "episode": run.episode, "state": run.checkpoint()})
             return False
-        points.append(asdict(run.step()))
+        record = watcher is not None and watcher.wants_episode()
+        point = run.step(record=record)
+        points.append(asdict(point))
+        replays.append(run.last_replay.as_dict())
+        if record:
+            watcher.episode(point, run.last_result)
         k = run.episode
         if len(points) >= batch:
             flush()
