@@ -158,3 +158,22 @@ class NetworkRecord(Base):
     params: Mapped[list[float]] = mapped_column(JSON, doc="the flat parameter vector of learners.mlp")
     provenance: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class EpisodeReplay(Base):
+    """What drove one episode of a run, beyond the run's spec and seed (learners.training.EpisodeReplay).
+
+    With the run's seed (start and noise: episode_rng(seed, episode)) and its learner's parameters, this is
+    enough to drive the episode again exactly: a learning-curve point links to the episode behind it.
+    """
+
+    __tablename__ = "episode_replays"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    episode: Mapped[int] = mapped_column(primary_key=True)
+    network: Mapped[bytes | None] = mapped_column(
+        LargeBinary, doc="the flat parameters that drove it, little-endian float64 (learners with a network)"
+    )
+    rng: Mapped[dict[str, Any] | None] = mapped_column(
+        JSON, doc="the learner's generator state at the episode's start, when the policy drew from it"
+    )

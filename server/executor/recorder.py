@@ -22,7 +22,7 @@ from learners.training import RunSpec
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.models import Checkpoint, EvaluationPoint, Experiment, NetworkRecord, Run
+from server.db.models import Checkpoint, EpisodeReplay, EvaluationPoint, Experiment, NetworkRecord, Run
 from server.executor.local import ExecutorEvent
 from server.status import TERMINAL, Status, experiment_status
 
@@ -69,6 +69,7 @@ class Recorder:
             # Whatever the last attempt produced after its checkpoint is produced again, identically: drop it,
             # so that each episode has exactly one point.
             curve_store.truncate(s, run_id, start)
+            s.execute(delete(EpisodeReplay).where(EpisodeReplay.run_id == run_id, EpisodeReplay.episode >= start))
             s.execute(delete(EvaluationPoint).where(EvaluationPoint.run_id == run_id, EvaluationPoint.episode > start))
             s.execute(delete(NetworkRecord).where(NetworkRecord.run_id == run_id))
             run.attempts += 1
@@ -122,12 +123,15 @@ class Recorder:
             ids = {run_id for run_id, _ in events}
             runs = {r.id: r for r in s.scalars(select(Run).where(Run.id.in_(ids)))}
             points: dict[int, list[dict[str, Any]]] = {}
+            replays: dict[int, list[dict[str, Any]]] = {}
             changed: set[Experiment] = set()
 
             def write_points(run: Run) -> None:
                 if points.get(run.id):
                     end = curve_store.write_points(s, run.id, points.pop(run.id))
                     run.episodes_done = max(run.episodes_done, end)
+                if replays.get(run.id):
+                    _write_replays(s, run.id, replays.pop(run.id))
 
             for run_id, event in events:
                 run = runs.get(run_id)
@@ -135,6 +139,7 @@ class Recorder:
                     continue  # deleted, or cancelled while queued: nothing of it is kept
                 if event.get("type") == "curve":
                     points.setdefault(run_id, []).extend(event["points"])
+                    replays.setdefault(run_id, []).extend(event.get("replays", ()))
                     continue
                 write_points(run)
                 self._apply_one(s, run, event, stop_reasons.get(run_id), now)
@@ -249,6 +254,21 @@ class Recorder:
     def count_queued(self) -> int:
         with self.db.read() as s:
             return s.scalar(select(func.count()).select_from(Run).where(Run.status == Status.queued)) or 0
+
+
+def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> None:
+    # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
+    episodes = [int(r["episode"]) for r in replays]
+    s.execute(delete(EpisodeReplay).where(EpisodeReplay.run_id == run_id, EpisodeReplay.episode.in_(episodes)))
+    s.add_all(
+        EpisodeReplay(
+            run_id=run_id,
+            episode=int(r["episode"]),
+            network=None if r["network"] is None else np.asarray(r["network"], dtype="<f8").tobytes(),
+            rng=r["rng"],
+        )
+        for r in replays
+    )
 
 
 def _learner_params(exp: Experiment, label: str) -> dict[str, Any]:
