@@ -24,6 +24,11 @@ from server.executor.local import LocalExecutor
 from server.executor.recorder import Recorder
 from server.executor.supervisor import Supervisor
 from server.limits import RequestSizeLimit
+from server.live import relay
+from server.live import routes as live_routes
+from server.live.exports import Exporter
+from server.live.hub import FrameHub
+from server.live.viewer import LiveView
 from server.routers import catalog, compare, curves, experiments, health, networks, scenario_preview, web
 from server.security import require_token
 from server.settings import Settings
@@ -66,9 +71,16 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     supervisor.start()
     if supervisor.recovered:
         log.info("resuming %d runs left running by the previous server", supervisor.recovered)
+    # The live view (server/live): viser on a loopback port of its own, reached through /viser on this one.
+    app.state.frames = FrameHub()
+    app.state.live = LiveView(db, app.state.frames, port=settings.live_port)
+    app.state.exporter = Exporter()
+    await anyio.to_thread.run_sync(app.state.live.start)
     try:
         yield {"db": db, "supervisor": supervisor}
     finally:
+        await anyio.to_thread.run_sync(app.state.live.stop)
+        await anyio.to_thread.run_sync(app.state.exporter.stop)
         await anyio.to_thread.run_sync(supervisor.stop)
         db.dispose()
         if lock is not None:
@@ -87,6 +99,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             {"name": "curves", "description": "learning curves and greedy evaluations over runs"},
             {"name": "networks", "description": "converged networks and their files"},
             {"name": "catalog", "description": "what can be run: presets and learner kinds"},
+            {"name": "live", "description": "replays of stored episodes and networks, and their exports"},
             {"name": "health", "description": "is the service working"},
         ],
     )
@@ -101,6 +114,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         api.include_router(router)
     api.include_router(compare.router)
     api.include_router(scenario_preview.router)
+    api.include_router(live_routes.router)
     app.include_router(api)
+    app.include_router(relay.router)
     web.install(app)
     return app

@@ -35,6 +35,9 @@ class Settings(BaseSettings):
     worker_idle_s: float = Field(
         120.0, ge=0, le=86_400, description="a warm worker process left idle this many seconds exits"
     )
+    live_port: int = Field(
+        0, ge=0, le=65535, description="the live view's internal viser port on 127.0.0.1 (0: any free port)"
+    )
     api_token: SecretStr | None = Field(
         None, description="when set, every request that changes something needs 'Authorization: Bearer <token>'"
     )

@@ -1,0 +1,244 @@
+"""Recorded episodes: what the viewer plays and the exports hold, and how a stored episode is driven again.
+
+A `Recording` is one episode step by step (sim.trajectory.Trajectory) with what it was: which experiment,
+learner, run and episode drove it, in which world, and how it ended. It comes from a watched run's worker
+(a frame, live), from a stored episode (replayed exactly: the same network, start and noise), or from a
+stored network driven on any preset and platform (the paper's transfer test, made visible).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from learners.mlp import MLPArchitecture, MLPPolicy
+from learners.training import EpisodeReplay as Replay
+from learners.training import Run as TrainingRun
+from learners.training import RunSpec, episode_rng
+from server.db.models import EpisodeReplay, Experiment, NetworkRecord, Run
+from server.errors import InvalidInput, NotFound
+from server.live.targets import Target
+from sim.episode import EpisodeResult, Simulator
+from sim.objective import objective
+from sim.platform import Platform, get_platform
+from sim.presets import load_preset
+from sim.scenario import Scenario
+from sim.trajectory import Trajectory
+
+FORMAT = "evonav-episode/1"
+
+
+@dataclass(frozen=True)
+class Caption:
+    """Who drove an episode: shown in the viewer's panel and kept in the exports."""
+
+    source: str  # "live" (a watched run's worker), "episode" (a stored episode replayed), "network"
+    experiment_id: int | None = None
+    experiment: str | None = None
+    learner: str | None = None
+    kind: str | None = None
+    run_id: int | None = None
+    run_index: int | None = None
+    episode: int | None = None
+    network_id: int | None = None
+
+    def lines(self) -> list[str]:
+        out = []
+        if self.experiment_id is not None:
+            out.append(f"**Experiment** {self.experiment_id}: {self.experiment}")
+        if self.learner is not None:
+            out.append(f"**Learner** {self.learner} ({self.kind})")
+        if self.run_id is not None:
+            out.append(f"**Run** {self.run_index} (id {self.run_id})")
+        if self.network_id is not None:
+            out.append(f"**Network** {self.network_id}")
+        if self.episode is not None:
+            out.append(f"**Episode** {self.episode}")
+        return out
+
+
+@dataclass(frozen=True)
+class Recording:
+    caption: Caption
+    scenario: Scenario
+    platform: Platform
+    summary: dict[str, Any]
+    trajectory: Trajectory
+    replay: dict[str, Any] | None = None  # what drives it again: seed, noise level, network, generator state
+    serial: int = field(default=0, compare=False)  # newer recordings of one source have larger serials
+
+    @property
+    def steps(self) -> int:
+        return int(self.trajectory.path.shape[0])
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "caption": {k: v for k, v in self.caption.__dict__.items() if v is not None},
+            "scenario": self.scenario.model_dump(mode="json"),
+            "platform": self.platform.name,
+            "result": self.summary,
+            "replay": self.replay,
+            "trajectory": self.trajectory.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class RunContext:
+    experiment: Experiment
+    run: Run
+    spec: RunSpec
+
+    def caption(self, source: str, episode: int | None) -> Caption:
+        exp, run = self.experiment, self.run
+        return Caption(source, exp.id, exp.name, run.learner, run.kind, run.id, run.run_index, episode)
+
+
+def run_context(s: Session, run_id: int) -> RunContext:
+    run = s.get(Run, run_id)
+    if run is None:
+        raise NotFound(f"no run {run_id}")
+    exp = run.experiment
+    params = next((dict(x["params"]) for x in exp.learners if x["label"] == run.learner), {})
+    spec = RunSpec(
+        learner=run.kind,
+        learner_params=params,
+        scenario=exp.scenario,
+        episodes=run.episodes,
+        seed=run.seed,
+        eval_every=exp.eval_every,
+        eval_starts=exp.eval_starts,
+        checkpoint_every=exp.checkpoint_every,
+    )
+    return RunContext(exp, run, spec)
+
+
+def stored_replay(s: Session, run_id: int, episode: int) -> Replay:
+    row = s.get(EpisodeReplay, (run_id, episode))
+    if row is None:
+        last = s.scalar(select(func.max(EpisodeReplay.episode)).where(EpisodeReplay.run_id == run_id))
+        have = "none yet" if last is None else f"episodes up to {last}"
+        raise NotFound(f"run {run_id} has no stored episode {episode} ({have})")
+    network = None if row.network is None else np.frombuffer(row.network, dtype="<f8").tolist()
+    return Replay(episode, network, row.rng)
+
+
+def last_stored_episode(s: Session, run_id: int) -> int | None:
+    return s.scalar(select(func.max(EpisodeReplay.episode)).where(EpisodeReplay.run_id == run_id))
+
+
+def replay_episode(ctx: RunContext, replay: Replay, serial: int = 0) -> Recording:
+    """Drive a stored episode again, exactly as it was trained (a second or so of CPU at most)."""
+    run = TrainingRun(ctx.spec)
+    result = run.replay_episode(replay)
+    details = {
+        "seed": ctx.spec.seed,
+        "noise_level": result.noise_level,
+        "network": replay.network,
+        "rng": replay.rng,
+    }
+    return _recording(ctx.caption("episode", replay.episode), ctx.spec.scenario, run.sim, result, details, serial)
+
+
+def from_frame(ctx: RunContext, frame: dict[str, Any], serial: int) -> Recording:
+    """A watched run's recorded episode, as its worker sent it."""
+    scenario = ctx.spec.scenario
+    episode = int(frame["episode"])
+    return Recording(
+        ctx.caption("live", episode),
+        scenario,
+        get_platform(scenario.platform),
+        frame["summary"],
+        frame["trajectory"],
+        {"seed": ctx.spec.seed, "noise_level": frame["summary"]["noise_level"]},
+        serial,
+    )
+
+
+def network_scenario(s: Session, record: NetworkRecord, target: Target) -> Scenario:
+    """The world a network is replayed in: a preset, or by default the one it was trained in."""
+    overrides = {"platform": target.platform} if target.platform else None
+    try:
+        if target.preset is not None:
+            params = {} if target.obstacles is None else {"obstacles": target.obstacles}
+            return load_preset(target.preset, overrides, **params)
+        exp = s.get(Experiment, record.experiment_id)
+        if exp is None:
+            raise NotFound(f"network {record.id}'s experiment is gone; name a preset to replay it in")
+        return Scenario.model_validate({**exp.scenario, **(overrides or {})})
+    except ValidationError as e:
+        raise InvalidInput.from_pydantic(e, ("path", "scenario")) from None
+    except ValueError as e:
+        raise InvalidInput.at(("path", "scenario"), str(e)) from None
+
+
+def replay_network(s: Session, target: Target, serial: int = 0) -> Recording:
+    record = s.get(NetworkRecord, target.network_id)
+    if record is None:
+        raise NotFound(f"no network {target.network_id}")
+    scenario = network_scenario(s, record, target)
+    policy = MLPPolicy(MLPArchitecture(**record.architecture), np.asarray(record.params, dtype=np.float64))
+    sim = Simulator(scenario)
+    level = scenario.noise.level_at(0)
+    result = sim.run_episode(policy, episode_rng(target.seed, 0), noise_level=level, record=True)
+    exp = s.get(Experiment, record.experiment_id)
+    run_index = s.scalar(select(Run.run_index).where(Run.id == record.run_id))
+    caption = Caption(
+        "network",
+        record.experiment_id,
+        exp.name if exp else None,
+        record.learner,
+        record.kind,
+        record.run_id,
+        run_index,
+        None,
+        record.id,
+    )
+    details = {"seed": target.seed, "noise_level": level, "network": list(record.params), "rng": None}
+    return _recording(caption, scenario, sim, result, details, serial)
+
+
+def _recording(
+    caption: Caption, scenario: Scenario, sim: Simulator, result: EpisodeResult, details: dict, serial: int
+) -> Recording:
+    assert result.trajectory is not None
+    return Recording(caption, scenario, sim.platform, result.summary(), result.trajectory, details, serial)
+
+
+def objective_so_far(rec: Recording, j: int) -> dict[str, float]:
+    """Time, path length, collision time and the objective as if the episode ended at pose j (0..T)."""
+    tr = rec.trajectory
+    dt = tr.dt
+    xy = tr.true_pose[: j + 1, :2]
+    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if j > 0 else 0.0
+    collided = float((tr.recovering[:j] | tr.contact[:j]).sum()) * dt
+    sc = rec.scenario
+    gx, gy = sc.destination.x, sc.destination.y
+    x, y = float(tr.true_pose[j, 0]), float(tr.true_pose[j, 1])
+    x0, y0 = float(tr.true_pose[0, 0]), float(tr.true_pose[0, 1])
+    reached = math.hypot(x - gx, y - gy) <= sc.goal_radius_m
+    remaining = 0.0 if reached else max(0.0, math.hypot(x - gx, y - gy) - sc.goal_radius_m)
+    straight = max(0.0, math.hypot(x0 - gx, y0 - gy) - sc.goal_radius_m)
+    terms = objective(
+        sc.objective,
+        straight_line_m=straight,
+        path_length_m=length,
+        time_s=j * dt,
+        collision_time_s=collided,
+        remaining_m=remaining,
+        max_speed_mps=rec.platform.max_speed_mps,
+    )
+    speed = 0.0 if j == 0 else float(np.hypot(*(tr.true_pose[j, :2] - tr.true_pose[j - 1, :2]))) / dt
+    return {
+        "time_s": j * dt,
+        "speed_mps": speed,
+        "path_length_m": length,
+        "collision_time_s": collided,
+        "objective": terms.objective,
+    }

@@ -1,0 +1,80 @@
+"""Any trained episode can be driven again exactly from what training kept of it (learners.training)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+import pytest
+
+from learners.training import EpisodePoint, EpisodeReplay, Run, RunSpec, execute
+from sim.episode import EpisodeResult
+from sim.presets import load_preset
+
+KINDS = ("neuroevolution", "policy-gradient", "random", "rule-based")
+
+
+def trained(kind: str, episodes: int = 10) -> tuple[RunSpec, dict[int, EpisodeResult], dict[int, EpisodeReplay]]:
+    spec = RunSpec(learner=kind, scenario=load_preset("dense-noise"), episodes=episodes, seed=5, eval_every=0)
+    run = Run(spec)
+    results, replays = {}, {}
+    while not run.done:
+        run.step(record=True)
+        results[run.last_replay.episode] = run.last_result
+        replays[run.last_replay.episode] = run.last_replay
+    return spec, results, replays
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_replayed_episode_is_the_trained_one_step_for_step(kind: str) -> None:
+    spec, results, replays = trained(kind)
+    for k in (0, 4, 9):
+        again = Run(spec).replay_episode(replays[k])
+        was = results[k]
+        assert again.objective == was.objective
+        for name in ("true_pose", "estimated_pose", "sonar", "quality", "path", "speed", "recovering", "contact"):
+            assert np.array_equal(getattr(again.trajectory, name), getattr(was.trajectory, name), equal_nan=True), name
+    # A network learner keeps its 4H+1 numbers per episode; a policy that draws keeps its generator's state.
+    network = kind in ("neuroevolution", "policy-gradient")
+    assert all((r.network is not None) == network for r in replays.values())
+    assert all(len(r.network) == 41 for r in replays.values() if r.network is not None)
+    assert all((r.rng is not None) == (kind in ("policy-gradient", "random")) for r in replays.values())
+
+
+def test_one_fresh_run_replays_episodes_in_any_order() -> None:
+    spec, results, replays = trained("policy-gradient")
+    run = Run(spec)
+    for k in (7, 2, 7, 0):
+        assert run.replay_episode(replays[k]).objective == results[k].objective
+
+
+def test_execute_sends_each_points_replay_and_hands_recorded_episodes_to_a_watcher() -> None:
+    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=9, seed=2, eval_every=0)
+
+    class EveryThird:
+        def __init__(self) -> None:
+            self.asked = 0
+            self.got: list[tuple[EpisodePoint, EpisodeResult]] = []
+
+        def wants_episode(self) -> bool:
+            self.asked += 1
+            return self.asked % 3 == 1
+
+        def episode(self, point: EpisodePoint, result: EpisodeResult) -> None:
+            self.got.append((point, result))
+
+    events: list[dict] = []
+    watcher = EveryThird()
+    assert execute(spec, events.append, batch=4, watcher=watcher)
+    curve = [e for e in events if e["type"] == "curve"]
+    points = [p for e in curve for p in e["points"]]
+    replays = [r for e in curve for r in e["replays"]]
+    assert [p["episode"] for p in points] == [r["episode"] for r in replays] == list(range(9))
+    assert watcher.asked == 9 and [p.episode for p, _ in watcher.got] == [0, 3, 6]
+    for point, result in watcher.got:
+        assert result.trajectory is not None and result.trajectory.path.shape[0] == result.steps
+        assert asdict(point)["objective"] == points[point.episode]["objective"]
+    # Watching changes nothing: the same run unwatched sends the same points.
+    quiet: list[dict] = []
+    execute(spec, quiet.append, batch=4)
+    assert [p for e in quiet if e["type"] == "curve" for p in e["points"]] == points
