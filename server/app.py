@@ -24,7 +24,7 @@ from server.executor.local import LocalExecutor
 from server.executor.recorder import Recorder
 from server.executor.supervisor import Supervisor
 from server.limits import RequestSizeLimit
-from server.live import relay
+from server.live import pages, relay
 from server.live import routes as live_routes
 from server.live.exports import Exporter
 from server.live.hub import FrameHub
@@ -117,5 +117,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     api.include_router(live_routes.router)
     app.include_router(api)
     app.include_router(relay.router)
+    app.include_router(pages.router)
     web.install(app)
     return app

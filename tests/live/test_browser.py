@@ -1,0 +1,101 @@
+"""A real browser: the watch page, Watch, and viser's 3D canvas drawing the run (WebGL, pixels that change).
+
+Chromium from the system (/usr/bin/chromium, a Debian package; never a downloaded browser build). Skipped
+when it is missing, unless EVONAV_REQUIRE_BROWSER=1.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from server_harness import LiveServer, wait_until
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def _browser_or_skip() -> Any:
+    required = os.environ.get("EVONAV_REQUIRE_BROWSER") == "1"
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if required:
+            raise
+        pytest.skip("playwright is not installed")
+    if not CHROMIUM.exists():
+        if required:
+            pytest.fail(f"EVONAV_REQUIRE_BROWSER=1 but {CHROMIUM} is missing")
+        pytest.skip(f"{CHROMIUM} is missing")
+    return sync_playwright
+
+
+def pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
+def canvas_drawing(page: Any, frame_selector: str) -> None:
+    """viser's canvas inside the viewer's iframe is WebGL and draws a scene that moves."""
+    frame = page.frame_locator(frame_selector)
+    canvas = frame.locator("canvas").first
+    canvas.wait_for(state="visible", timeout=60_000)
+    inner = next(f for f in page.frames if "/viser/" in f.url)
+    webgl = inner.evaluate(
+        "() => [...document.querySelectorAll('canvas')].some(c => !!(c.getContext('webgl2') || c.getContext('webgl')))"
+    )
+    assert webgl, "no WebGL canvas in the viewer"
+
+    def scene_drawn() -> list[np.ndarray]:
+        shot = pixels(canvas.screenshot())
+        # More than a blank background: the floor, walls, obstacles and robot give many distinct colours.
+        colours = len(np.unique(shot.reshape(-1, 3) // 8, axis=0))
+        return [shot] if colours > 40 else []
+
+    (first,) = wait_until(scene_drawn, 60, "the viewer's canvas to draw the scene", interval=1.0)
+    time.sleep(3.0)
+    later = pixels(canvas.screenshot())
+    changed = np.mean(np.any(np.abs(later - first) > 24, axis=2))
+    assert changed > 0.0005, f"the scene did not move in 3 s ({changed:.5f} of the pixels changed)"
+
+
+def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) -> None:
+    sync_playwright = _browser_or_skip()
+    server, exp = trained
+    run = next(r for r in server.runs(exp["id"]) if r["kind"] == "neuroevolution")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.goto(f"{server.url}/live/?experiment={exp['id']}")
+            page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
+            page.select_option("#live-learner", "neuroevolution")
+            page.select_option("#live-run", str(run["id"]))
+            page.click("#live-watch")
+            assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
+            canvas_drawing(page, "iframe.live-viewer")
+            # A click on the learning curve replays that episode, with its downloads.
+            page.locator("#live-curve polyline").wait_for(state="attached", timeout=30_000)
+            box = page.locator("#live-curve").bounding_box()
+            page.mouse.click(box["x"] + box["width"] - 12, box["y"] + box["height"] / 2)
+            src = page.locator("iframe.live-viewer").get_attribute("src")
+            assert src.startswith(f"/viser/run/{run['id']}/episode/"), src
+            href = page.locator("#live-downloads a").first.get_attribute("href")
+            assert server.get(href).status_code == 200
+        finally:
+            browser.close()

@@ -1,0 +1,195 @@
+// The live view in a page: a viser viewer (an iframe of /viser/...) with pickers for what it shows.
+//
+//   import * as live from "/live/live.js";
+//   const panel = live.create({ id: experimentId, signal });   // { el, update({ experiment, runs }) }
+//   panel.watch(runId); panel.replay(runId, episode);           // what the viewer shows
+//   live.replayNetwork(el, networkId, { preset, platform, seed })
+//
+// The panel fits the dashboard's experiment page (its panels share that create/update shape) and also stands
+// alone (/live/). A click on a learning curve drawn by the dashboard (the element #curves-chart, a plotly
+// chart that announces each draw with a "drawn" event) replays that exact episode of the learner's run picked
+// here. Nothing here is fetched from outside: viser's client is served by this server at /viser/.
+
+const VIEWER_HEIGHT = "560px";
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (v === undefined || v === null || v === false) continue;
+    if (k === "class") node.className = v;
+    else if (k.startsWith("on") && typeof v === "function") node.addEventListener(k.slice(2), v);
+    else node.setAttribute(k, v === true ? "" : String(v));
+  }
+  for (const c of children.flat()) if (c !== null && c !== undefined) node.append(c);
+  return node;
+}
+
+async function getJSON(path, signal) {
+  const r = await fetch(path, { signal, headers: { accept: "application/json" } });
+  if (!r.ok) {
+    let detail = r.statusText;
+    try {
+      const body = await r.json();
+      detail = typeof body.detail === "string" ? body.detail : JSON.stringify(body.detail);
+    } catch {}
+    throw new Error(`${r.status}: ${detail}`);
+  }
+  return r.json();
+}
+
+// The viewer's page for a target path (server/live/targets.py): "run/5", "run/5/episode/12", "network/3/...".
+export function viewerUrl(target) {
+  return target ? `/viser/${target.replace(/^\/+|\/+$/g, "")}/` : "/viser/";
+}
+
+// A viewer element showing `target`; `show(target)` switches it (a new connection: the old one closes, and
+// the server drops everything that viewer had).
+export function viewer(target = "") {
+  const frame = el("iframe", {
+    class: "live-viewer",
+    title: "Live 3D view",
+    src: viewerUrl(target),
+    style: `width:100%;height:${VIEWER_HEIGHT};border:1px solid #ccc;border-radius:4px;background:#fff`,
+    allow: "fullscreen",
+  });
+  return {
+    el: frame,
+    show(next) {
+      const url = viewerUrl(next);
+      if (frame.getAttribute("src") !== url) frame.setAttribute("src", url);
+    },
+  };
+}
+
+export function replayNetwork(container, networkId, { preset, platform, seed = 0 } = {}) {
+  const parts = [`network/${networkId}`];
+  if (preset) parts.push(`preset/${preset}`);
+  if (platform) parts.push(`platform/${platform}`);
+  parts.push(`seed/${seed}`);
+  const v = viewer(parts.join("/"));
+  container.replaceChildren(v.el);
+  return v;
+}
+
+export function create({ id, signal } = {}) {
+  const learner = el("select", { id: "live-learner", "aria-label": "Learner" });
+  const run = el("select", { id: "live-run", "aria-label": "Run" });
+  const episode = el("input", { id: "live-episode", type: "number", min: "0", step: "1", placeholder: "episode" });
+  const status = el("p", { class: "muted", id: "live-status", "aria-live": "polite" });
+  const downloads = el("span", { class: "downloads", id: "live-downloads" });
+  const holder = el("div", { class: "live-holder" });
+  let view = null;
+  let runs = [];
+
+  const watchButton = el("button", { type: "button", id: "live-watch", onclick: () => watch(selectedRun()) }, "Watch");
+  const replayButton = el(
+    "button",
+    { type: "button", id: "live-replay", onclick: () => replay(selectedRun(), Number(episode.value)) },
+    "Replay episode",
+  );
+  const closeButton = el("button", { type: "button", id: "live-close", onclick: close }, "Close viewer");
+
+  const panel = el(
+    "section",
+    { class: "panel live", "aria-labelledby": "live-h" },
+    el("h2", { id: "live-h" }, "Live view"),
+    el(
+      "div",
+      { class: "chart-controls" },
+      el("label", {}, "Learner ", learner),
+      el("label", {}, " Run ", run),
+      watchButton,
+      el("label", {}, " ", episode),
+      replayButton,
+      closeButton,
+      downloads,
+    ),
+    status,
+    holder,
+  );
+
+  function selectedRun() {
+    return runs.find((r) => String(r.id) === run.value);
+  }
+
+  function show(target, text) {
+    if (!view) {
+      view = viewer(target);
+      holder.replaceChildren(view.el);
+    } else view.show(target);
+    status.textContent = text;
+  }
+
+  function watch(r) {
+    if (!r) return void (status.textContent = "Pick a learner and a run to watch.");
+    downloads.replaceChildren();
+    show(`run/${r.id}`, `Watching ${r.learner}, run ${r.index} (${r.status}): episodes play at real time as it trains.`);
+  }
+
+  function replay(r, k) {
+    if (!r || !Number.isInteger(k) || k < 0) return void (status.textContent = "Pick a run and an episode to replay.");
+    const base = `/api/runs/${r.id}/episodes/${k}`;
+    downloads.replaceChildren(
+      "Download: ",
+      el("a", { href: `${base}/trajectory.json`, download: "" }, "trajectory (JSON)"),
+      " · ",
+      el("a", { href: `${base}/replay.html`, download: "" }, "replay (HTML)"),
+    );
+    episode.value = String(k);
+    show(`run/${r.id}/episode/${k}`, `Replaying episode ${k} of ${r.learner}, run ${r.index}: the same network, start and noise.`);
+  }
+
+  function close() {
+    view = null;
+    holder.replaceChildren();
+    downloads.replaceChildren();
+    status.textContent = "";
+  }
+
+  function fill(select, options, keep) {
+    const before = select.value;
+    select.replaceChildren(...options.map(([value, text]) => el("option", { value }, text)));
+    if (keep && options.some(([v]) => v === before)) select.value = before;
+  }
+
+  function update(state) {
+    runs = state.runs ?? [];
+    const labels = [...new Set(runs.map((r) => r.learner))];
+    fill(learner, labels.map((l) => [l, l]), true);
+    const mine = runs.filter((r) => r.learner === learner.value);
+    fill(run, mine.map((r) => [String(r.id), `run ${r.index} · ${r.status}`]), true);
+    const r = selectedRun();
+    if (r) episode.max = String(Math.max(0, r.episodes_done - 1));
+  }
+  learner.addEventListener("change", () => update({ runs }));
+
+  // A click on the dashboard's learning curve: that learner's picked run (or its first), that episode.
+  function onCurveDrawn(event) {
+    const chart = event.target;
+    if (!(chart instanceof HTMLElement) || chart.id !== "curves-chart" || chart.dataset.liveClicks) return;
+    if (typeof chart.on !== "function") return;
+    chart.dataset.liveClicks = "1";
+    chart.on("plotly_click", (data) => {
+      const point = data?.points?.[0];
+      if (!point || chart.dataset.view === "evaluation") return;
+      const group = point.data?.meta?.group ?? point.data?.name;
+      const picked = selectedRun();
+      const r = picked?.learner === group ? picked : runs.find((x) => x.learner === group && x.index === 0);
+      replay(r, Math.max(0, Math.floor(point.x)));
+      panel.scrollIntoView({ behavior: "smooth", block: "start" });
+    });
+  }
+  document.addEventListener("drawn", onCurveDrawn);
+  signal?.addEventListener("abort", () => {
+    document.removeEventListener("drawn", onCurveDrawn);
+    close();
+  });
+
+  if (id !== undefined && id !== null && !Number.isNaN(Number(id))) {
+    getJSON(`/api/experiments/${id}/runs`, signal)
+      .then((list) => update({ runs: list }))
+      .catch((e) => e.name !== "AbortError" && (status.textContent = String(e.message ?? e)));
+  }
+
+  return { el: panel, update, watch: (runId) => watch(runs.find((r) => r.id === runId)), replay: (runId, k) => replay(runs.find((r) => r.id === runId), k) };
+}
