@@ -46,4 +46,7 @@ def test_no_input_breaks_the_api(case: schemathesis.Case, api: LiveServer) -> No
         # a learner's (a warm-start network that fits) are beyond JSON schema: a schema-valid body may rightly be
         # a 422. Its body is still checked against the documented 422 schema, like every other response.
         excluded.append(positive_data_acceptance)
+    if (case.method, case.path) == ("GET", "/api/networks/{network_id}/replay"):
+        # Likewise: `obstacles` belongs to the density preset only, and a platform may not fit a preset's starts.
+        excluded.append(positive_data_acceptance)
     case.call_and_validate(base_url=api.url, excluded_checks=excluded)
