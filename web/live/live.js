@@ -3,6 +3,7 @@
 //   import * as live from "/live/live.js";
 //   const panel = live.create({ id: experimentId, signal });   // { el, update({ experiment, runs }) }
 //   panel.watch(runId); panel.replay(runId, episode);           // what the viewer shows
+//   panel.replayNetwork(networkId)                              // with the panel's preset/platform/seed
 //   live.replayNetwork(el, networkId, { preset, platform, seed })
 //
 // The panel fits the dashboard's experiment page (its panels share that create/update shape) and also stands
@@ -89,6 +90,23 @@ export function create({ id, signal } = {}) {
   );
   const closeButton = el("button", { type: "button", id: "live-close", onclick: close }, "Close viewer");
 
+  // A stored network on any preset and platform (the paper's transfer test: trained on compact, driving the
+  // Pioneer 3-DX in the lab).
+  const network = el("select", { id: "live-network", "aria-label": "Network" });
+  const preset = el("select", { id: "live-preset", "aria-label": "Preset" }, el("option", { value: "" }, "its own world"));
+  const platform = el("select", { id: "live-platform", "aria-label": "Platform" }, el("option", { value: "" }, "its own platform"));
+  const seed = el("input", { id: "live-seed", type: "number", min: "0", step: "1", value: "0", "aria-label": "Seed" });
+  const networkButton = el("button", { type: "button", id: "live-replay-network", onclick: () => replayNet(Number(network.value)) }, "Replay network");
+  const networkRow = el(
+    "div",
+    { class: "chart-controls", hidden: true },
+    el("label", {}, "Network ", network),
+    el("label", {}, " on ", preset),
+    el("label", {}, " with ", platform),
+    el("label", {}, " seed ", seed),
+    networkButton,
+  );
+
   const panel = el(
     "section",
     { class: "panel live", "aria-labelledby": "live-h" },
@@ -104,6 +122,7 @@ export function create({ id, signal } = {}) {
       closeButton,
       downloads,
     ),
+    networkRow,
     status,
     holder,
   );
@@ -139,6 +158,25 @@ export function create({ id, signal } = {}) {
     show(`run/${r.id}/episode/${k}`, `Replaying episode ${k} of ${r.learner}, run ${r.index}: the same network, start and noise.`);
   }
 
+  function replayNet(networkId) {
+    if (!networkId) return void (status.textContent = "Pick a network to replay.");
+    const parts = [`network/${networkId}`];
+    const query = new URLSearchParams({ seed: String(Math.max(0, Math.floor(Number(seed.value) || 0))) });
+    if (preset.value) parts.push(`preset/${preset.value}`), query.set("preset", preset.value);
+    if (platform.value) parts.push(`platform/${platform.value}`), query.set("platform", platform.value);
+    parts.push(`seed/${query.get("seed")}`);
+    const base = `/api/networks/${networkId}/replay?${query}`;
+    downloads.replaceChildren(
+      "Download: ",
+      el("a", { href: `${base}&format=json`, download: "" }, "trajectory (JSON)"),
+      " · ",
+      el("a", { href: `${base}&format=html`, download: "" }, "replay (HTML)"),
+    );
+    network.value = String(networkId);
+    const where = `${preset.value || "the world it was trained in"}, ${platform.value || "its own platform"}`;
+    show(parts.join("/"), `Replaying network ${networkId} greedily on ${where}.`);
+  }
+
   function close() {
     view = null;
     holder.replaceChildren();
@@ -160,6 +198,9 @@ export function create({ id, signal } = {}) {
     fill(run, mine.map((r) => [String(r.id), `run ${r.index} · ${r.status}`]), true);
     const r = selectedRun();
     if (r) episode.max = String(Math.max(0, r.episodes_done - 1));
+    const networks = runs.filter((x) => x.network_id);
+    fill(network, networks.map((x) => [String(x.network_id), `${x.learner} run ${x.index} · network ${x.network_id}`]), true);
+    networkRow.hidden = networks.length === 0;
   }
   learner.addEventListener("change", () => update({ runs }));
 
@@ -179,11 +220,27 @@ export function create({ id, signal } = {}) {
       panel.scrollIntoView({ behavior: "smooth", block: "start" });
     });
   }
+  // "Replay" next to a network elsewhere on the page: new CustomEvent("live-replay-network", {detail: {networkId}}).
+  function onReplayNetwork(event) {
+    const id = Number(event.detail?.networkId);
+    if (!id) return;
+    replayNet(id);
+    panel.scrollIntoView({ behavior: "smooth", block: "start" });
+  }
   document.addEventListener("drawn", onCurveDrawn);
+  document.addEventListener("live-replay-network", onReplayNetwork);
   signal?.addEventListener("abort", () => {
     document.removeEventListener("drawn", onCurveDrawn);
+    document.removeEventListener("live-replay-network", onReplayNetwork);
     close();
   });
+
+  getJSON("/api/presets", signal)
+    .then((list) => preset.append(...list.map((p) => el("option", { value: p.name }, p.name))))
+    .catch(() => {});
+  getJSON("/api/scenario-schema", signal)
+    .then((schema) => platform.append(...(schema.properties?.platform?.enum ?? []).map((q) => el("option", { value: q }, q))))
+    .catch(() => {});
 
   if (id !== undefined && id !== null && !Number.isNaN(Number(id))) {
     getJSON(`/api/experiments/${id}/runs`, signal)
@@ -191,5 +248,11 @@ export function create({ id, signal } = {}) {
       .catch((e) => e.name !== "AbortError" && (status.textContent = String(e.message ?? e)));
   }
 
-  return { el: panel, update, watch: (runId) => watch(runs.find((r) => r.id === runId)), replay: (runId, k) => replay(runs.find((r) => r.id === runId), k) };
+  return {
+    el: panel,
+    update,
+    watch: (runId) => watch(runs.find((r) => r.id === runId)),
+    replay: (runId, k) => replay(runs.find((r) => r.id === runId), k),
+    replayNetwork: replayNet,
+  };
 }
