@@ -56,6 +56,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
         await anyio.to_thread.run_sync(lock.acquire)
     await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
     db = Database(settings.database_url)
+    frames = FrameHub()  # the live view's frames of watched runs (server/live/hub.py)
     supervisor = Supervisor(
         Recorder(db, retry_limit=settings.retry_limit, checkpoint_every=settings.checkpoint_every),
         LocalExecutor(
@@ -67,13 +68,15 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
         ),
         workers=settings.workers,
         grace_s=settings.cancel_grace_s,
+        frames=frames.offer,
     )
+    frames.connect(supervisor.watch)
     supervisor.start()
     if supervisor.recovered:
         log.info("resuming %d runs left running by the previous server", supervisor.recovered)
     # The live view (server/live): viser on a loopback port of its own, reached through /viser on this one.
-    app.state.frames = FrameHub()
-    app.state.live = LiveView(db, app.state.frames, port=settings.live_port)
+    app.state.frames = frames
+    app.state.live = LiveView(db, frames, port=settings.live_port)
     app.state.exporter = Exporter()
     await anyio.to_thread.run_sync(app.state.live.start)
     try:

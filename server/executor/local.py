@@ -5,6 +5,13 @@ period), `poll() -> events`, `shutdown`. `poll` also reports {"type": "exited", 
 worker's process has ended, after every message it sent: `finished` is False when it died without a last word
 (kill -9, out of memory), which is how the supervisor knows to resume the run from its checkpoint.
 
+Watching (the live view, server/live): `watch(run_id, watched)` tells the run's worker, over its pipe, that
+someone watches the run; the worker then records an episode at most every second and sends it on a second,
+frames-only pipe, holding one frame at most (a newer one replaces it), so training never waits. `poll`
+returns the newest frame of each worker as (run_id, {"type": "frame", "episode", "point", "summary",
+"trajectory"}); frames are never stored: the supervisor hands them to the live view. A run that starts while
+watched is told at once (the supervisor calls `watch` again after `submit`). Any backend keeps this contract.
+
 Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
 would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
 
@@ -19,6 +26,7 @@ has already imported everything and waits for a run.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing as mp
 import os
@@ -51,6 +59,7 @@ class _Worker:
     runs: int = 0  # runs given to this process so far
     last: bool = True  # its current run is its last: it exits after it
     idle_since: float = 0.0
+    frames: Connection | None = None  # the worker's frames-only pipe (read end)
 
 
 class LocalExecutor:
@@ -83,7 +92,9 @@ class LocalExecutor:
         w.last = w.runs >= self._reuse_runs
         self._busy[run_id] = w
         try:
-            w.conn.send({"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch, "last": w.last})
+            w.conn.send(
+                {"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch, "last": w.last, "run_id": run_id}
+            )
         except OSError:
             # The process died before it got its run: `poll` will report it as an unfinished exit.
             log.warning("worker %s for run %s died before it started", w.process.pid, run_id)
@@ -99,6 +110,14 @@ class LocalExecutor:
         deadline = time.monotonic() + (self._grace_s if grace_s is None else grace_s)
         w.kill_at = deadline if w.kill_at is None else min(w.kill_at, deadline)
 
+    def watch(self, run_id: int, watched: bool) -> None:
+        """Tell the run's worker whether someone watches it (frames flow only while watched)."""
+        w = self._busy.get(run_id)
+        if w is None:
+            return
+        with contextlib.suppress(OSError):  # it died: `poll` reports that
+            w.conn.send({"watch": watched, "run_id": run_id})
+
     def kill(self, run_id: int) -> None:
         w = self._busy.get(run_id)
         if w is not None and w.process.is_alive():
@@ -109,14 +128,20 @@ class LocalExecutor:
         self._enforce_deadlines()
         self._retire_idle()
         workers = list(self._busy.values()) + self._exiting + self._spares + self._idle
+        frames = [w.frames for w in workers if w.frames is not None]
         ready = set(
             wait(
-                [w.conn for w in workers if w.conn_open] + [w.process.sentinel for w in workers] + list(wake or ()),
+                [w.conn for w in workers if w.conn_open]
+                + [w.process.sentinel for w in workers]
+                + frames
+                + list(wake or ()),
                 timeout,
             )
         )
         events: list[ExecutorEvent] = []
         for w in workers:
+            if w.frames is not None and w.frames in ready:
+                events.extend(self._read_frames(w))
             if w.conn_open and w.conn in ready:
                 events.extend(self._read(w, limit=1000))
             if w.process.sentinel in ready:
@@ -165,13 +190,36 @@ class LocalExecutor:
 
     def _spawn(self) -> _Worker:
         parent_conn, child_conn = self._ctx.Pipe(duplex=True)
+        frames_in, frames_out = self._ctx.Pipe(duplex=False)
         stop = self._ctx.Event()
         process = self._ctx.Process(
-            target=worker.main, args=(child_conn, stop, os.getpid(), self._nice), name="evonav-worker", daemon=True
+            target=worker.main,
+            args=(child_conn, stop, os.getpid(), self._nice, frames_out),
+            name="evonav-worker",
+            daemon=True,
         )
         process.start()
         child_conn.close()  # only the child holds its end, so its death is an end-of-file here
-        return _Worker(process, parent_conn, stop)
+        frames_out.close()
+        return _Worker(process, parent_conn, stop, frames=frames_in)
+
+    def _read_frames(self, w: _Worker) -> list[ExecutorEvent]:
+        """The newest frame the worker sent (older ones waiting behind it are dropped), if its run is current."""
+        newest = None
+        try:
+            while w.frames is not None and w.frames.poll():
+                newest = w.frames.recv()
+        except (EOFError, OSError):
+            self._close_frames(w)
+        if newest is None or w.run_id is None or newest.get("run_id") != w.run_id:
+            return []
+        return [(w.run_id, {"type": "frame", **newest})]
+
+    @staticmethod
+    def _close_frames(w: _Worker) -> None:
+        if w.frames is not None:
+            w.frames.close()
+            w.frames = None
 
     def _take_spare(self) -> _Worker | None:
         while self._idle:
@@ -236,6 +284,7 @@ class LocalExecutor:
 
     def _reap(self, w: _Worker) -> list[ExecutorEvent]:
         w.process.join(1.0)
+        self._close_frames(w)
         if w.conn_open:
             w.conn.close()
             w.conn_open = False

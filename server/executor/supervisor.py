@@ -14,7 +14,7 @@ import os
 import queue
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from server.executor.local import ExecutorEvent, LocalExecutor
@@ -38,18 +38,34 @@ class _Cancel:
 
 
 @dataclass(frozen=True)
+class _Watch:
+    run_id: int
+    watched: bool
+
+
+@dataclass(frozen=True)
 class _Forget:
     run_ids: tuple[int, ...]
     done: threading.Event = field(default_factory=threading.Event)
 
 
 class Supervisor:
-    def __init__(self, recorder: Recorder, executor: LocalExecutor, *, workers: int, grace_s: float) -> None:
+    def __init__(
+        self,
+        recorder: Recorder,
+        executor: LocalExecutor,
+        *,
+        workers: int,
+        grace_s: float,
+        frames: Callable[[int, dict], None] | None = None,
+    ) -> None:
         self.recorder = recorder
+        self._frames = frames  # where watched runs' recorded episodes go (the live view); never stored
+        self._watched: set[int] = set()
         self.executor = executor
         self.workers = workers
         self.grace_s = grace_s
-        self._commands: queue.SimpleQueue[_Cancel | _Forget] = queue.SimpleQueue()
+        self._commands: queue.SimpleQueue[_Cancel | _Forget | _Watch] = queue.SimpleQueue()
         self._doorbell_r, self._doorbell_w = os.pipe()
         os.set_blocking(self._doorbell_w, False)
         os.set_blocking(self._doorbell_r, False)
@@ -78,6 +94,11 @@ class Supervisor:
     def cancel(self, run_ids: Iterable[int]) -> None:
         """Stop these runs (they are already marked cancelled-to-be in the database); returns at once."""
         self._commands.put(_Cancel(tuple(run_ids)))
+        self._ring()
+
+    def watch(self, run_id: int, watched: bool) -> None:
+        """Someone watches this run (or no longer does): its worker records episodes for the live view."""
+        self._commands.put(_Watch(run_id, watched))
         self._ring()
 
     def forget(self, run_ids: Iterable[int], timeout: float = 10.0) -> None:
@@ -121,6 +142,8 @@ class Supervisor:
             timeout = max(0.0, min(POLL_S, self._pending_since + COALESCE_S - time.monotonic()))
         events = self.executor.poll(timeout, wake=[self._doorbell_r])
         self._drain_doorbell()
+        if any(e.get("type") == "frame" for _, e in events):
+            events = self._hand_frames(events)
         if events and not self._pending:
             self._pending_since = time.monotonic()
         self._pending.extend(events)
@@ -135,7 +158,14 @@ class Supervisor:
                 command = self._commands.get_nowait()
             except queue.Empty:
                 return
-            if isinstance(command, _Cancel):
+            if isinstance(command, _Watch):
+                if command.watched:
+                    self._watched.add(command.run_id)
+                else:
+                    self._watched.discard(command.run_id)
+                if command.run_id in self.executor.running:
+                    self.executor.watch(command.run_id, command.watched)
+            elif isinstance(command, _Cancel):
                 for run_id in command.run_ids:
                     if run_id in self.executor.running:
                         self._stop_reasons[run_id] = CANCEL
@@ -161,6 +191,8 @@ class Supervisor:
                 continue  # cancelled or deleted since we looked
             try:
                 self.executor.submit(run_id, assignment.spec_json, assignment.checkpoint)
+                if run_id in self._watched:
+                    self.executor.watch(run_id, True)
             except Exception:
                 log.exception("could not start a worker for run %s; it stays queued", run_id)
                 self.recorder.unclaim(run_id)
@@ -170,6 +202,19 @@ class Supervisor:
         # With runs still waiting, a spare worker imports the simulator while the others train, so the next run
         # starts without the import's second of delay. Without a backlog, an idle server holds no extra process.
         self.executor.keep_spares(1 if self._backlog else 0)
+
+    def _hand_frames(self, events: list[ExecutorEvent]) -> list[ExecutorEvent]:
+        """Frames go to the live view at once (it keeps the latest per run); the rest is recorded."""
+        rest = []
+        for run_id, event in events:
+            if event.get("type") != "frame":
+                rest.append((run_id, event))
+            elif self._frames is not None:
+                try:
+                    self._frames(run_id, event)
+                except Exception:
+                    log.exception("the live view refused a frame of run %s", run_id)
+        return rest
 
     def _record(self, events: list[ExecutorEvent]) -> None:
         for attempt in range(1, APPLY_ATTEMPTS + 1):

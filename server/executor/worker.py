@@ -10,6 +10,11 @@ next assignment: a warm process starts a run without a second of imports and num
 what `evonav train`'s pool saves too. It trains one run at a time, so a kill -9 still takes down one run only,
 and a run that stopped or failed ends its process, so no half-finished state is ever carried into another run.
 
+While its run is watched (the executor says so on the same pipe, {"watch": bool, "run_id"}), the worker
+records an episode now and then and sends it as a frame ({"type": "frame", "run_id", "episode", "point",
+"summary", "trajectory"}) on a second pipe of its own, from a thread, latest wins (server/executor/watching.py):
+training never waits for a viewer.
+
 It stops cooperatively when its stop flag is set, and by itself when the server has gone away (its parent pid
 changes, or the pipe breaks): an orphaned worker must not keep burning a core.
 """
@@ -24,7 +29,7 @@ from multiprocessing.connection import Connection
 from multiprocessing.synchronize import Event
 
 
-def main(conn: Connection, stop: Event, parent_pid: int, nice: int) -> None:
+def main(conn: Connection, stop: Event, parent_pid: int, nice: int, frames: Connection | None = None) -> None:
     # Ctrl-C in the server's terminal reaches the whole process group; the server decides how its workers stop.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Training is batch work and the API is interactive: on a machine whose cores all train, a request should
@@ -32,16 +37,27 @@ def main(conn: Connection, stop: Event, parent_pid: int, nice: int) -> None:
     os.nice(nice)
     try:
         from learners.training import RunSpec, execute
+        from server.executor.watching import FrameSender, Inbox, RunWatcher
 
         def should_stop() -> bool:
             return stop.is_set() or os.getppid() != parent_pid
 
-        while (assignment := conn.recv()) is not None:
+        inbox = Inbox(conn)
+        sender = None if frames is None else FrameSender(frames)
+        while (assignment := inbox.next_assignment()) is not None:
             spec = RunSpec.model_validate_json(assignment["spec"])
+            run_id = assignment.get("run_id")
+            watcher = None if sender is None or run_id is None else RunWatcher(run_id, inbox, sender)
             conn.send({"type": "started", "pid": os.getpid()})
             finished = execute(
-                spec, conn.send, checkpoint=assignment["checkpoint"], should_stop=should_stop, batch=assignment["batch"]
+                spec,
+                conn.send,
+                checkpoint=assignment["checkpoint"],
+                should_stop=should_stop,
+                batch=assignment["batch"],
+                watcher=watcher,
             )
+            inbox.watched.pop(run_id, None)
             if not finished:
                 conn.send({"type": "stopped"})
                 return
