@@ -99,3 +99,68 @@ def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) ->
             assert server.get(href).status_code == 200
         finally:
             browser.close()
+
+
+def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_its_episode(live_server) -> None:
+    sync_playwright = _browser_or_skip()
+    server: LiveServer = live_server()
+    exp = server.create(
+        {
+            "name": "browser: watch while it trains",
+            "scenario": {"preset": "dense"},
+            "learners": [{"kind": "neuroevolution"}],
+            "episodes": 4000,
+            "runs": 1,
+            "seed": 1,
+            "eval_every": 0,
+        }
+    )
+    run = wait_until(
+        lambda: next((r for r in server.runs(exp["id"]) if r["status"] == "running"), None), 60, "the run to start"
+    )
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 1000})
+            page.goto(f"{server.url}/experiments/{exp['id']}")
+            page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
+            page.select_option("#live-run", str(run["id"]))
+            page.click("#live-watch")
+            assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
+            canvas_drawing(page, "iframe.live-viewer")
+            wait_until(lambda: server.get("/api/live").json()["watched_runs"] == [run["id"]], 30, "the run watched")
+            assert server.experiment(exp["id"])["status"] == "running"
+
+            # A click on a point of the dashboard's learning curve replays that episode of the picked run.
+            chart = page.locator("#curves-chart")
+            chart.locator(".main-svg").first.wait_for(timeout=30_000)
+            wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
+            chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
+            where = page.evaluate(
+                """() => {
+                    const gd = document.getElementById("curves-chart");
+                    const trace = gd._fullData.find((t) => t.meta && t.meta.role === "mean");
+                    const i = Math.floor(trace.x.length / 2);
+                    const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
+                    const fl = gd._fullLayout;
+                    return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i]), trace.x[i]];
+                }"""
+            )
+            page.mouse.move(where[0], where[1])
+            page.mouse.click(where[0], where[1])
+            wait_until(
+                lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
+                15,
+                "the click to replay an episode",
+            )
+            src = page.locator("iframe.live-viewer").get_attribute("src")
+            episode = int(src.rstrip("/").rsplit("/", 1)[1])
+            assert src == f"/viser/run/{run['id']}/episode/{episode}/"
+            assert abs(episode - where[2]) <= 1 + server.experiment(exp["id"])["episodes"] // 400
+            canvas_drawing(page, "iframe.live-viewer")
+            # Leaving the page leaves nothing behind.
+            page.goto(f"{server.url}/")
+            wait_until(lambda: server.get("/api/live").json()["viewers"] == 0, 30, "the viewers to go")
+            assert server.get("/api/live").json()["watched_runs"] == []
+        finally:
+            browser.close()

@@ -10,8 +10,9 @@ import * as config from "../panels/config.js";
 import * as curves from "../panels/curves.js";
 import * as progress from "../panels/progress.js";
 import * as runs from "../panels/runs.js";
+import * as live from "/live/live.js";
 
-const PANELS = [progress, curves, runs, config];
+const PANELS = [progress, curves, live, runs, config];
 const EVERY_MS = 1500;
 
 export async function mount(root, { params, signal }) {

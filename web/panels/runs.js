@@ -80,7 +80,8 @@ export function create({ id }) {
                 },
                 f.toUpperCase(),
               ),
-            )
+            ).concat(h("button", { type: "button", class: "replay-network", onclick: () => document.dispatchEvent(
+              new CustomEvent("live-replay-network", { detail: { networkId: run.network_id } })) }, "Replay"))
           : "–",
       );
       clear(
