@@ -97,6 +97,8 @@ def test_replaying_a_stored_episode_streams_that_episode(trained: tuple[LiveServ
     boxes = {m["name"] for m in rec.of("BoxMessage")} | {m["name"] for m in rec.of("CylinderMessage")}
     assert {"/world/floor", "/world/goal"} <= boxes
     assert sum(n.startswith("/world/obstacle") for n in boxes) == len(scenario["obstacles"])
+    # viser's share button calls a server outside this machine: it is hidden.
+    assert rec.of("ThemeConfigurationMessage")[-1]["show_share_button"] is False
     panel = rec.panel_text()
     assert f"**Episode** {k}" in panel and "**Learner** neuroevolution" in panel and "Objective so far" in panel
 
