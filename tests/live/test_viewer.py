@@ -21,6 +21,7 @@ import websockets
 import zstandard
 from server_harness import LiveServer, wait_until
 from viser_client import SUBPROTOCOL, Recorder, watch
+from viser_client import run as arun
 
 
 def ws_url(server: LiveServer, path: str) -> str:
@@ -65,11 +66,11 @@ def test_the_relay_keeps_viser_s_subprotocol_and_refuses_others(trained: tuple[L
         except websockets.InvalidStatus as e:
             return None, e.response.status_code
 
-    assert asyncio.run(handshake([SUBPROTOCOL])) == (SUBPROTOCOL, None)
-    assert asyncio.run(handshake(["chat"]))[1] in (403, 1002)
-    assert asyncio.run(handshake([SUBPROTOCOL], "/viser/run/nope"))[1] in (403, 1008)
+    assert arun(handshake([SUBPROTOCOL])) == (SUBPROTOCOL, None)
+    assert arun(handshake(["chat"]))[1] in (403, 1002)
+    assert arun(handshake([SUBPROTOCOL], "/viser/run/nope"))[1] in (403, 1008)
     # A client of another viser version is turned away by viser itself, through the relay.
-    assert asyncio.run(handshake(["viser-v0.0.1"]))[1] == 1002
+    assert arun(handshake(["viser-v0.0.1"]))[1] == 1002
 
 
 def test_replaying_a_stored_episode_streams_that_episode(trained: tuple[LiveServer, dict]) -> None:
@@ -78,7 +79,7 @@ def test_replaying_a_stored_episode_streams_that_episode(trained: tuple[LiveServ
     k = 5
     stored = server.get(f"/api/runs/{run['id']}/episodes/{k}/trajectory.json").json()
     true_xy = np.array(stored["trajectory"]["true_pose"])[:, :2]
-    rec = asyncio.run(
+    rec = arun(
         watch(ws_url(server, f"/viser/run/{run['id']}/episode/{k}"), until=lambda r: len(positions(r)) > 15, timeout=30)
     )
     xy = positions(rec)
@@ -170,7 +171,7 @@ def test_replaying_a_network_on_another_preset_and_platform(trained: tuple[LiveS
     assert again.json()["trajectory"] == episode["trajectory"]  # the seed fixes the start and the noise
 
     lab_xy = np.array(episode["trajectory"]["true_pose"])[:, :2]
-    rec = asyncio.run(
+    rec = arun(
         watch(
             ws_url(server, f"/viser/network/{network}/preset/lab/platform/compact/seed/2"),
             until=lambda r: len(positions(r)) > 8,
@@ -195,7 +196,7 @@ def test_several_viewers_at_once_and_nothing_left_when_they_close(trained: tuple
             *(watch(ws_url(server, u), until=lambda r: len(positions(r)) > 5, timeout=30) for u in urls)
         )
 
-    recs = asyncio.run(three())
+    recs = arun(three())
     assert all(len(positions(r)) > 5 for r in recs)
     # Each viewer drew its own episode: their starts differ.
     assert not np.allclose(positions(recs[0])[0], positions(recs[1])[0])
@@ -208,9 +209,7 @@ def test_a_finished_run_shows_its_last_episode(trained: tuple[LiveServer, dict])
     server, exp = trained
     run = run_of(server, exp, "policy-gradient")
     last = server.get(f"/api/runs/{run['id']}/episodes/{run['episodes'] - 1}/trajectory.json").json()
-    rec = asyncio.run(
-        watch(ws_url(server, f"/viser/run/{run['id']}"), until=lambda r: len(positions(r)) > 3, timeout=30)
-    )
+    rec = arun(watch(ws_url(server, f"/viser/run/{run['id']}"), until=lambda r: len(positions(r)) > 3, timeout=30))
     assert np.allclose(positions(rec)[0], np.array(last["trajectory"]["true_pose"])[0, :2])
 
 

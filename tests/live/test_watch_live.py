@@ -8,11 +8,11 @@ unwatched gives the same curve. When the viewer leaves, the run is no longer wat
 
 from __future__ import annotations
 
-import asyncio
 import re
 
 import numpy as np
 from server_harness import LiveServer, wait_until
+from viser_client import run as arun
 from viser_client import watch
 
 EPISODES = 2500
@@ -42,7 +42,7 @@ def test_a_viewer_watches_a_training_run_and_the_run_is_undisturbed(live_server)
     def enough(r) -> bool:
         return len(r.updates("/robot", "position")) > 20 and len(r.updates("/robot/ring", "points")) > 20
 
-    rec = asyncio.run(watch(f"{ws}/viser/run/{run['id']}", until=enough, timeout=90))
+    rec = arun(watch(f"{ws}/viser/run/{run['id']}", until=enough, timeout=90))
     assert enough(rec), [m["type"] for m in rec.messages][:40]
     panel = rec.panel_text()
     assert "live: the run is training" in panel

@@ -8,6 +8,7 @@ windows: [8 bytes msgpack length][8 bytes compressed length][zstd msgpack][8-ali
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import time
 from collections.abc import Callable
 from typing import Any
@@ -20,6 +21,12 @@ import zstandard
 from viser import _messages
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
+
+
+def run(coro: Any) -> Any:
+    """asyncio.run in a thread of its own, so it works even where a loop is running (Playwright's sync API)."""
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
 
 
 def decode_window(data: bytes) -> list[dict[str, Any]]:
