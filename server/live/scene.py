@@ -238,4 +238,4 @@ class _Recorded:
 def camera_for(scenario: Scenario) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """A view of the whole arena from above its near edge: (camera position, the point it looks at)."""
     w, h = scenario.arena.width_m, scenario.arena.height_m
-    return (w / 2, -0.45 * h, 1.1 * max(w, h)), (w / 2, h / 2, 0.0)
+    return (w / 2, -0.3 * h, 0.85 * max(w, h)), (w / 2, 0.45 * h, 0.0)

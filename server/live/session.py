@@ -183,6 +183,8 @@ class Session:
                 self._say(f"the run is {status}; it has no stored episode to show", None)
             elif status == Status.queued:
                 self._say("the run is queued: it will show when it trains")
+            elif serial == 0:
+                self._say("the run is training: its worker is recording an episode for this view")
 
     def _newest_running(self) -> int | None:
         with self.db.read() as s:
