@@ -17,11 +17,14 @@ down_revision: str | Sequence[str] | None = "0001"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
+# Ids are 64-bit on PostgreSQL, as in 0001 (SQLite's INTEGER is 64-bit already).
+ID = sa.Integer().with_variant(sa.BigInteger(), "postgresql")
+
 
 def upgrade() -> None:
     op.create_table(
         "episode_replays",
-        sa.Column("run_id", sa.Integer(), nullable=False),
+        sa.Column("run_id", ID, nullable=False),
         sa.Column("episode", sa.Integer(), nullable=False),
         sa.Column("network", sa.LargeBinary(), nullable=True),
         sa.Column("rng", sa.JSON(), nullable=True),

@@ -169,7 +169,7 @@ class EpisodeReplay(Base):
 
     __tablename__ = "episode_replays"
 
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
     episode: Mapped[int] = mapped_column(primary_key=True)
     network: Mapped[bytes | None] = mapped_column(
         LargeBinary, doc="the flat parameters that drove it, little-endian float64 (learners with a network)"

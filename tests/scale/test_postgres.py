@@ -24,7 +24,7 @@ from server.db import migrate
 from server.db.engine import Database
 from server.db.models import Experiment
 
-TABLES = {"experiments", "runs", "curve_blocks", "evaluation_points", "checkpoints", "networks"}
+TABLES = {"experiments", "runs", "curve_blocks", "evaluation_points", "checkpoints", "networks", "episode_replays"}
 
 
 @pytest.fixture

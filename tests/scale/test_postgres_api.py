@@ -29,6 +29,10 @@ def pg_api(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
 @settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck))
 def test_no_input_breaks_the_api_on_postgresql(case: schemathesis.Case, pg_api: LiveServer) -> None:
     excluded = []
-    if (case.method, case.path) == ("POST", "/api/experiments"):
+    if (case.method, case.path) in (
+        ("POST", "/api/experiments"),
+        ("POST", "/api/scenario-preview"),
+        ("GET", "/api/networks/{network_id}/replay"),
+    ):
         excluded.append(positive_data_acceptance)  # cross-field rules beyond JSON schema: see test_schemathesis.py
     case.call_and_validate(base_url=pg_api.url, excluded_checks=excluded)
