@@ -164,7 +164,7 @@ class Supervisor:
                 else:
                     self._watched.discard(command.run_id)
                 if command.run_id in self.executor.running:
-                    self.executor.watch(command.run_id, command.watched)
+                    self._tell_watch(command.run_id, command.watched)
             elif isinstance(command, _Cancel):
                 for run_id in command.run_ids:
                     if run_id in self.executor.running:
@@ -191,17 +191,24 @@ class Supervisor:
                 continue  # cancelled or deleted since we looked
             try:
                 self.executor.submit(run_id, assignment.spec_json, assignment.checkpoint)
-                if run_id in self._watched:
-                    self.executor.watch(run_id, True)
             except Exception:
                 log.exception("could not start a worker for run %s; it stays queued", run_id)
                 self.recorder.unclaim(run_id)
                 self._look_for_work = True
                 time.sleep(RETRY_PAUSE_S)
                 break
+            if run_id in self._watched:
+                self._tell_watch(run_id, True)
         # With runs still waiting, a spare worker imports the simulator while the others train, so the next run
         # starts without the import's second of delay. Without a backlog, an idle server holds no extra process.
         self.executor.keep_spares(1 if self._backlog else 0)
+
+    def _tell_watch(self, run_id: int, watched: bool) -> None:
+        # Watching is a courtesy to the live view: whatever goes wrong with it must not touch the run.
+        try:
+            self.executor.watch(run_id, watched)
+        except Exception:
+            log.exception("could not tell run %s's worker that it is %swatched", run_id, "" if watched else "not ")
 
     def _hand_frames(self, events: list[ExecutorEvent]) -> list[ExecutorEvent]:
         """Frames go to the live view at once (it keeps the latest per run); the rest is recorded."""
