@@ -20,7 +20,7 @@ from server.db import migrate
 from server.db.engine import Database
 from server.db.lock import instance_lock
 from server.deps import AppState
-from server.executor.local import LocalExecutor
+from server.executor import choice
 from server.executor.recorder import Recorder
 from server.executor.supervisor import Supervisor
 from server.limits import RequestSizeLimit
@@ -57,15 +57,10 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
     db = Database(settings.database_url)
     frames = FrameHub()  # the live view's frames of watched runs (server/live/hub.py)
+    executor = await anyio.to_thread.run_sync(choice.build, settings)  # Ray takes seconds to start
     supervisor = Supervisor(
         Recorder(db, retry_limit=settings.retry_limit, checkpoint_every=settings.checkpoint_every),
-        LocalExecutor(
-            batch=settings.curve_batch,
-            grace_s=settings.cancel_grace_s,
-            nice=settings.worker_nice,
-            reuse_runs=settings.worker_reuse_runs,
-            idle_s=settings.worker_idle_s,
-        ),
+        executor,
         workers=settings.workers,
         grace_s=settings.cancel_grace_s,
         frames=frames.offer,

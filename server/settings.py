@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -37,6 +38,14 @@ class Settings(BaseSettings):
     )
     live_port: int = Field(
         0, ge=0, le=65535, description="the live view's internal viser port on 127.0.0.1 (0: any free port)"
+    )
+    executor: Literal["local", "ray"] = Field(
+        "local", description="where runs train: local worker processes, or Ray tasks (pip install 'evonav[ray]')"
+    )
+    ray_address: str = Field(
+        "",
+        description="with executor=ray, the Ray cluster to join (e.g. 'auto' or 'head-host:6379'); empty starts a "
+        "local Ray on this machine with `workers` CPUs",
     )
     api_token: SecretStr | None = Field(
         None, description="when set, every request that changes something needs 'Authorization: Bearer <token>'"

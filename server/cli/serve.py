@@ -12,7 +12,7 @@ def add_parser(sub) -> None:
         "serve",
         help="run the web service: migrates the database, resumes unfinished runs, serves /api and /docs",
         description="Settings also come from EVONAV_* environment variables (EVONAV_DATABASE_URL, EVONAV_DATA_DIR, "
-        "EVONAV_WORKERS, EVONAV_API_TOKEN, limits); command-line options win.",
+        "EVONAV_WORKERS, EVONAV_EXECUTOR, EVONAV_RAY_ADDRESS, EVONAV_API_TOKEN, limits); command-line options win.",
     )
     p.add_argument("--host", help="bind address (default 127.0.0.1: only this machine)")
     p.add_argument("--port", type=int, help="port (default 8000)")
@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
 
     from server.app import create_app
     from server.db.lock import DatabaseInUse, DatabaseUnavailable, instance_lock
+    from server.executor.choice import ExecutorUnavailable, check
     from server.settings import Settings
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port), ("workers", args.workers),
@@ -41,15 +42,19 @@ def run(args: argparse.Namespace) -> int:
     # Say what is wrong plainly before uvicorn starts (the app takes the lock again for as long as it runs).
     lock = instance_lock(settings.database_url, settings.sqlite_path)
     try:
+        check(settings)
         if lock is not None:
             lock.acquire()
             lock.release()
-    # in use, unreachable, a data directory we may not write
-    except (DatabaseInUse, DatabaseUnavailable, OSError) as e:
+    # in use, unreachable, a data directory we may not write, an executor that is not installed
+    except (DatabaseInUse, DatabaseUnavailable, OSError, ExecutorUnavailable) as e:
         print(f"evonav: error: {e}", file=sys.stderr)
         return 2
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    print(f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {shown_url(settings)}")
+    print(
+        f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {shown_url(settings)}, "
+        f"executor {settings.executor}"
+    )
     uvicorn.run(
         create_app(settings),
         host=settings.host,
