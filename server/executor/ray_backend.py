@@ -1,11 +1,12 @@
 """The Ray executor: every run is a Ray task, on this machine or across a Ray cluster, through the local one's contract.
 
 The contract (design notes section 5, server/executor/local.py): `submit`, `cancel` (a cooperative flag, then
-`ray.cancel(force=True)` after the grace period), `kill`, `poll(timeout, wake) -> events`, `shutdown`, `running`,
-`keep_spares`. As with the local executor, `poll` reports {"type": "exited", "finished", "reason"} after every
-event a run's task sent; `finished` is False when the task ended without a last word (its Ray worker process
-was killed, its node died, it ran out of memory), and the supervisor resumes it from its checkpoint. Ray's own
-task retries are off (max_retries=0): a retry from the start would redo what the checkpoint saved.
+`ray.cancel(force=True)` after the grace period), `kill`, `watch` (the live view's flag: frames, the newest only,
+while it is set), `poll(timeout, wake) -> events`, `shutdown`, `running`, `keep_spares`. As with the local executor,
+`poll` reports {"type": "exited", "finished", "reason"} after every event a run's task sent; `finished` is False
+when the task ended without a last word (its Ray worker process was killed, its node died, it ran out of memory),
+and the supervisor resumes it from its checkpoint. Ray's own task retries are off (max_retries=0): a retry from the
+start would redo what the checkpoint saved.
 
 A thread of the executor long-polls the relay actor (server/executor/ray_run.py) and watches the tasks; `poll`
 waits on a pipe that thread writes to, together with the supervisor's doorbell, so commands are not delayed.
@@ -101,7 +102,7 @@ class RayExecutor:
                 raise RuntimeError(f"run {run_id} is already running")
             token = self._next_token
             self._next_token += 1
-            ref = self._train.remote(self._relay, token, spec_json, checkpoint, self._batch, self._nice)
+            ref = self._train.remote(self._relay, token, run_id, spec_json, checkpoint, self._batch, self._nice)
             task = _Task(run_id, token, ref)
             self._tasks[token] = task
             self._busy[run_id] = task
@@ -116,6 +117,13 @@ class RayExecutor:
             deadline = time.monotonic() + (self._grace_s if grace_s is None else grace_s)
             task.kill_at = deadline if task.kill_at is None else min(task.kill_at, deadline)
         self._relay.set_flag.remote(task.token, "stop", True)
+
+    def watch(self, run_id: int, watched: bool) -> None:
+        """Tell the run's task whether someone watches it: frames (the newest only) flow only while watched."""
+        with self._lock:
+            task = self._busy.get(run_id)
+        if task is not None:
+            self._relay.set_flag.remote(task.token, "watched", watched)
 
     def kill(self, run_id: int) -> None:
         with self._lock:

@@ -17,6 +17,7 @@ import contextlib
 import os
 import time
 import traceback
+from dataclasses import asdict
 from typing import Any
 
 FLAG_POLL_S = 0.2  # how often a task asks for its flags: a cancel takes effect within this (plus one episode)
@@ -100,14 +101,37 @@ class _Link:
         return self.flags[name]
 
 
+class _Watcher:
+    """learners.training.EpisodeWatcher for a Ray task: while the run is watched (its relay flag), one episode at
+    most every FRAME_EVERY_S is recorded and sent as a frame; the relay keeps only the newest, so training never
+    waits for a viewer."""
+
+    def __init__(self, link: _Link, run_id: int, every_s: float) -> None:
+        self.link, self.run_id, self.every_s = link, run_id, every_s
+        self._next = 0.0
+
+    def wants_episode(self) -> bool:
+        return self.link.flag("watched") and time.monotonic() >= self._next
+
+    def episode(self, point: Any, result: Any) -> None:
+        self._next = time.monotonic() + self.every_s
+        with contextlib.suppress(Exception):  # a frame is a courtesy: it must never fail the run
+            frame = {"type": "frame", "run_id": self.run_id, "episode": point.episode, "point": asdict(point),
+                     "summary": result.summary(), "trajectory": result.trajectory}  # fmt: skip
+            self.link.send([frame])
+
+
 _niced = False
 
 
-def train(relay: Any, token: int, spec_json: str, checkpoint: dict[str, Any] | None, batch: int, nice: int) -> bool:
+def train(
+    relay: Any, token: int, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None, batch: int, nice: int
+) -> bool:
     """Train one run (a Ray task), sending what learners.training.execute reports; True when it finished.
 
     The events are those of the local worker (server/executor/worker.py): started (with the pid of the Ray
-    worker process and its node), execute's own, then stopped or failed when it did not finish.
+    worker process and its node), execute's own, frames while the run is watched, then stopped or failed when it
+    did not finish.
     """
     import ray
 
@@ -120,11 +144,17 @@ def train(relay: Any, token: int, spec_json: str, checkpoint: dict[str, Any] | N
     finished = False
     try:
         from learners.training import RunSpec, execute
+        from server.executor.watching import FRAME_EVERY_S
 
         spec = RunSpec.model_validate_json(spec_json)
         link.send([{"type": "started", "pid": os.getpid(), "node": ray.util.get_node_ip_address()}])
         finished = execute(
-            spec, lambda e: link.send([e]), checkpoint=checkpoint, should_stop=lambda: link.flag("stop"), batch=batch
+            spec,
+            lambda e: link.send([e]),
+            checkpoint=checkpoint,
+            should_stop=lambda: link.flag("stop"),
+            batch=batch,
+            watcher=_Watcher(link, run_id, FRAME_EVERY_S),
         )
         if not finished:
             link.send([{"type": "stopped"}])

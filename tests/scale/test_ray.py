@@ -14,6 +14,7 @@ These skip when Ray is not installed, unless EVONAV_REQUIRE_RAY=1 (CI sets it).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import secrets
 import signal
@@ -27,11 +28,10 @@ import pytest
 from server_harness import LiveServer, experiment_body, free_port, pid_alive, wait_until
 from test_durability import EPISODES, assert_complete, direct_objectives, per_run_curves, running_run
 
-try:
-    import ray  # noqa: F401
-except ModuleNotFoundError:
+# Not imported here: Ray reads its token settings when it is first imported, which must be after ray_token.
+if importlib.util.find_spec("ray") is None:
     if os.environ.get("EVONAV_REQUIRE_RAY") == "1":
-        raise
+        raise ModuleNotFoundError("EVONAV_REQUIRE_RAY=1 but Ray is not installed: pip install -e '.[ray]'")
     pytest.skip("Ray is not installed: pip install -e '.[ray]' (or make test EXTRAS=test,ray)", allow_module_level=True)
 
 
@@ -179,3 +179,44 @@ def test_without_ray_the_server_says_how_to_install_it(tmp_path: Path) -> None:
                             capture_output=True, text=True, timeout=60)  # fmt: skip
     assert result.returncode == 2
     assert "pip install 'evonav[ray]'" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str) -> None:
+    """The executor's watch/frame contract (server/executor/local.py) through Ray: frames of a watched run, about
+    one a second, the newest only; none once it is no longer watched; curve points never held back by them."""
+    from learners.training import RunSpec
+    from server.executor.ray_backend import RayExecutor
+    from sim.presets import load_preset
+
+    def collect(seconds: float) -> list:
+        events, deadline = [], time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            events.extend(executor.poll(0.1))
+        return events
+
+    def frames(events: list) -> list[dict]:
+        return [e for r, e in events if r == 1 and e["type"] == "frame"]
+
+    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=100_000, seed=1, eval_every=0)
+    executor = RayExecutor(address=ray_cluster, batch=5, grace_s=2.0)
+    try:
+        executor.submit(1, spec.model_dump_json(), None)
+        quiet = collect(6.0)
+        assert any(e["type"] == "curve" for _, e in quiet) and not frames(quiet)
+        executor.watch(1, True)
+        watched = collect(5.0)
+        got = frames(watched)
+        assert 2 <= len(got) <= 7, len(got)
+        for frame in got:
+            tr = frame["trajectory"]
+            assert tr.true_pose.shape == (frame["summary"]["steps"] + 1, 3) and tr.quality.shape[1] == 360
+            assert frame["point"]["episode"] == frame["episode"] and frame["run_id"] == 1
+        assert [f["episode"] for f in got] == sorted({f["episode"] for f in got})
+        points = [p["episode"] for _, e in quiet + watched if e["type"] == "curve" for p in e["points"]]
+        assert points == list(range(len(points)))  # one per episode, none skipped
+        executor.watch(1, False)
+        collect(1.5)  # a frame may have been on its way
+        assert not frames(collect(3.0))
+        executor.watch(99, True)  # a run this executor does not have: nothing happens
+    finally:
+        executor.shutdown(2.0)
