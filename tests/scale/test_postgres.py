@@ -22,9 +22,9 @@ from sqlalchemy import create_engine, func, inspect, select, text
 
 from server.db import migrate
 from server.db.engine import Database
-from server.db.models import Experiment
+from server.db.models import Base, Experiment
 
-TABLES = {"experiments", "runs", "curve_blocks", "evaluation_points", "checkpoints", "networks", "episode_replays"}
+TABLES = set(Base.metadata.tables)  # every model's table, as the migrations must make them
 
 
 @pytest.fixture
