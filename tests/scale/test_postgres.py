@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 from alembic import command
-from databases import postgres_database
+from databases import postgres_database, require_postgres_driver
 from server_harness import LiveServer, experiment_body, free_port
 from sqlalchemy import create_engine, func, inspect, select, text
 
@@ -139,11 +139,22 @@ def test_one_server_per_database(live_server: Callable[..., LiveServer], pg_url:
 
 
 def test_an_unreachable_database_is_a_clear_error(tmp_path) -> None:
+    require_postgres_driver()  # without it, the clear error is the missing driver's (tested in test_settings)
     url = f"postgresql+psycopg://evonav:secret@127.0.0.1:{free_port()}/evonav"
     result = serve(url, tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "cannot use the database postgresql+psycopg://evonav:***@127.0.0.1" in result.stderr
     assert "secret" not in result.stderr  # a log is no place for a password
+
+
+def test_a_missing_driver_says_how_to_install_it(tmp_path) -> None:
+    # Stand in for an install without psycopg, whether or not this one has it: its import fails as a missing one's.
+    shadow = tmp_path / "no-driver"
+    shadow.mkdir()
+    (shadow / "psycopg.py").write_text("raise ModuleNotFoundError(\"No module named 'psycopg'\", name='psycopg')\n")
+    result = serve(f"postgresql+psycopg://evonav@127.0.0.1:{free_port()}/evonav", tmp_path, PYTHONPATH=str(shadow))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "pip install 'evonav[postgres]'" in result.stderr
 
 
 def test_input_sqlite_would_take_is_a_4xx_on_postgresql(live_server: Callable[..., LiveServer], pg_url: str) -> None:

@@ -23,18 +23,22 @@ URL_VARIABLE = "EVONAV_TEST_POSTGRES_URL"
 def postgres_server_url() -> str:
     """The test server's URL, or skip (fail when EVONAV_REQUIRE_POSTGRES=1) when there is none to use."""
     url = os.environ.get(URL_VARIABLE, "")
-    required = os.environ.get("EVONAV_REQUIRE_POSTGRES") == "1"
-    problem = None
     if not url:
-        problem = f"{URL_VARIABLE} is not set (source .ci/setup.d/20-postgres.sh to start a test server)"
-    else:
-        try:
-            import psycopg  # noqa: F401
-        except ModuleNotFoundError:
-            problem = "the PostgreSQL driver is not installed: pip install -e '.[postgres]'"
-    if problem is None:
-        return url
-    if required:
+        _unavailable(f"{URL_VARIABLE} is not set (source .ci/setup.d/20-postgres.sh to start a test server)")
+    require_postgres_driver()
+    return url
+
+
+def require_postgres_driver() -> None:
+    """Skip (fail when EVONAV_REQUIRE_POSTGRES=1) without psycopg, which a plain `make test` does not install."""
+    try:
+        import psycopg  # noqa: F401
+    except ModuleNotFoundError:
+        _unavailable("the PostgreSQL driver is not installed: pip install -e '.[postgres]'")
+
+
+def _unavailable(problem: str) -> None:
+    if os.environ.get("EVONAV_REQUIRE_POSTGRES") == "1":
         pytest.fail(f"EVONAV_REQUIRE_POSTGRES=1 but {problem}")
     pytest.skip(problem)
 
