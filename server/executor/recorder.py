@@ -18,12 +18,12 @@ from sqlalchemy.orm import Session
 
 from learners.experiment import FINAL_FRACTION
 from learners.network_file import evonav_version
-from learners.training import RunSpec
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.models import Checkpoint, EpisodeReplay, EvaluationPoint, Experiment, NetworkRecord, Run
 from server.executor.local import ExecutorEvent
+from server.executor.specs import learner_params, run_spec
 from server.status import TERMINAL, Status, experiment_status
 
 
@@ -78,16 +78,7 @@ class Recorder:
             run.started_at = now
             run.worker_pid = None
             self._touch(s, exp, now)
-            spec = RunSpec(
-                learner=run.kind,
-                learner_params=_learner_params(exp, run.learner),
-                scenario=exp.scenario,
-                episodes=run.episodes,
-                seed=run.seed,
-                eval_every=exp.eval_every,
-                eval_starts=exp.eval_starts,
-                checkpoint_every=exp.checkpoint_every,
-            )
+            spec = run_spec(exp, run)
             return Assignment(run_id, spec.model_dump_json(), None if checkpoint is None else checkpoint.state, start)
 
     def unclaim(self, run_id: int) -> None:
@@ -194,7 +185,7 @@ class Recorder:
                         "scenario": exp.scenario.get("name"),
                         "platform": exp.scenario.get("platform"),
                         "learner": run.kind,
-                        "learner_params": _learner_params(exp, run.learner),
+                        "learner_params": learner_params(exp, run.learner),
                         "seed": run.seed,
                         "episodes": run.episodes,
                         "evonav_version": evonav_version(),
@@ -269,10 +260,3 @@ def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> No
         )
         for r in replays
     )
-
-
-def _learner_params(exp: Experiment, label: str) -> dict[str, Any]:
-    for learner in exp.learners:
-        if learner["label"] == label:
-            return dict(learner["params"])
-    raise KeyError(f"experiment {exp.id} has no learner {label!r}")

@@ -23,6 +23,7 @@ from learners.training import Run as TrainingRun
 from learners.training import RunSpec, episode_rng
 from server.db.models import EpisodeReplay, Experiment, NetworkRecord, Run
 from server.errors import InvalidInput, NotFound
+from server.executor.specs import run_spec
 from server.live.targets import Target
 from sim.episode import EpisodeResult, Simulator
 from sim.objective import objective
@@ -105,17 +106,7 @@ def run_context(s: Session, run_id: int) -> RunContext:
     if run is None:
         raise NotFound(f"no run {run_id}")
     exp = run.experiment
-    params = next((dict(x["params"]) for x in exp.learners if x["label"] == run.learner), {})
-    spec = RunSpec(
-        learner=run.kind,
-        learner_params=params,
-        scenario=exp.scenario,
-        episodes=run.episodes,
-        seed=run.seed,
-        eval_every=exp.eval_every,
-        eval_starts=exp.eval_starts,
-        checkpoint_every=exp.checkpoint_every,
-    )
+    spec = run_spec(exp, run)
     return RunContext(exp, run, spec)
 
 

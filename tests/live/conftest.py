@@ -11,22 +11,14 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "server"))
 
-from server_harness import LiveServer  # noqa: E402
+from server_harness import LiveServer, server_factory  # noqa: E402
 
 
 @pytest.fixture
 def live_server(tmp_path: Path) -> Iterator[Callable[..., LiveServer]]:
     """A factory: live_server(**settings) starts a server on its own data directory under tmp_path."""
-    servers: list[LiveServer] = []
-
-    def make(**settings: Any) -> LiveServer:
-        server = LiveServer(tmp_path / f"data{len(servers)}", **settings)
-        servers.append(server)
-        return server.start()
-
-    yield make
-    for server in servers:
-        server.kill_group()
+    with server_factory(tmp_path, None) as make:
+        yield make
 
 
 @pytest.fixture(scope="module")

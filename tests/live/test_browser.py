@@ -9,24 +9,12 @@ from __future__ import annotations
 import io
 import os
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from browser import CHROMIUM, launch
 from server_harness import LiveServer, wait_until
-
-CHROMIUM = Path("/usr/bin/chromium")
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 
 def _browser_or_skip() -> Any:
@@ -79,7 +67,7 @@ def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) ->
     server, exp = trained
     run = next(r for r in server.runs(exp["id"]) if r["kind"] == "neuroevolution")
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        browser = launch(p)
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 900})
             page.goto(f"{server.url}/live/?experiment={exp['id']}")
@@ -119,7 +107,7 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
         lambda: next((r for r in server.runs(exp["id"]) if r["status"] == "running"), None), 60, "the run to start"
     )
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        browser = launch(p)
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 1000})
             page.goto(f"{server.url}/experiments/{exp['id']}")

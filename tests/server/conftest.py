@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from databases import KINDS, database_url
-from server_harness import LiveServer
+from server_harness import LiveServer, server_factory
 
 
 @pytest.fixture(params=KINDS)
@@ -34,18 +33,8 @@ def server_database(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[
 @pytest.fixture
 def live_server(tmp_path: Path, server_database: str | None) -> Iterator[Callable[..., LiveServer]]:
     """A factory: live_server(**settings) starts a server on its own data directory under tmp_path."""
-    servers: list[LiveServer] = []
-
-    def make(data_dir: Path | None = None, **settings: Any) -> LiveServer:
-        if server_database is not None:
-            settings.setdefault("database_url", server_database)
-        server = LiveServer(data_dir or tmp_path / f"data{len(servers)}", **settings)
-        servers.append(server)
-        return server.start()
-
-    yield make
-    for server in servers:
-        server.kill_group()
+    with server_factory(tmp_path, server_database) as make:
+        yield make
 
 
 @pytest.fixture(scope="module")

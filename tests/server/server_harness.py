@@ -14,7 +14,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -143,6 +143,26 @@ class LiveServer:
             return exp if exp["status"] in statuses else None
 
         return wait_until(probe, timeout, f"experiment {experiment_id} to be {statuses}", interval=0.2)
+
+
+@contextlib.contextmanager
+def server_factory(root: Path, database_url: str | None = None) -> Iterator[Callable[..., LiveServer]]:
+    """make(**settings) starts a server on its own data directory under `root` (on `database_url` when given);
+    every server made is ended afterwards. The `live_server` fixtures of the test folders are this."""
+    servers: list[LiveServer] = []
+
+    def make(data_dir: Path | None = None, **settings: Any) -> LiveServer:
+        if database_url is not None:
+            settings.setdefault("database_url", database_url)
+        server = LiveServer(data_dir or root / f"data{len(servers)}", **settings)
+        servers.append(server)
+        return server.start()
+
+    try:
+        yield make
+    finally:
+        for server in servers:
+            server.kill_group()
 
 
 def experiment_body(**fields: Any) -> dict[str, Any]:
