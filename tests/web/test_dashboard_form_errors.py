@@ -24,8 +24,13 @@ def _open_form(server: LiveServer, page) -> list[str]:  # noqa: ANN001
 
 
 def _message(page, field) -> str:  # noqa: ANN001
-    """The error beside a field: the element its aria-describedby names after the hint."""
-    return page.locator("#" + field.get_attribute("aria-describedby").split()[1]).inner_text()
+    """The error beside a field: the element its aria-describedby names after the hint (waited for: the page may
+    still be drawing the form again when the test asks)."""
+    from playwright.sync_api import expect
+
+    message = page.locator("#" + field.get_attribute("aria-describedby").split()[1])
+    expect(message).not_to_be_empty()
+    return message.inner_text()
 
 
 def test_the_servers_message_appears_beside_its_field(server: LiveServer, page) -> None:  # noqa: ANN001
@@ -98,7 +103,9 @@ def test_a_preset_parameter_redraws_the_world_and_is_sent_as_such(server: LiveSe
     obstacles = page.get_by_label("obstacles", exact=True)
     layout = page.get_by_label("obstacles (JSON list)", exact=True)
     page.wait_for_function("() => document.querySelector('#preset').value === 'density'")
-    assert obstacles.input_value() == "15"
+    from playwright.sync_api import expect
+
+    expect(obstacles).to_have_value("15")  # the density form is drawn after its preset's defaults arrive
     obstacles.fill("21")
     obstacles.dispatch_event("change")
     assert _message(page, obstacles) == "21 is out of range; allowed: 0 to 20"
