@@ -51,10 +51,11 @@ class Learner(ABC):
         """The flat parameters that drove the last episode (kept so any episode can be replayed)."""
         return None
 
+    @abstractmethod
     def policy_for_replay(self, network: np.ndarray | None) -> PathQualityPolicy:
         """The policy that drove an episode, from that episode's `episode_network()`; a policy that draws
-        while driving draws from `self.rng` (set to the episode's starting state by the caller)."""
-        raise NotImplementedError(f"{self.kind} cannot replay its episodes")
+        while driving draws from `self.rng` (set to the episode's starting state by the caller). Every learner
+        says how, because any point of its curve can be replayed."""
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: JSON-serialisable (floats round-trip exactly)."""
