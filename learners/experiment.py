@@ -19,11 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
-
-FINAL_FRACTION = 0.1  # "final performance": the mean objective over the last 10% of episodes
 
 
 def run_seed(experiment_seed: int, run: int) -> int:
@@ -41,9 +40,12 @@ class RunOutcome:
     network: dict | None = None
 
     @property
-    def final_performance(self) -> float:
-        n = max(1, int(round(len(self.points) * FINAL_FRACTION)))
-        return float(np.mean([p["objective"] for p in self.points[-n:]]))
+    def final_performance(self) -> float | None:
+        return final_performance([p["objective"] for p in self.points])
+
+    @property
+    def final_reached_fraction(self) -> float | None:
+        return final_mean([float(p["reached"]) for p in self.points])
 
 
 def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> RunOutcome:
@@ -196,16 +198,18 @@ def summarise(config: ExperimentConfig, outcomes: list[RunOutcome], elapsed_s: f
     for entry in config.learners:
         kind = entry.label
         mine = [o for o in outcomes if o.learner == kind]
-        finals = np.array([o.final_performance for o in mine])
+        runs = [o.final_performance for o in mine]
+        finals = np.array([f for f in runs if f is not None])
         evals = np.array([o.evaluations[-1]["objective_mean"] for o in mine if o.evaluations])
-        reached = np.mean([np.mean([p["reached"] for p in o.points[-max(1, len(o.points) // 10) :]]) for o in mine])
+        reached = np.array([f for f in (o.final_reached_fraction for o in mine) if f is not None])
         learners[kind] = {
             "kind": entry.kind,
             "params": entry.params,
             "runs": len(mine),
-            "final_performance_mean": float(finals.mean()),
-            "final_performance_std": float(finals.std()),
-            "final_reached_fraction": float(reached),
+            "final_performance_mean": float(finals.mean()) if finals.size else None,
+            "final_performance_std": float(finals.std()) if finals.size else None,
+            "final_performance_runs": runs,
+            "final_reached_fraction": float(reached.mean()) if reached.size else None,
             "final_greedy_evaluation_mean": float(evals.mean()) if evals.size else None,
             "final_greedy_evaluation_std": float(evals.std()) if evals.size else None,
         }
@@ -215,7 +219,7 @@ def summarise(config: ExperimentConfig, outcomes: list[RunOutcome], elapsed_s: f
         "runs": config.runs,
         "seed": config.seed,
         "workers": config.workers,
-        "final_performance": f"mean objective over the last {int(FINAL_FRACTION * 100)}% of episodes",
+        "final_performance": FINAL_PERFORMANCE,
         "elapsed_s": round(elapsed_s, 2),
         "learners": learners,
     }

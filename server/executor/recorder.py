@@ -16,7 +16,7 @@ import numpy as np
 from sqlalchemy import delete, func, select, update
 from sqlalchemy.orm import Session
 
-from learners.experiment import FINAL_FRACTION
+from learners.metrics import final_performance
 from learners.network_file import evonav_version
 from server.db import curve_store
 from server.db.base import utcnow
@@ -165,11 +165,8 @@ class Recorder:
             self._died(run, stop_reason, str(event.get("reason", "unknown")), now)
 
     def _finish(self, s: Session, run: Run, event: dict[str, Any], now: datetime) -> None:
-        objective = curve_store.read_run(s, run.id)
         run.episodes_done = int(event.get("episodes", run.episodes))
-        finals = objective[-max(1, int(round(objective.size * FINAL_FRACTION))) :]
-        finals = finals[~np.isnan(finals)]
-        run.final_performance = float(finals.mean()) if finals.size else None
+        run.final_performance = final_performance(curve_store.read_run(s, run.id))
         network = event.get("network")
         if network is not None:
             exp = run.experiment

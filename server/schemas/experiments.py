@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
+from learners.metrics import FINAL_PERFORMANCE
 from learners.registry import LEARNERS
 from server.status import Status
 from sim.presets import PRESETS
@@ -154,7 +155,7 @@ class RunOut(BaseModel):
     attempts: int = Field(description="worker processes started for this run")
     deaths: int = Field(description="workers that died without finishing (each resumed from its checkpoint)")
     checkpoint_episode: int | None = Field(description="episode of the latest checkpoint")
-    final_performance: float | None = Field(description="mean objective over the last 10% of episodes")
+    final_performance: float | None = Field(description=f"{FINAL_PERFORMANCE}; none until the run is done")
     network_id: int | None
     error: str | None
     worker_pid: int | None = Field(description="the worker process, while running")

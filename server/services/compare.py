@@ -13,11 +13,9 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.experiment import FINAL_FRACTION
+from learners.metrics import FINAL_PERFORMANCE
 from server.db.models import Experiment, Run
 from server.services import experiments
-
-FINAL_PERFORMANCE = f"a run's mean objective (equation 1) over its last {int(FINAL_FRACTION * 100)}% of episodes"
 
 
 def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
