@@ -27,7 +27,6 @@ import json
 import math
 import zipfile
 from datetime import UTC, datetime
-from importlib import metadata as _metadata
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -36,6 +35,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, ValidationError, model_validator
 
 from learners.mlp import HEADING_SCALE_DEG, MLPArchitecture, MLPPolicy, pack, unpack
+from learners.version import evonav_version
 
 FORMAT_NAME = "evonav.path-quality-network"
 FORMAT_VERSION = 1
@@ -53,13 +53,6 @@ _META_PREFIX = "evonav."
 
 class NetworkFileError(ValueError):
     """A network file is malformed or incompatible with this version of evonav."""
-
-
-def evonav_version() -> str:
-    try:
-        return _metadata.version("evonav")
-    except _metadata.PackageNotFoundError:
-        return "unknown"
 
 
 # --- the document ---------------------------------------------------------------------------------
@@ -279,9 +272,6 @@ class Network(BaseModel):
     def policy(self) -> MLPPolicy:
         """A policy that drives with this network."""
         return MLPPolicy(*self.to_mlp())
-
-
-NetworkFile = Network  # the name the design notes use
 
 
 def _check_header(fmt: object, version: object) -> None:

@@ -14,7 +14,7 @@ from contextlib import asynccontextmanager
 import anyio
 from fastapi import APIRouter, Depends, FastAPI
 
-from learners.network_file import evonav_version
+from learners.version import evonav_version
 from server import errors
 from server.db import migrate
 from server.db.engine import Database
@@ -59,7 +59,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     frames = FrameHub()  # the live view's frames of watched runs (server/live/hub.py)
     executor = await anyio.to_thread.run_sync(choice.build, settings)  # Ray takes seconds to start
     supervisor = Supervisor(
-        Recorder(db, retry_limit=settings.retry_limit, checkpoint_every=settings.checkpoint_every),
+        Recorder(db, retry_limit=settings.retry_limit),
         executor,
         workers=settings.workers,
         grace_s=settings.cancel_grace_s,

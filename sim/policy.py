@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 N_PATHS = 360
-PATH_ANGLES_DEG = np.arange(N_PATHS, dtype=np.float64)
 
 
 @dataclass(slots=True)

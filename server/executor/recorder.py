@@ -13,11 +13,11 @@ from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import delete, func, select, update
+from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session
 
 from learners.metrics import final_performance
-from learners.network_file import evonav_version
+from learners.version import evonav_version
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -41,10 +41,9 @@ SHUTDOWN = "shutdown"  # the server is stopping: the run waits, and resumes at t
 
 
 class Recorder:
-    def __init__(self, db: Database, *, retry_limit: int, checkpoint_every: int) -> None:
+    def __init__(self, db: Database, *, retry_limit: int) -> None:
         self.db = db
         self.retry_limit = retry_limit
-        self.checkpoint_every = checkpoint_every
 
     # -- scheduling -----------------------------------------------------------------------------------------
 
@@ -238,10 +237,6 @@ class Recorder:
         exp.updated_at = now
         if exp.finished_at is None and statuses and set(statuses) <= TERMINAL:
             exp.finished_at = now
-
-    def count_queued(self) -> int:
-        with self.db.read() as s:
-            return s.scalar(select(func.count()).select_from(Run).where(Run.status == Status.queued)) or 0
 
 
 def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> None:

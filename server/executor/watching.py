@@ -61,14 +61,11 @@ class FrameSender:
         self._slot: dict[str, Any] | None = None
         self._cv = threading.Condition()
         self._closed = False
-        self.dropped = 0
         self._thread = threading.Thread(target=self._main, name="evonav-frames", daemon=True)
         self._thread.start()
 
     def offer(self, frame: dict[str, Any]) -> None:
         with self._cv:
-            if self._slot is not None:
-                self.dropped += 1
             self._slot = frame
             self._cv.notify()
 

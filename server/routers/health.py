@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Response
 from sqlalchemy import func, select
 
-from learners.network_file import evonav_version
+from learners.version import evonav_version
 from server.db.models import Run
 from server.deps import SessionDep, SettingsDep, SupervisorDep
 from server.schemas.catalog import HealthOut

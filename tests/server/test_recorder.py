@@ -31,7 +31,7 @@ def db(db_url: str) -> Iterator[Database]:
 
 @pytest.fixture
 def recorder(db: Database) -> Recorder:
-    return Recorder(db, retry_limit=1, checkpoint_every=10)
+    return Recorder(db, retry_limit=1)
 
 
 def new_experiment(db: Database, runs: int = 1, episodes: int = 30) -> list[int]:
@@ -159,6 +159,6 @@ def test_a_restart_requeues_running_runs_and_keeps_their_checkpoints(db: Databas
     a, b = new_experiment(db, runs=2)
     recorder.claim(a)
     recorder.apply([(a, points(0, 10)), (a, {"type": "checkpoint", "episode": 10, "state": {"k": 1}})], {})
-    assert Recorder(db, retry_limit=1, checkpoint_every=10).recover() == 1
+    assert Recorder(db, retry_limit=1).recover() == 1
     assert run(db, a).status == "queued" and run(db, b).status == "queued"
     assert recorder.claim(a).start_episode == 10  # type: ignore[union-attr]
