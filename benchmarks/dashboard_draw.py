@@ -33,7 +33,7 @@ from learners.experiment import run_seed
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.models import Experiment, Run
+from server.db.models import ExperimentRecord, RunRecord
 from server.status import Status
 from sim.presets import load_preset
 
@@ -64,14 +64,14 @@ WATCH = """() => {
 def live_experiment(db: Database, runs: int, episodes: int, done: int) -> tuple[int, list[int]]:
     """A running experiment whose runs each have `done` episodes stored; returns its id and its run ids."""
     with db.write.begin() as s:
-        exp = Experiment(
+        exp = ExperimentRecord(
             name="live 4 x 40 x 2000", status=Status.running, scenario_request={"preset": "dense"},
             scenario=load_preset("dense").model_dump(mode="json"),
             learners=[{"label": k, "kind": k, "params": {}} for k in LEARNERS], episodes=episodes,
             runs_per_learner=runs, seed=1, eval_every=50, eval_starts=10, checkpoint_every=100,
         )  # fmt: skip
         exp.runs = [
-            Run(run_index=r, learner=k, kind=k, seed=run_seed(1, r), episodes=episodes, status=Status.running,
+            RunRecord(run_index=r, learner=k, kind=k, seed=run_seed(1, r), episodes=episodes, status=Status.running,
                 episodes_done=0, attempts=1, started_at=utcnow())
             for r in range(runs) for k in LEARNERS
         ]  # fmt: skip
@@ -93,7 +93,7 @@ def feed(db: Database, run_ids: list[int], start: int, stop: int) -> None:
                        "path_length_m": 5.0, "collision_time_s": 0.5, "noise_level": 0.0}
                       for k, v in zip(e, objective, strict=True)]  # fmt: skip
             curve_store.write_points(s, run_id, points)
-        s.execute(update(Run).where(Run.id.in_(run_ids)).values(episodes_done=stop))
+        s.execute(update(RunRecord).where(RunRecord.id.in_(run_ids)).values(episodes_done=stop))
 
 
 def ms(values: list[float]) -> str:
@@ -169,8 +169,10 @@ def main() -> None:
             shown = page.evaluate("() => document.querySelector('section[aria-labelledby=progress-h] progress').value")
             # Cancelled, so a server started on a kept --data directory does not queue its runs for training.
             with db.write.begin() as s:
-                s.execute(update(Run).where(Run.id.in_(run_ids)).values(status=Status.cancelled))
-                s.execute(update(Experiment).where(Experiment.id == live_id).values(status=Status.cancelled))
+                s.execute(update(RunRecord).where(RunRecord.id.in_(run_ids)).values(status=Status.cancelled))
+                s.execute(
+                    update(ExperimentRecord).where(ExperimentRecord.id == live_id).values(status=Status.cancelled)
+                )
             print(f"live, {args.live_seconds:.0f} s of updates (10 episodes x 160 runs each 0.5 s; per-run lines "
                   f"for the second half), progress bar at {shown:.0%}:")  # fmt: skip
             print(f"  redraws (plotly time):          {ms(bench['draws'])}")

@@ -23,7 +23,7 @@ from learners.experiment import run_seed
 from server.db import curve_store, migrate
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.models import EvaluationPoint, Experiment, Run
+from server.db.models import EvaluationRecord, ExperimentRecord, RunRecord
 from server.status import Status
 from sim.presets import load_preset
 
@@ -39,13 +39,15 @@ def populate(data_dir: Path, *, runs: int = 40, episodes: int = 2000, batch: int
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
     with db.write.begin() as s:
-        exp = Experiment(name="synthetic 4 x 40 x 2000", status=Status.done, scenario_request={"preset": "dense"},
-                         scenario=load_preset("dense").model_dump(mode="json"),
-                         learners=[{"label": k, "kind": k, "params": {}} for k in LEARNERS], episodes=episodes,
-                         runs_per_learner=runs, seed=seed, eval_every=50, eval_starts=10, checkpoint_every=100,
-                         finished_at=utcnow())  # fmt: skip
-        exp.runs = [Run(run_index=r, learner=k, kind=k, seed=run_seed(seed, r), episodes=episodes, status=Status.done,
-                        episodes_done=episodes, attempts=1) for r in range(runs) for k in LEARNERS]  # fmt: skip
+        exp = ExperimentRecord(name="synthetic 4 x 40 x 2000", status=Status.done,
+                               scenario_request={"preset": "dense"},
+                               scenario=load_preset("dense").model_dump(mode="json"),
+                               learners=[{"label": k, "kind": k, "params": {}} for k in LEARNERS], episodes=episodes,
+                               runs_per_learner=runs, seed=seed, eval_every=50, eval_starts=10, checkpoint_every=100,
+                               finished_at=utcnow())  # fmt: skip
+        exp.runs = [RunRecord(run_index=r, learner=k, kind=k, seed=run_seed(seed, r), episodes=episodes,
+                              status=Status.done, episodes_done=episodes, attempts=1)
+                    for r in range(runs) for k in LEARNERS]  # fmt: skip
         s.add(exp)
         s.flush()
         run_ids = [run.id for run in exp.runs]
@@ -63,7 +65,7 @@ def populate(data_dir: Path, *, runs: int = 40, episodes: int = 2000, batch: int
                 curve_store.write_points(s, run_id, points)
         with db.write.begin() as s:
             for k in range(50, episodes + 1, 50):
-                s.add(EvaluationPoint(run_id=run_id, episode=k, objective_mean=float(objective[k - 1]),
+                s.add(EvaluationRecord(run_id=run_id, episode=k, objective_mean=float(objective[k - 1]),
                                       objective_std=1.0, reached_fraction=float(reached[k - 1])))  # fmt: skip
     elapsed = time.perf_counter() - t0
     db.dispose()

@@ -77,7 +77,7 @@ class LearnerEntry:
 
 
 @dataclass
-class ExperimentConfig:
+class ExperimentSpec:
     scenario: Scenario
     learners: list[LearnerEntry]
     episodes: int
@@ -107,7 +107,7 @@ class ExperimentConfig:
         ]
 
 
-def run_experiment(config: ExperimentConfig, *, show_progress: bool = True) -> list[RunOutcome]:
+def run_experiment(config: ExperimentSpec, *, show_progress: bool = True) -> list[RunOutcome]:
     from tqdm import tqdm  # here, not at the top: spawned workers import this module and never draw bars
 
     specs = config.specs()
@@ -148,7 +148,7 @@ CURVE_COLUMNS = ["learner", "run", "episode", "objective", "reached", "time_s", 
                  "collision_time_s", "noise_level"]  # fmt: skip
 
 
-def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
+def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
     # here, not at the top: onnx and matplotlib would add to every spawned worker's start-up
     from learners.network_file import Network, Provenance, save_json
     from learners.plots import plot_curves
@@ -193,7 +193,7 @@ def write_outputs(config: ExperimentConfig, outcomes: list[RunOutcome], out: Pat
     return summary
 
 
-def summarise(config: ExperimentConfig, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
+def summarise(config: ExperimentSpec, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
     learners: dict[str, Any] = {}
     for entry in config.learners:
         kind = entry.label

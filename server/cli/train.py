@@ -8,7 +8,7 @@ import os
 import time
 from pathlib import Path
 
-from learners.experiment import ExperimentConfig, LearnerEntry, run_experiment, write_outputs
+from learners.experiment import ExperimentSpec, LearnerEntry, run_experiment, write_outputs
 from learners.registry import LEARNERS, learner_params
 from server.cli.policies import add_scenario_arguments, scenario_from
 
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = scenario_from(args)
     if args.noise is not None:
         scenario = scenario.model_copy(update={"noise": scenario.noise.model_copy(update={"level": args.noise})})
-    config = ExperimentConfig(
+    config = ExperimentSpec(
         scenario=scenario,
         learners=entries,
         episodes=args.episodes,

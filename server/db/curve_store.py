@@ -20,7 +20,7 @@ import numpy as np
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
-from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, Run
+from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, RunRecord
 
 DTYPE = np.dtype("<f8")
 
@@ -108,8 +108,8 @@ def read_experiment(session: Session, experiment_id: int, metric: str = "objecti
     column = getattr(CurveBlock, _checked(metric))
     rows = session.execute(
         select(CurveBlock.run_id, CurveBlock.block, CurveBlock.count, column)
-        .join(Run, Run.id == CurveBlock.run_id)
-        .where(Run.experiment_id == experiment_id)
+        .join(RunRecord, RunRecord.id == CurveBlock.run_id)
+        .where(RunRecord.experiment_id == experiment_id)
     )
     return _assemble(rows)
 

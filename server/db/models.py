@@ -44,7 +44,7 @@ ID = Integer().with_variant(BigInteger(), "postgresql")
 _STATUS_CHECK = "status IN ({})".format(", ".join(f"'{s.value}'" for s in Status))
 
 
-class Experiment(Base):
+class ExperimentRecord(Base):
     __tablename__ = "experiments"
     __table_args__ = (
         CheckConstraint(_STATUS_CHECK, name="status"),
@@ -69,12 +69,12 @@ class Experiment(Base):
     updated_at: Mapped[datetime] = mapped_column(default=utcnow)
     finished_at: Mapped[datetime | None]
 
-    runs: Mapped[list[Run]] = relationship(
-        back_populates="experiment", cascade="all, delete-orphan", passive_deletes=True, order_by="Run.id"
+    runs: Mapped[list[RunRecord]] = relationship(
+        back_populates="experiment", cascade="all, delete-orphan", passive_deletes=True, order_by="RunRecord.id"
     )
 
 
-class Run(Base):
+class RunRecord(Base):
     __tablename__ = "runs"
     __table_args__ = (
         CheckConstraint(_STATUS_CHECK, name="status"),
@@ -100,7 +100,7 @@ class Run(Base):
     started_at: Mapped[datetime | None] = mapped_column(doc="when the current attempt started")
     finished_at: Mapped[datetime | None]
 
-    experiment: Mapped[Experiment] = relationship(back_populates="runs")
+    experiment: Mapped[ExperimentRecord] = relationship(back_populates="runs")
 
 
 class CurveBlock(Base):
@@ -120,7 +120,7 @@ class CurveBlock(Base):
     noise_level: Mapped[bytes] = mapped_column(LargeBinary)
 
 
-class EvaluationPoint(Base):
+class EvaluationRecord(Base):
     """The run's best policy so far, driven greedily from the fixed evaluation starts after `episode` episodes."""
 
     __tablename__ = "evaluation_points"
@@ -132,7 +132,7 @@ class EvaluationPoint(Base):
     reached_fraction: Mapped[float] = mapped_column(Float)
 
 
-class Checkpoint(Base):
+class CheckpointRecord(Base):
     """The latest checkpoint of a run: the learner's full state after `episode` episodes."""
 
     __tablename__ = "checkpoints"
@@ -160,7 +160,7 @@ class NetworkRecord(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
 
-class EpisodeReplay(Base):
+class EpisodeReplayRecord(Base):
     """What drove one episode of a run, beyond the run's spec and seed (learners.training.EpisodeReplay).
 
     With the run's seed (start and noise: episode_rng(seed, episode)) and its learner's parameters, this is

@@ -21,7 +21,14 @@ from learners.version import evonav_version
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.models import Checkpoint, EpisodeReplay, EvaluationPoint, Experiment, NetworkRecord, Run
+from server.db.models import (
+    CheckpointRecord,
+    EpisodeReplayRecord,
+    EvaluationRecord,
+    ExperimentRecord,
+    NetworkRecord,
+    RunRecord,
+)
 from server.executor.local import ExecutorEvent
 from server.executor.specs import learner_params, run_spec
 from server.status import TERMINAL, Status, experiment_status
@@ -50,26 +57,38 @@ class Recorder:
     def queued(self, limit: int) -> list[int]:
         """The next runs to start, oldest first (run r of every learner before run r + 1)."""
         with self.db.read() as s:
-            return list(s.scalars(select(Run.id).where(Run.status == Status.queued).order_by(Run.id).limit(limit)))
+            return list(
+                s.scalars(
+                    select(RunRecord.id).where(RunRecord.status == Status.queued).order_by(RunRecord.id).limit(limit)
+                )
+            )
 
     def claim(self, run_id: int) -> Assignment | None:
         """Mark a queued run running and build its assignment, resuming from its checkpoint (None if gone)."""
         with self.db.write.begin() as s:
             now = utcnow()
             claimed = s.execute(
-                update(Run).where(Run.id == run_id, Run.status == Status.queued).values(status=Status.running)
+                update(RunRecord)
+                .where(RunRecord.id == run_id, RunRecord.status == Status.queued)
+                .values(status=Status.running)
             ).rowcount
             if not claimed:
                 return None  # cancelled or deleted meanwhile
-            run = s.get_one(Run, run_id)
+            run = s.get_one(RunRecord, run_id)
             exp = run.experiment
-            checkpoint = s.get(Checkpoint, run_id)
+            checkpoint = s.get(CheckpointRecord, run_id)
             start = 0 if checkpoint is None else checkpoint.episode
             # Whatever the last attempt produced after its checkpoint is produced again, identically: drop it,
             # so that each episode has exactly one point.
             curve_store.truncate(s, run_id, start)
-            s.execute(delete(EpisodeReplay).where(EpisodeReplay.run_id == run_id, EpisodeReplay.episode >= start))
-            s.execute(delete(EvaluationPoint).where(EvaluationPoint.run_id == run_id, EvaluationPoint.episode > start))
+            s.execute(
+                delete(EpisodeReplayRecord).where(
+                    EpisodeReplayRecord.run_id == run_id, EpisodeReplayRecord.episode >= start
+                )
+            )
+            s.execute(
+                delete(EvaluationRecord).where(EvaluationRecord.run_id == run_id, EvaluationRecord.episode > start)
+            )
             s.execute(delete(NetworkRecord).where(NetworkRecord.run_id == run_id))
             run.attempts += 1
             run.episodes_done = start
@@ -83,12 +102,16 @@ class Recorder:
     def unclaim(self, run_id: int) -> None:
         """A claimed run whose worker could not be started goes back to the queue."""
         with self.db.write.begin() as s:
-            s.execute(update(Run).where(Run.id == run_id, Run.status == Status.running).values(status=Status.queued))
+            s.execute(
+                update(RunRecord)
+                .where(RunRecord.id == run_id, RunRecord.status == Status.running)
+                .values(status=Status.queued)
+            )
 
     def recover(self) -> int:
         """At start: runs left running by a stopped or crashed server wait again (their checkpoints are kept)."""
         with self.db.write.begin() as s:
-            runs = s.scalars(select(Run).where(Run.status == Status.running)).all()
+            runs = s.scalars(select(RunRecord).where(RunRecord.status == Status.running)).all()
             now = utcnow()
             for run in runs:
                 run.status = Status.cancelled if run.experiment.cancel_requested else Status.queued
@@ -111,12 +134,12 @@ class Recorder:
         with self.db.write.begin() as s:
             now = utcnow()
             ids = {run_id for run_id, _ in events}
-            runs = {r.id: r for r in s.scalars(select(Run).where(Run.id.in_(ids)))}
+            runs = {r.id: r for r in s.scalars(select(RunRecord).where(RunRecord.id.in_(ids)))}
             points: dict[int, list[dict[str, Any]]] = {}
             replays: dict[int, list[dict[str, Any]]] = {}
-            changed: set[Experiment] = set()
+            changed: set[ExperimentRecord] = set()
 
-            def write_points(run: Run) -> None:
+            def write_points(run: RunRecord) -> None:
                 if points.get(run.id):
                     end = curve_store.write_points(s, run.id, points.pop(run.id))
                     run.episodes_done = max(run.episodes_done, end)
@@ -140,20 +163,24 @@ class Recorder:
             for exp in changed:
                 self._touch(s, exp, now)
 
-    def _apply_one(self, s: Session, run: Run, event: dict[str, Any], stop_reason: str | None, now: datetime) -> None:
+    def _apply_one(
+        self, s: Session, run: RunRecord, event: dict[str, Any], stop_reason: str | None, now: datetime
+    ) -> None:
         kind = event.get("type")
         if kind == "started":
             run.worker_pid = int(event["pid"])
         elif kind == "evaluation":
             values = {k: float(event[k]) for k in ("objective_mean", "objective_std", "reached_fraction")}
-            point = s.get(EvaluationPoint, (run.id, int(event["episode"])))
+            point = s.get(EvaluationRecord, (run.id, int(event["episode"])))
             if point is None:
-                s.add(EvaluationPoint(run_id=run.id, episode=int(event["episode"]), **values))
+                s.add(EvaluationRecord(run_id=run.id, episode=int(event["episode"]), **values))
             else:
                 for k, v in values.items():
                     setattr(point, k, v)
         elif kind == "checkpoint":
-            s.merge(Checkpoint(run_id=run.id, episode=int(event["episode"]), state=event["state"], created_at=now))
+            s.merge(
+                CheckpointRecord(run_id=run.id, episode=int(event["episode"]), state=event["state"], created_at=now)
+            )
         elif kind == "done":
             self._finish(s, run, event, now)
         elif kind == "failed":
@@ -163,7 +190,7 @@ class Recorder:
         elif kind == "exited" and not event.get("finished"):
             self._died(run, stop_reason, str(event.get("reason", "unknown")), now)
 
-    def _finish(self, s: Session, run: Run, event: dict[str, Any], now: datetime) -> None:
+    def _finish(self, s: Session, run: RunRecord, event: dict[str, Any], now: datetime) -> None:
         run.episodes_done = int(event.get("episodes", run.episodes))
         run.final_performance = final_performance(curve_store.read_run(s, run.id))
         network = event.get("network")
@@ -197,14 +224,14 @@ class Recorder:
             )
         self._end(run, Status.done, now, error=None)
 
-    def _stopped(self, run: Run, stop_reason: str | None, now: datetime) -> None:
+    def _stopped(self, run: RunRecord, stop_reason: str | None, now: datetime) -> None:
         if stop_reason == CANCEL or run.experiment.cancel_requested:
             self._end(run, Status.cancelled, now, error=run.error)
         else:
             run.status = Status.queued  # shutting down: resume at the next start
             run.worker_pid = None
 
-    def _died(self, run: Run, stop_reason: str | None, reason: str, now: datetime) -> None:
+    def _died(self, run: RunRecord, stop_reason: str | None, reason: str, now: datetime) -> None:
         if stop_reason is not None or run.experiment.cancel_requested:
             self._stopped(run, stop_reason, now)  # killed after a stop request: the kill was ours
             return
@@ -222,16 +249,16 @@ class Recorder:
             run.error = f"the worker died ({reason}); resuming from the last checkpoint"
 
     @staticmethod
-    def _end(run: Run, status: Status, now: datetime, *, error: str | None) -> None:
+    def _end(run: RunRecord, status: Status, now: datetime, *, error: str | None) -> None:
         run.status = status
         run.finished_at = now
         run.worker_pid = None
         run.error = error
 
     @staticmethod
-    def _touch(s: Session, exp: Experiment, now: datetime) -> None:
+    def _touch(s: Session, exp: ExperimentRecord, now: datetime) -> None:
         s.flush()
-        statuses = s.scalars(select(Run.status).where(Run.experiment_id == exp.id)).all()
+        statuses = s.scalars(select(RunRecord.status).where(RunRecord.experiment_id == exp.id)).all()
         status = experiment_status(exp.cancel_requested, statuses)
         exp.status = status
         exp.updated_at = now
@@ -242,9 +269,13 @@ class Recorder:
 def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> None:
     # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
     episodes = [int(r["episode"]) for r in replays]
-    s.execute(delete(EpisodeReplay).where(EpisodeReplay.run_id == run_id, EpisodeReplay.episode.in_(episodes)))
+    s.execute(
+        delete(EpisodeReplayRecord).where(
+            EpisodeReplayRecord.run_id == run_id, EpisodeReplayRecord.episode.in_(episodes)
+        )
+    )
     s.add_all(
-        EpisodeReplay(
+        EpisodeReplayRecord(
             run_id=run_id,
             episode=int(r["episode"]),
             network=None if r["network"] is None else np.asarray(r["network"], dtype="<f8").tobytes(),

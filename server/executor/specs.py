@@ -5,10 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 from learners.training import RunSpec
-from server.db.models import Experiment, Run
+from server.db.models import ExperimentRecord, RunRecord
 
 
-def learner_params(exp: Experiment, label: str) -> dict[str, Any]:
+def learner_params(exp: ExperimentRecord, label: str) -> dict[str, Any]:
     """The parameters `exp` gave its learner `label`."""
     for learner in exp.learners:
         if learner["label"] == label:
@@ -16,7 +16,7 @@ def learner_params(exp: Experiment, label: str) -> dict[str, Any]:
     raise KeyError(f"experiment {exp.id} has no learner {label!r}")
 
 
-def run_spec(exp: Experiment, run: Run) -> RunSpec:
+def run_spec(exp: ExperimentRecord, run: RunRecord) -> RunSpec:
     return RunSpec(
         learner=run.kind,
         learner_params=learner_params(exp, run.learner),

@@ -18,10 +18,8 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from learners.mlp import MLPArchitecture, MLPPolicy
-from learners.training import EpisodeReplay as Replay
-from learners.training import Run as TrainingRun
-from learners.training import RunSpec, episode_rng
-from server.db.models import EpisodeReplay, Experiment, NetworkRecord, Run
+from learners.training import EpisodeReplay, Run, RunSpec, episode_rng
+from server.db.models import EpisodeReplayRecord, ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound
 from server.executor.specs import run_spec
 from server.live.targets import Target
@@ -92,8 +90,8 @@ class Recording:
 
 @dataclass(frozen=True)
 class RunContext:
-    experiment: Experiment
-    run: Run
+    experiment: ExperimentRecord
+    run: RunRecord
     spec: RunSpec
 
     def caption(self, source: str, episode: int | None) -> Caption:
@@ -102,7 +100,7 @@ class RunContext:
 
 
 def run_context(s: Session, run_id: int) -> RunContext:
-    run = s.get(Run, run_id)
+    run = s.get(RunRecord, run_id)
     if run is None:
         raise NotFound(f"no run {run_id}")
     exp = run.experiment
@@ -110,23 +108,23 @@ def run_context(s: Session, run_id: int) -> RunContext:
     return RunContext(exp, run, spec)
 
 
-def stored_replay(s: Session, run_id: int, episode: int) -> Replay:
-    row = s.get(EpisodeReplay, (run_id, episode))
+def stored_replay(s: Session, run_id: int, episode: int) -> EpisodeReplay:
+    row = s.get(EpisodeReplayRecord, (run_id, episode))
     if row is None:
-        last = s.scalar(select(func.max(EpisodeReplay.episode)).where(EpisodeReplay.run_id == run_id))
+        last = s.scalar(select(func.max(EpisodeReplayRecord.episode)).where(EpisodeReplayRecord.run_id == run_id))
         have = "none yet" if last is None else f"episodes up to {last}"
         raise NotFound(f"run {run_id} has no stored episode {episode} ({have})")
     network = None if row.network is None else np.frombuffer(row.network, dtype="<f8").tolist()
-    return Replay(episode, network, row.rng)
+    return EpisodeReplay(episode, network, row.rng)
 
 
 def last_stored_episode(s: Session, run_id: int) -> int | None:
-    return s.scalar(select(func.max(EpisodeReplay.episode)).where(EpisodeReplay.run_id == run_id))
+    return s.scalar(select(func.max(EpisodeReplayRecord.episode)).where(EpisodeReplayRecord.run_id == run_id))
 
 
-def replay_episode(ctx: RunContext, replay: Replay, serial: int = 0) -> Recording:
+def replay_episode(ctx: RunContext, replay: EpisodeReplay, serial: int = 0) -> Recording:
     """Drive a stored episode again, exactly as it was trained (a second or so of CPU at most)."""
-    run = TrainingRun(ctx.spec)
+    run = Run(ctx.spec)
     result = run.replay_episode(replay)
     details = {
         "seed": ctx.spec.seed,
@@ -159,7 +157,7 @@ def network_scenario(s: Session, record: NetworkRecord, target: Target) -> Scena
         if target.preset is not None:
             params = {} if target.obstacles is None else {"obstacles": target.obstacles}
             return load_preset(target.preset, overrides, **params)
-        exp = s.get(Experiment, record.experiment_id)
+        exp = s.get(ExperimentRecord, record.experiment_id)
         if exp is None:
             raise NotFound(f"network {record.id}'s experiment is gone; name a preset to replay it in")
         return Scenario.model_validate({**exp.scenario, **(overrides or {})})
@@ -178,8 +176,8 @@ def replay_network(s: Session, target: Target, serial: int = 0) -> Recording:
     sim = Simulator(scenario)
     level = scenario.noise.level_at(0)
     result = sim.run_episode(policy, episode_rng(target.seed, 0), noise_level=level, record=True)
-    exp = s.get(Experiment, record.experiment_id)
-    run_index = s.scalar(select(Run.run_index).where(Run.id == record.run_id))
+    exp = s.get(ExperimentRecord, record.experiment_id)
+    run_index = s.scalar(select(RunRecord.run_index).where(RunRecord.id == record.run_id))
     caption = Caption(
         "network",
         record.experiment_id,

@@ -18,7 +18,7 @@ import numpy as np
 from sqlalchemy import select
 
 from server.db.engine import Database
-from server.db.models import Run
+from server.db.models import RunRecord
 from server.errors import NotFound, ServiceError
 from server.live import episodes
 from server.live.episodes import Recording
@@ -188,11 +188,13 @@ class Session:
 
     def _newest_running(self) -> int | None:
         with self.db.read() as s:
-            return s.scalar(select(Run.id).where(Run.status == Status.running).order_by(Run.id.desc()).limit(1))
+            return s.scalar(
+                select(RunRecord.id).where(RunRecord.status == Status.running).order_by(RunRecord.id.desc()).limit(1)
+            )
 
     def _run_state(self, run_id: int) -> tuple[str, int | None]:
         with self.db.read() as s:
-            run = s.get(Run, run_id)
+            run = s.get(RunRecord, run_id)
             if run is None:
                 raise NotFound(f"run {run_id} was deleted")
             return run.status, episodes.last_stored_episode(s, run_id)

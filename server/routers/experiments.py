@@ -7,7 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Query, Response, status
 from fastapi.params import Depends
 
-from server.db.models import Experiment
+from server.db.models import ExperimentRecord
 from server.deps import DatabaseDep, SessionDep, SettingsDep, SupervisorDep
 from server.schemas.common import INVALID, NOT_FOUND, Page, error
 from server.schemas.experiments import (
@@ -30,7 +30,7 @@ WRITE_ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 
-def _summary(exp: Experiment, progress: Progress) -> dict[str, Any]:
+def _summary(exp: ExperimentRecord, progress: Progress) -> dict[str, Any]:
     return {
         "id": exp.id,
         "name": exp.name,
@@ -46,7 +46,7 @@ def _summary(exp: Experiment, progress: Progress) -> dict[str, Any]:
     }
 
 
-def _detail(exp: Experiment, progress: Progress) -> ExperimentDetail:
+def _detail(exp: ExperimentRecord, progress: Progress) -> ExperimentDetail:
     config = ExperimentConfig(
         scenario_request=exp.scenario_request,
         scenario=exp.scenario,

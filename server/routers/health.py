@@ -6,7 +6,7 @@ from fastapi import APIRouter, Response
 from sqlalchemy import func, select
 
 from learners.version import evonav_version
-from server.db.models import Run
+from server.db.models import RunRecord
 from server.deps import SessionDep, SettingsDep, SupervisorDep
 from server.schemas.catalog import HealthOut
 from server.status import Status
@@ -28,7 +28,9 @@ def health(session: SessionDep, settings: SettingsDep, supervisor: SupervisorDep
         response.status_code = 503
     counts = dict(
         session.execute(
-            select(Run.status, func.count()).where(Run.status.in_([Status.running, Status.queued])).group_by(Run.status)
+            select(RunRecord.status, func.count())
+            .where(RunRecord.status.in_([Status.running, Status.queued]))
+            .group_by(RunRecord.status)
         ).all()
     )
     return HealthOut(

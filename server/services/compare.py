@@ -14,7 +14,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from learners.metrics import FINAL_PERFORMANCE
-from server.db.models import Experiment, Run
+from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments
 
 
@@ -30,7 +30,7 @@ def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix.rstrip("."): value}
 
 
-def parameters(exp: Experiment) -> dict[str, Any]:
+def parameters(exp: ExperimentRecord) -> dict[str, Any]:
     scenario = {k: v for k, v in exp.scenario.items() if k not in ("name", "description")}
     flat = {"preset": exp.scenario_request.get("preset", ""), **flatten(scenario)}
     for learner in exp.learners:
@@ -40,10 +40,12 @@ def parameters(exp: Experiment) -> dict[str, Any]:
     return flat | {"episodes": exp.episodes, "runs": exp.runs_per_learner, "seed": exp.seed}
 
 
-def _final(s: Session, exp: Experiment) -> list[dict[str, Any]]:
+def _final(s: Session, exp: ExperimentRecord) -> list[dict[str, Any]]:
     values: dict[str, list[float]] = defaultdict(list)
     runs: dict[str, int] = defaultdict(int)
-    for learner, final in s.execute(select(Run.learner, Run.final_performance).where(Run.experiment_id == exp.id)):
+    for learner, final in s.execute(
+        select(RunRecord.learner, RunRecord.final_performance).where(RunRecord.experiment_id == exp.id)
+    ):
         runs[learner] += 1
         if final is not None:
             values[learner].append(final)

@@ -11,7 +11,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.db import curve_store
-from server.db.models import EvaluationPoint, Experiment, Run
+from server.db.models import EvaluationRecord, ExperimentRecord, RunRecord
 from server.services import aggregate
 
 CURVE_COLUMNS = ("episode", "episode_last", "mean", "std", "min", "max", "mean_min", "mean_max", "n")
@@ -24,9 +24,11 @@ class _Run(NamedTuple):
     kind: str
 
 
-def _runs_by_learner(s: Session, exp: Experiment) -> dict[str, list[_Run]]:
+def _runs_by_learner(s: Session, exp: ExperimentRecord) -> dict[str, list[_Run]]:
     rows = s.execute(
-        select(Run.learner, Run.id, Run.run_index, Run.kind).where(Run.experiment_id == exp.id).order_by(Run.run_index)
+        select(RunRecord.learner, RunRecord.id, RunRecord.run_index, RunRecord.kind)
+        .where(RunRecord.experiment_id == exp.id)
+        .order_by(RunRecord.run_index)
     )
     out: dict[str, list[_Run]] = defaultdict(list)
     for learner, run_id, index, kind in rows:
@@ -39,7 +41,9 @@ def _run_values(runs: list[_Run], values: np.ndarray) -> list[dict[str, Any]]:
     return [{"run_id": r.id, "index": r.index, "values": np.ascontiguousarray(values[i])} for i, r in enumerate(runs)]
 
 
-def learning_curves(s: Session, exp: Experiment, metric: str, points: int | None, per_run: bool) -> dict[str, Any]:
+def learning_curves(
+    s: Session, exp: ExperimentRecord, metric: str, points: int | None, per_run: bool
+) -> dict[str, Any]:
     """Per learner, the statistics over runs of `metric` by episode, downsampled to `points` buckets.
 
     Values are numpy arrays (NaN where a run has no value), for orjson to write as they are.
@@ -60,13 +64,13 @@ def learning_curves(s: Session, exp: Experiment, metric: str, points: int | None
     return {"experiment_id": exp.id, "metric": metric, "episodes": exp.episodes, "points": points, "learners": learners}
 
 
-def evaluation_curves(s: Session, exp: Experiment, per_run: bool) -> dict[str, Any]:
+def evaluation_curves(s: Session, exp: ExperimentRecord, per_run: bool) -> dict[str, Any]:
     """Per learner and evaluation episode, the statistics over runs of the greedy evaluation."""
     rows = s.execute(
-        select(EvaluationPoint.run_id, EvaluationPoint.episode, EvaluationPoint.objective_mean,
-               EvaluationPoint.reached_fraction)
-        .join(Run, Run.id == EvaluationPoint.run_id)
-        .where(Run.experiment_id == exp.id)
+        select(EvaluationRecord.run_id, EvaluationRecord.episode, EvaluationRecord.objective_mean,
+               EvaluationRecord.reached_fraction)
+        .join(RunRecord, RunRecord.id == EvaluationRecord.run_id)
+        .where(RunRecord.experiment_id == exp.id)
     ).all()  # fmt: skip
     episodes = np.array(sorted({episode for _, episode, _, _ in rows}), dtype=np.int64)
     column = {int(e): i for i, e in enumerate(episodes)}

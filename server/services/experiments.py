@@ -16,7 +16,7 @@ from learners.network_file import Network
 from learners.registry import learner_class
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.models import Checkpoint, Experiment, NetworkRecord, Run
+from server.db.models import CheckpointRecord, ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import Conflict, InvalidInput, LimitExceeded, NotFound
 from server.executor.supervisor import Supervisor
 from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
@@ -108,14 +108,14 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
 
     new_runs = len(learners) * request.runs
     with db.write.begin() as s:
-        queued = s.scalar(select(func.count()).select_from(Run).where(Run.status == Status.queued)) or 0
+        queued = s.scalar(select(func.count()).select_from(RunRecord).where(RunRecord.status == Status.queued)) or 0
         if queued + new_runs > settings.max_queued_runs:
             raise LimitExceeded(
                 f"the queue is full: {queued} runs are waiting and this experiment adds {new_runs}; this server "
                 f"queues at most {settings.max_queued_runs}. Try again when runs have finished."
             )
         now = utcnow()
-        exp = Experiment(
+        exp = ExperimentRecord(
             name=request.name,
             status=Status.queued,
             cancel_requested=False,
@@ -133,7 +133,7 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
         )
         # Run r of every learner before run r + 1: partial results soon cover every learner.
         exp.runs = [
-            Run(run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(request.seed, r),
+            RunRecord(run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(request.seed, r),
                 episodes=request.episodes, status=Status.queued)
             for r in range(request.runs)
             for le in learners
@@ -143,41 +143,41 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
         return exp.id
 
 
-def get(s: Session, experiment_id: int) -> Experiment:
-    exp = s.get(Experiment, experiment_id)
+def get(s: Session, experiment_id: int) -> ExperimentRecord:
+    exp = s.get(ExperimentRecord, experiment_id)
     if exp is None:
         raise NotFound(f"no experiment {experiment_id}")
     return exp
 
 
-def page(s: Session, status: Status | None, limit: int, offset: int) -> tuple[list[Experiment], int]:
+def page(s: Session, status: Status | None, limit: int, offset: int) -> tuple[list[ExperimentRecord], int]:
     """Newest first."""
-    query = select(Experiment)
-    count = select(func.count()).select_from(Experiment)
+    query = select(ExperimentRecord)
+    count = select(func.count()).select_from(ExperimentRecord)
     if status is not None:
-        query = query.where(Experiment.status == status)
-        count = count.where(Experiment.status == status)
-    items = s.scalars(query.order_by(Experiment.id.desc()).limit(limit).offset(offset)).all()
+        query = query.where(ExperimentRecord.status == status)
+        count = count.where(ExperimentRecord.status == status)
+    items = s.scalars(query.order_by(ExperimentRecord.id.desc()).limit(limit).offset(offset)).all()
     return list(items), s.scalar(count) or 0
 
 
-def progress(s: Session, experiments: list[Experiment]) -> dict[int, Progress]:
+def progress(s: Session, experiments: list[ExperimentRecord]) -> dict[int, Progress]:
     """Runs and episodes done of total, the current rate and an ETA, for each experiment (two queries)."""
     ids = [e.id for e in experiments]
     counts: dict[int, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     episodes_done: dict[int, int] = defaultdict(int)
     for exp_id, status, n, done in s.execute(
-        select(Run.experiment_id, Run.status, func.count(), func.sum(Run.episodes_done))
-        .where(Run.experiment_id.in_(ids))
-        .group_by(Run.experiment_id, Run.status)
+        select(RunRecord.experiment_id, RunRecord.status, func.count(), func.sum(RunRecord.episodes_done))
+        .where(RunRecord.experiment_id.in_(ids))
+        .group_by(RunRecord.experiment_id, RunRecord.status)
     ):
         counts[exp_id][status] = n
         episodes_done[exp_id] += int(done or 0)
     now = utcnow()
     rate: dict[int, float] = defaultdict(float)
     for exp_id, done, resumed, started in s.execute(
-        select(Run.experiment_id, Run.episodes_done, Run.resumed_from, Run.started_at).where(
-            Run.experiment_id.in_(ids), Run.status == Status.running
+        select(RunRecord.experiment_id, RunRecord.episodes_done, RunRecord.resumed_from, RunRecord.started_at).where(
+            RunRecord.experiment_id.in_(ids), RunRecord.status == Status.running
         )
     ):
         elapsed = _seconds(now, started)
@@ -219,12 +219,12 @@ def runs(s: Session, experiment_id: int) -> list[dict[str, Any]]:
     )
     checkpoints = dict(
         s.execute(
-            select(Checkpoint.run_id, Checkpoint.episode)
-            .join(Run, Run.id == Checkpoint.run_id)
-            .where(Run.experiment_id == experiment_id)
+            select(CheckpointRecord.run_id, CheckpointRecord.episode)
+            .join(RunRecord, RunRecord.id == CheckpointRecord.run_id)
+            .where(RunRecord.experiment_id == experiment_id)
         ).all()
     )
-    rows = s.scalars(select(Run).where(Run.experiment_id == experiment_id).order_by(Run.id)).all()
+    rows = s.scalars(select(RunRecord).where(RunRecord.experiment_id == experiment_id).order_by(RunRecord.id)).all()
     return [
         {
             "id": r.id,
@@ -261,12 +261,14 @@ def cancel(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
         now = utcnow()
         exp.cancel_requested = True
         s.execute(
-            update(Run)
-            .where(Run.experiment_id == experiment_id, Run.status == Status.queued)
+            update(RunRecord)
+            .where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.queued)
             .values(status=Status.cancelled, finished_at=now)
         )
-        statuses = s.scalars(select(Run.status).where(Run.experiment_id == experiment_id)).all()
-        running = s.scalars(select(Run.id).where(Run.experiment_id == experiment_id, Run.status == Status.running))
+        statuses = s.scalars(select(RunRecord.status).where(RunRecord.experiment_id == experiment_id)).all()
+        running = s.scalars(
+            select(RunRecord.id).where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.running)
+        )
         running_ids = list(running)
         exp.status = experiment_status(True, statuses)
         exp.updated_at = now
@@ -279,6 +281,6 @@ def delete(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
     """Delete the experiment and all it produced; its workers, if any, are killed."""
     with db.write.begin() as s:
         exp = get(s, experiment_id)
-        run_ids = list(s.scalars(select(Run.id).where(Run.experiment_id == experiment_id)))
+        run_ids = list(s.scalars(select(RunRecord.id).where(RunRecord.experiment_id == experiment_id)))
         s.delete(exp)
     supervisor.forget(run_ids)

@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 
 from learners.mlp import MLPArchitecture
 from learners.network_file import MEDIA_TYPES, Network, Provenance, dumps
-from server.db.models import Experiment, NetworkRecord, Run
+from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import NotFound
 
 
@@ -39,7 +39,9 @@ def get(s: Session, network_id: int) -> NetworkRecord:
 
 
 def describe(s: Session, records: list[NetworkRecord]) -> list[dict[str, Any]]:
-    indices = dict(s.execute(select(Run.id, Run.run_index).where(Run.id.in_([r.run_id for r in records]))).all())
+    indices = dict(
+        s.execute(select(RunRecord.id, RunRecord.run_index).where(RunRecord.id.in_([r.run_id for r in records]))).all()
+    )
     return [
         {
             "id": r.id,
@@ -68,8 +70,8 @@ def network_file(record: NetworkRecord) -> Network:
 
 def download(s: Session, record: NetworkRecord, fmt: str) -> tuple[bytes, str, str]:
     """(content, media type, file name) of the network in `fmt`."""
-    exp = s.get(Experiment, record.experiment_id)
-    run_index = s.scalar(select(Run.run_index).where(Run.id == record.run_id))
+    exp = s.get(ExperimentRecord, record.experiment_id)
+    run_index = s.scalar(select(RunRecord.run_index).where(RunRecord.id == record.run_id))
     stem = _slug(exp.name if exp else "experiment")
     filename = f"{stem}-{record.learner}-run{run_index or 0:02d}-network{record.id}.{fmt}"
     return dumps(network_file(record), fmt), MEDIA_TYPES[fmt], filename

@@ -22,7 +22,7 @@ from sqlalchemy import create_engine, func, inspect, select, text
 
 from server.db import migrate
 from server.db.engine import Database
-from server.db.models import Base, Experiment
+from server.db.models import Base, ExperimentRecord
 
 TABLES = set(Base.metadata.tables)  # every model's table, as the migrations must make them
 
@@ -49,8 +49,8 @@ def tables(url: str) -> set[str]:
         engine.dispose()
 
 
-def new_experiment(s, name: str = "e") -> Experiment:
-    exp = Experiment(name=name, scenario_request={}, scenario={}, learners=[], episodes=1, runs_per_learner=1,
+def new_experiment(s, name: str = "e") -> ExperimentRecord:
+    exp = ExperimentRecord(name=name, scenario_request={}, scenario={}, learners=[], episodes=1, runs_per_learner=1,
                      seed=2**62, eval_every=0, eval_starts=1, checkpoint_every=10)  # fmt: skip
     s.add(exp)
     return exp
@@ -78,7 +78,7 @@ def test_ids_are_never_reused_and_times_come_back_in_utc(pg: Database) -> None:
         s.flush()
         assert second.id > first_id  # like SQLite's AUTOINCREMENT: a deleted experiment's URL stays dead
     with pg.read() as s:
-        exp = s.scalars(select(Experiment)).one()
+        exp = s.scalars(select(ExperimentRecord)).one()
         assert exp.created_at.utcoffset() is not None and exp.created_at.utcoffset().total_seconds() == 0
         assert exp.seed == 2**62
 
@@ -90,7 +90,7 @@ def test_write_transactions_take_turns(pg: Database) -> None:
 
     def first() -> None:
         with pg.write.begin() as s:
-            n = s.scalar(select(func.count()).select_from(Experiment))
+            n = s.scalar(select(func.count()).select_from(ExperimentRecord))
             first_has_read.set()
             time.sleep(0.5)  # the second writer tries now, and must wait
             new_experiment(s, name=f"first saw {n}")
@@ -100,7 +100,7 @@ def test_write_transactions_take_turns(pg: Database) -> None:
     t.start()
     assert first_has_read.wait(10)
     with pg.write.begin() as s:
-        n = s.scalar(select(func.count()).select_from(Experiment))
+        n = s.scalar(select(func.count()).select_from(ExperimentRecord))
         order.append(f"second saw {n}")
     t.join()
     assert order == ["first committed", "second saw 1"]
@@ -108,14 +108,14 @@ def test_write_transactions_take_turns(pg: Database) -> None:
 
 def test_a_read_transaction_is_one_snapshot(pg: Database) -> None:
     with pg.read() as reader:
-        before = reader.scalar(select(func.count()).select_from(Experiment))
+        before = reader.scalar(select(func.count()).select_from(ExperimentRecord))
         with pg.write.begin() as s:
             new_experiment(s)
-        assert reader.scalar(select(func.count()).select_from(Experiment)) == before  # the request's snapshot
+        assert reader.scalar(select(func.count()).select_from(ExperimentRecord)) == before  # the request's snapshot
         with pytest.raises(Exception, match="read-only"):
             reader.execute(text("DELETE FROM experiments"))  # readers never write by accident
     with pg.read() as s:
-        assert s.scalar(select(func.count()).select_from(Experiment)) == before + 1
+        assert s.scalar(select(func.count()).select_from(ExperimentRecord)) == before + 1
 
 
 def serve(url: str, tmp_path, **env: str) -> subprocess.CompletedProcess[str]:

@@ -10,7 +10,7 @@ from sqlalchemy import func, select
 
 from server.db import curve_store, migrate
 from server.db.engine import Database
-from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, Experiment, Run
+from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
 
 def point(episode: int, objective: float | None = None) -> dict:
@@ -24,9 +24,10 @@ def db(db_url: str) -> Iterator[Database]:
     migrate.upgrade(db_url)
     database = Database(db_url)
     with database.write.begin() as s:
-        exp = Experiment(name="e", scenario_request={}, scenario={}, learners=[], episodes=1000, runs_per_learner=2,
-                         seed=0, eval_every=0, eval_starts=1, checkpoint_every=10)  # fmt: skip
-        exp.runs = [Run(run_index=i, learner="l", kind="random", seed=i, episodes=1000) for i in range(2)]
+        exp = ExperimentRecord(name="e", scenario_request={}, scenario={}, learners=[], episodes=1000,
+                               runs_per_learner=2, seed=0, eval_every=0, eval_starts=1,
+                               checkpoint_every=10)  # fmt: skip
+        exp.runs = [RunRecord(run_index=i, learner="l", kind="random", seed=i, episodes=1000) for i in range(2)]
         s.add(exp)
     yield database
     database.dispose()
@@ -97,6 +98,6 @@ def test_read_experiment_returns_every_run_and_rejects_unknown_metrics(db: Datab
 def test_points_of_a_deleted_run_go_with_it(db: Database) -> None:
     write(db, 1, [point(e) for e in range(10)])
     with db.write.begin() as s:
-        s.delete(s.get_one(Experiment, 1))
+        s.delete(s.get_one(ExperimentRecord, 1))
     with db.read() as s:
         assert s.scalar(select(func.count()).select_from(CurveBlock)) == 0

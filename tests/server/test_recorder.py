@@ -15,7 +15,7 @@ from sqlalchemy import select
 
 from server.db import curve_store, migrate
 from server.db.engine import Database
-from server.db.models import Checkpoint, EvaluationPoint, Experiment, NetworkRecord, Run
+from server.db.models import CheckpointRecord, EvaluationRecord, ExperimentRecord, NetworkRecord, RunRecord
 from server.executor.recorder import CANCEL, SHUTDOWN, Recorder
 from server.settings import Settings
 from sim.presets import load_preset
@@ -42,7 +42,7 @@ def new_experiment(db: Database, runs: int = 1, episodes: int = 30) -> list[int]
                             episodes=episodes, runs=runs)  # fmt: skip
     create(db, Settings(checkpoint_every=10), body)
     with db.read() as s:
-        return list(s.scalars(select(Run.id).order_by(Run.id)))
+        return list(s.scalars(select(RunRecord.id).order_by(RunRecord.id)))
 
 
 def points(first: int, last: int, value: float = 1.0) -> dict:
@@ -51,9 +51,9 @@ def points(first: int, last: int, value: float = 1.0) -> dict:
                                         for e in range(first, last)]}  # fmt: skip
 
 
-def run(db: Database, run_id: int) -> Run:
+def run(db: Database, run_id: int) -> RunRecord:
     with db.read() as s:
-        return s.get_one(Run, run_id)
+        return s.get_one(RunRecord, run_id)
 
 
 def test_a_claim_builds_the_run_spec_and_marks_the_run_running(db: Database, recorder: Recorder) -> None:
@@ -91,7 +91,7 @@ def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: R
     assert a is not None and a.start_episode == 10 and a.checkpoint == {"learner": {"x": 2**70}}  # exact ints
     with db.read() as s:
         np.testing.assert_array_equal(curve_store.read_run(s, run_id), np.arange(10) + 1.0)
-        assert s.scalars(select(EvaluationPoint.episode).where(EvaluationPoint.run_id == run_id)).all() == [10]
+        assert s.scalars(select(EvaluationRecord.episode).where(EvaluationRecord.run_id == run_id)).all() == [10]
     assert run(db, run_id).episodes_done == 10 and run(db, run_id).attempts == 2
 
 
@@ -107,7 +107,7 @@ def test_done_stores_the_network_and_the_final_performance(db: Database, recorde
     with db.read() as s:
         net = s.scalars(select(NetworkRecord)).one()
         assert net.run_id == run_id and net.params == [0.5] * 9 and net.provenance["seed"] == r.seed
-        assert s.get_one(Experiment, r.experiment_id).status == "done"
+        assert s.get_one(ExperimentRecord, r.experiment_id).status == "done"
 
 
 def test_an_exception_in_the_worker_fails_the_run_with_its_traceback(db: Database, recorder: Recorder) -> None:
@@ -118,10 +118,10 @@ def test_an_exception_in_the_worker_fails_the_run_with_its_traceback(db: Databas
                    {})  # fmt: skip
     assert run(db, run_ids[0]).status == "failed" and "ZeroDivisionError" in run(db, run_ids[0]).error
     with db.read() as s:
-        assert s.get_one(Experiment, 1).status == "running"  # the other run still trains
+        assert s.get_one(ExperimentRecord, 1).status == "running"  # the other run still trains
     recorder.apply([(run_ids[1], {"type": "done", "episodes": 30, "network": None})], {})
     with db.read() as s:
-        assert s.get_one(Experiment, 1).status == "failed"
+        assert s.get_one(ExperimentRecord, 1).status == "failed"
 
 
 def test_deaths_beyond_the_retry_limit_fail_the_run(db: Database, recorder: Recorder) -> None:
@@ -149,10 +149,10 @@ def test_events_of_deleted_or_cancelled_runs_change_nothing(db: Database, record
     (run_id,) = new_experiment(db)
     recorder.claim(run_id)
     with db.write.begin() as s:
-        s.delete(s.get_one(Experiment, 1))
+        s.delete(s.get_one(ExperimentRecord, 1))
     recorder.apply([(run_id, points(0, 5)), (run_id, {"type": "checkpoint", "episode": 5, "state": {}})], {})
     with db.read() as s:
-        assert s.scalars(select(Checkpoint)).all() == [] and curve_store.read_experiment(s, 1) == {}
+        assert s.scalars(select(CheckpointRecord)).all() == [] and curve_store.read_experiment(s, 1) == {}
 
 
 def test_a_restart_requeues_running_runs_and_keeps_their_checkpoints(db: Database, recorder: Recorder) -> None:
