@@ -30,6 +30,7 @@ from service_common import LEARNERS, Server, populate
 from sqlalchemy import update
 
 from learners.experiment import run_seed
+from learners.training import EpisodePoint
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -89,8 +90,8 @@ def feed(db: Database, run_ids: list[int], start: int, stop: int) -> None:
     with db.write.begin() as s:
         for i, run_id in enumerate(run_ids):
             objective = -2.0 - 4.0 * (i % 4) - 58.0 * np.exp(-e / 400) + rng.normal(0, 6.0, e.size)
-            points = [{"episode": int(k), "objective": float(v), "reached": bool(v > -20), "time_s": 20.0,
-                       "path_length_m": 5.0, "collision_time_s": 0.5, "noise_level": 0.0}
+            points = [EpisodePoint(int(k), float(v), bool(v > -20), time_s=20.0, path_length_m=5.0,
+                                   collision_time_s=0.5, noise_level=0.0)
                       for k, v in zip(e, objective, strict=True)]  # fmt: skip
             curve_store.write_points(s, run_id, points)
         s.execute(update(RunRecord).where(RunRecord.id.in_(run_ids)).values(episodes_done=stop))

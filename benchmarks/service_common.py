@@ -20,6 +20,7 @@ import httpx
 import numpy as np
 
 from learners.experiment import run_seed
+from learners.training import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -58,8 +59,8 @@ def populate(data_dir: Path, *, runs: int = 40, episodes: int = 2000, batch: int
         objective = final + (-60.0 - final) * np.exp(-e / rate) + rng.normal(0, 6.0, episodes)
         reached = rng.random(episodes) < 1 / (1 + np.exp(-(e - rate) / 100))
         for start in range(0, episodes, batch):
-            points = [{"episode": k, "objective": float(objective[k]), "reached": bool(reached[k]),
-                       "time_s": 20.0, "path_length_m": 5.0, "collision_time_s": 0.5, "noise_level": 0.0}
+            points = [EpisodePoint(k, float(objective[k]), bool(reached[k]), time_s=20.0, path_length_m=5.0,
+                                   collision_time_s=0.5, noise_level=0.0)
                       for k in range(start, min(episodes, start + batch))]  # fmt: skip
             with db.write.begin() as s:  # one transaction per event batch, like the supervisor
                 curve_store.write_points(s, run_id, points)

@@ -19,9 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from learners.events import ConvergedNetwork, CurvePoints, Done, TrainingEvent
 from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
-from learners.training import RunSpec, execute
+from learners.training import EpisodePoint, EvaluationPoint, RunSpec, execute
 from sim.scenario import Scenario
 
 
@@ -35,32 +36,31 @@ class RunOutcome:
     learner: str
     run: int
     seed: int
-    points: list[dict] = field(default_factory=list)
-    evaluations: list[dict] = field(default_factory=list)
-    network: dict | None = None
+    points: list[EpisodePoint] = field(default_factory=list)
+    evaluations: list[EvaluationPoint] = field(default_factory=list)
+    network: ConvergedNetwork | None = None
 
     @property
     def final_performance(self) -> float | None:
-        return final_performance([p["objective"] for p in self.points])
+        return final_performance([p.objective for p in self.points])
 
     @property
     def final_reached_fraction(self) -> float | None:
-        return final_mean([float(p["reached"]) for p in self.points])
+        return final_mean([float(p.reached) for p in self.points])
 
 
 def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> RunOutcome:
     spec = RunSpec.model_validate_json(spec_json)
     outcome = RunOutcome(learner, run, spec.seed)
 
-    def emit(event: dict) -> None:
-        kind = event["type"]
-        if kind == "curve":
-            outcome.points.extend(event["points"])
-            progress.put((learner, len(event["points"])))
-        elif kind == "evaluation":
-            outcome.evaluations.append({k: v for k, v in event.items() if k != "type"})
-        elif kind == "done":
-            outcome.network = event["network"]
+    def emit(event: TrainingEvent) -> None:
+        if isinstance(event, CurvePoints):
+            outcome.points.extend(event.points)
+            progress.put((learner, len(event.points)))
+        elif isinstance(event, EvaluationPoint):
+            outcome.evaluations.append(event)
+        elif isinstance(event, Done):
+            outcome.network = event.network
 
     execute(spec, emit)
     return outcome
@@ -159,32 +159,23 @@ def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path,
         w.writerow(CURVE_COLUMNS)
         for o in outcomes:
             for p in o.points:
-                w.writerow([o.learner, o.run] + [p[c] for c in CURVE_COLUMNS[2:]])
+                w.writerow([o.learner, o.run] + [getattr(p, c) for c in CURVE_COLUMNS[2:]])
     with (out / "evaluations.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["learner", "run", "episode", "objective_mean", "objective_std", "reached_fraction"])
         for o in outcomes:
             for e in o.evaluations:
-                w.writerow([o.learner, o.run, e["episode"], e["objective_mean"], e["objective_std"],
-                            e["reached_fraction"]])  # fmt: skip
+                w.writerow([o.learner, o.run, e.episode, e.objective_mean, e.objective_std, e.reached_fraction])
 
     nets = out / "networks"
-    entries = {e.label: e for e in config.learners}
+    specs = {(label, r): spec for label, r, spec in config.specs()}
     for o in outcomes:
         if o.network is None:
             continue
-        arch = MLPArchitecture(**o.network["architecture"])
-        prov = Provenance.current(
-            scenario=config.scenario.name,
-            platform=config.scenario.platform,
-            learner=entries[o.learner].kind,
-            learner_params=entries[o.learner].params,
-            label=o.learner,
-            seed=o.seed,
-            episodes=config.episodes,
-        )
+        arch = MLPArchitecture(**o.network.architecture)
+        prov = Provenance.of_run(specs[o.learner, o.run], label=o.learner, run_index=o.run)
         nets.mkdir(exist_ok=True)
-        save_json(Network.from_params(arch, np.array(o.network["params"]), provenance=prov),
+        save_json(Network.from_params(arch, np.array(o.network.params), provenance=prov),
                   nets / f"{o.learner}-run{o.run:02d}.json")  # fmt: skip
 
     summary = summarise(config, outcomes, elapsed_s)
@@ -200,7 +191,7 @@ def summarise(config: ExperimentSpec, outcomes: list[RunOutcome], elapsed_s: flo
         mine = [o for o in outcomes if o.learner == kind]
         runs = [o.final_performance for o in mine]
         finals = np.array([f for f in runs if f is not None])
-        evals = np.array([o.evaluations[-1]["objective_mean"] for o in mine if o.evaluations])
+        evals = np.array([o.evaluations[-1].objective_mean for o in mine if o.evaluations])
         reached = np.array([f for f in (o.final_reached_fraction for o in mine) if f is not None])
         learners[kind] = {
             "kind": entry.kind,

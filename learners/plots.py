@@ -27,7 +27,7 @@ def smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 def curve_matrix(outcomes, learner: str) -> np.ndarray:
     """(runs, episodes) objectives of one learner."""
-    rows = [[p["objective"] for p in o.points] for o in outcomes if o.learner == learner]
+    rows = [[p.objective for p in o.points] for o in outcomes if o.learner == learner]
     n = min(len(r) for r in rows)
     return np.array([r[:n] for r in rows], dtype=np.float64)
 

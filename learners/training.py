@@ -19,8 +19,8 @@ softmax). `Run.replay_episode` rebuilds that policy and drives the same episode,
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -30,6 +30,9 @@ from learners.registry import learner_params, make_learner
 from sim.episode import EpisodeResult, Simulator
 from sim.policy import PathQualityPolicy
 from sim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from learners.events import TrainingEvent
 
 LEARNER_STREAM = 0
 EPISODE_STREAM = 1
@@ -90,9 +93,6 @@ class EpisodeReplay:
     episode: int
     network: list[float] | None
     rng: dict[str, Any] | None
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"episode": self.episode, "network": self.network, "rng": self.rng}
 
 
 class EpisodeWatcher(Protocol):
@@ -186,12 +186,9 @@ class Run:
         return {"episode": self.episode, "learner": self.learner.state_dict()}
 
 
-Event = dict[str, Any]
-
-
 def execute(
     spec: RunSpec,
-    emit: Callable[[Event], None],
+    emit: Callable[[TrainingEvent], None],
     *,
     checkpoint: dict[str, Any] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
@@ -200,26 +197,26 @@ def execute(
 ) -> bool:
     """Run `spec` to the end (or until `should_stop`), reporting through `emit`. True when it finished.
 
-    Events, in order: curve points in batches of `batch` ({"type": "curve", "points": [...], "replays": [...]},
-    with each point's `EpisodeReplay.as_dict()` in the same order), evaluation
-    points ({"type": "evaluation", ...}), checkpoints every `checkpoint_every` episodes after the curve points
-    they cover ({"type": "checkpoint", "episode", "state"}; also when asked to stop, so a graceful stop or a
-    server restart recomputes nothing), and at the end {"type": "done", "network": ...}
-    with the converged network's architecture and parameters (None for learners without a network). A
-    consumer that keeps the last checkpoint and the points up to it can always resume without loss or
+    Events (learners/events.py), in order: curve points in batches of `batch` (`CurvePoints`, each point with
+    the `EpisodeReplay` of its episode), `EvaluationPoint`s, a `Checkpoint` every `checkpoint_every` episodes
+    after the curve points it covers (also when asked to stop, so a graceful stop or a server restart
+    recomputes nothing), and at the end `Done` with the converged network (None for learners without one).
+    A consumer that keeps the last checkpoint and the points up to it can always resume without loss or
     duplication: points are keyed by episode.
 
     A `watcher` is asked before each episode whether it wants it recorded, and is handed the recorded ones
     (recording changes nothing about the episode; it only keeps what happened).
     """
+    from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done  # events.py builds on this module
+
     run = Run(spec, checkpoint)
-    points: list[dict] = []
+    points: list[EpisodePoint] = []
     checkpointed = run.episode
-    replays: list[dict] = []
+    replays: list[EpisodeReplay] = []
 
     def flush() -> None:
         if points:
-            emit({"type": "curve", "points": list(points), "replays": list(replays)})
+            emit(CurvePoints(tuple(points), tuple(replays)))
             points.clear()
             replays.clear()
 
@@ -227,12 +224,12 @@ def execute(
         if should_stop():
             flush()
             if run.episode > checkpointed:
-                emit({"type": "checkpoint", "episode": run.episode, "state": run.checkpoint()})
+                emit(Checkpoint(run.episode, run.checkpoint()))
             return False
         record = watcher is not None and watcher.wants_episode()
         point = run.step(record=record)
-        points.append(asdict(point))
-        replays.append(run.last_replay.as_dict())
+        points.append(point)
+        replays.append(run.last_replay)
         if record:
             watcher.episode(point, run.last_result)
         k = run.episode
@@ -240,13 +237,12 @@ def execute(
             flush()
         if spec.eval_every and (k % spec.eval_every == 0 or k == spec.episodes):
             flush()
-            emit({"type": "evaluation", **asdict(run.evaluate())})
+            emit(run.evaluate())
         if k % spec.checkpoint_every == 0 and k < spec.episodes:
             flush()
-            emit({"type": "checkpoint", "episode": k, "state": run.checkpoint()})
+            emit(Checkpoint(k, run.checkpoint()))
             checkpointed = k
     flush()
     best = run.learner.best_network()
-    network = None if best is None else {"architecture": asdict(best[0]), "params": best[1].tolist()}
-    emit({"type": "done", "episodes": run.episode, "network": network})
+    emit(Done(run.episode, None if best is None else ConvergedNetwork.of(*best)))
     return True

@@ -13,13 +13,13 @@ metric it is 320 blobs read in about 3 ms.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
-from typing import Any
+from collections.abc import Iterable
 
 import numpy as np
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
+from learners.training import EpisodePoint
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, RunRecord
 
 DTYPE = np.dtype("<f8")
@@ -32,11 +32,11 @@ def _decode(blob: bytes, size: int) -> np.ndarray:
     return values
 
 
-def write_points(session: Session, run_id: int, points: Iterable[Mapping[str, Any]]) -> int:
-    """Store curve points ({"episode", "objective", "reached", ...}); returns the highest episode written + 1."""
-    by_block: dict[int, list[Mapping[str, Any]]] = defaultdict(list)
+def write_points(session: Session, run_id: int, points: Iterable[EpisodePoint]) -> int:
+    """Store curve points; returns the highest episode written + 1."""
+    by_block: dict[int, list[EpisodePoint]] = defaultdict(list)
     for p in points:
-        by_block[int(p["episode"]) // CURVE_BLOCK].append(p)
+        by_block[p.episode // CURVE_BLOCK].append(p)
     if not by_block:
         return 0
     rows = session.scalars(
@@ -48,12 +48,12 @@ def write_points(session: Session, run_id: int, points: Iterable[Mapping[str, An
         first = block * CURVE_BLOCK
         row = existing.get(block)
         stored = 0 if row is None else row.count
-        size = max(stored, max(int(p["episode"]) - first for p in pts) + 1)
+        size = max(stored, max(p.episode - first for p in pts) + 1)
         columns = {m: _decode(getattr(row, m), size) if row else np.full(size, np.nan) for m in CURVE_METRICS}
         for p in pts:
-            slot = int(p["episode"]) - first
+            slot = p.episode - first
             for m in CURVE_METRICS:
-                columns[m][slot] = float(p[m])
+                columns[m][slot] = float(getattr(p, m))
         blobs = {m: columns[m].astype(DTYPE, copy=False).tobytes() for m in CURVE_METRICS}
         if row is None:
             session.add(CurveBlock(run_id=run_id, block=block, count=size, **blobs))

@@ -1,14 +1,13 @@
 """Which executor trains the runs: EVONAV_EXECUTOR=local (worker processes on this machine) or ray (Ray tasks).
 
-Both keep the contract of design notes section 5 (submit, cancel, kill, poll, shutdown, running, keep_spares),
-so the supervisor does not know which one it drives. Ray is an optional extra: without it, `check` says how to
-get it before the server starts.
+Both are an Executor (protocol.py: submit, cancel, kill, watch, poll, shutdown, running, keep_spares) reporting
+the same events (events.py), so the supervisor does not know which one it drives. Ray is an optional extra:
+without it, `check` says how to get it before the server starts.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
+from server.executor.protocol import Executor
 from server.settings import Settings
 
 RAY_INSTALL_HINT = "EVONAV_EXECUTOR=ray needs Ray, which is not installed: pip install 'evonav[ray]'"
@@ -27,7 +26,7 @@ def check(settings: Settings) -> None:
             raise ExecutorUnavailable(RAY_INSTALL_HINT) from None
 
 
-def build(settings: Settings) -> Any:
+def build(settings: Settings) -> Executor:
     check(settings)
     if settings.executor == "ray":
         from server.executor.ray_backend import RayExecutor

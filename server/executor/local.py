@@ -1,26 +1,26 @@
 """The local executor: `spawn` worker processes, one run at a time each, at most `workers` at once, one pipe each.
 
-The contract (design notes section 5): `submit`, `cancel` (a cooperative flag, then a hard kill after a grace
-period), `poll() -> events`, `shutdown`. `poll` also reports {"type": "exited", "exitcode", "finished"} when a
-worker's process has ended, after every message it sent: `finished` is False when it died without a last word
-(kill -9, out of memory), which is how the supervisor knows to resume the run from its checkpoint.
+The contract is the Executor protocol (protocol.py) and its events (events.py): `submit`, `cancel` (a
+cooperative flag, then a hard kill after a grace period), `poll() -> events`, `shutdown`. `poll` also reports
+`Exited` when a worker's process has ended, after every message it sent: `finished` is False when it died
+without a last word (kill -9, out of memory), which is how the supervisor knows to resume the run from its
+checkpoint.
 
 Watching (the live view, server/live): `watch(run_id, watched)` tells the run's worker, over its pipe, that
 someone watches the run; the worker then records an episode at most every second and sends it on a second,
 frames-only pipe, holding one frame at most (a newer one replaces it), so training never waits. `poll`
-returns the newest frame of each worker as (run_id, {"type": "frame", "episode", "point", "summary",
-"trajectory"}); frames are never stored: the supervisor hands them to the live view. A run that starts while
-watched is told at once (the supervisor calls `watch` again after `submit`). Any backend keeps this contract.
+returns the newest `Frame` of each worker; frames are never stored: the supervisor hands them to the live
+view. A run that starts while watched is told at once (the supervisor calls `watch` again after `submit`).
 
 Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
 would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
 
 Starting a Python process that imports the simulator and loads numba's cache costs about 0.7 s of CPU, which
-on a machine whose cores all train is wall time too. So a worker whose run ended with `done` is kept warm and
+on a machine whose cores all train is wall time too. So a worker whose run ended with `Done` is kept warm and
 given the next run, up to `reuse_runs` runs (1: a fresh process for every run); `poll` reports such a release
-as {"type": "exited", "exitcode": None, "finished": True} too, so for the supervisor a run's end looks the same
-either way. A warm worker left idle for `idle_s` seconds exits, so an idle server gives its memory back. A run
-that stopped or failed always ends its process. Before any worker is warm, the executor can keep a spare that
+as an `Exited` too (finished, no exit code), so for the supervisor a run's end looks the same either way. A
+warm worker left idle for `idle_s` seconds exits, so an idle server gives its memory back. A run that stopped
+or failed always ends its process. Before any worker is warm, the executor can keep a spare that
 has already imported everything and waits for a run.
 """
 
@@ -32,6 +32,7 @@ import multiprocessing as mp
 import os
 import signal
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
@@ -39,11 +40,11 @@ from multiprocessing.synchronize import Event
 from typing import Any
 
 from server.executor import worker
+from server.executor.events import Done, ExecutorEvent, Exited, Frame, RunEvent, ends_run
+from server.executor.worker import Assign, SetWatched
 
 log = logging.getLogger(__name__)
 
-ExecutorEvent = tuple[int, dict[str, Any]]  # (run id, event)
-TERMINAL_MESSAGES = frozenset({"done", "failed", "stopped"})
 SPARE_BACKOFF_S = 30.0
 
 
@@ -54,7 +55,7 @@ class _Worker:
     stop: Event
     run_id: int | None = None  # None: a spare, waiting for a run
     kill_at: float | None = None
-    finished: bool = False  # sent done, failed or stopped
+    finished: bool = False  # said its last word (Done, Failed or Stopped)
     conn_open: bool = True
     runs: int = 0  # runs given to this process so far
     last: bool = True  # its current run is its last: it exits after it
@@ -92,9 +93,7 @@ class LocalExecutor:
         w.last = w.runs >= self._reuse_runs
         self._busy[run_id] = w
         try:
-            w.conn.send(
-                {"spec": spec_json, "checkpoint": checkpoint, "batch": self._batch, "last": w.last, "run_id": run_id}
-            )
+            w.conn.send(Assign(run_id, spec_json, checkpoint, self._batch, w.last))
         except OSError:
             # The process died before it got its run: `poll` will report it as an unfinished exit.
             log.warning("worker %s for run %s died before it started", w.process.pid, run_id)
@@ -116,14 +115,14 @@ class LocalExecutor:
         if w is None:
             return
         with contextlib.suppress(OSError):  # it died: `poll` reports that
-            w.conn.send({"watch": watched, "run_id": run_id})
+            w.conn.send(SetWatched(run_id, watched))
 
     def kill(self, run_id: int) -> None:
         w = self._busy.get(run_id)
         if w is not None and w.process.is_alive():
             w.process.kill()
 
-    def poll(self, timeout: float, wake: list[Any] | None = None) -> list[ExecutorEvent]:
+    def poll(self, timeout: float, wake: Sequence[int] = ()) -> list[ExecutorEvent]:
         """Events from all workers, waiting at most `timeout` s for the first (or for one of `wake` to be ready)."""
         self._enforce_deadlines()
         self._retire_idle()
@@ -131,10 +130,7 @@ class LocalExecutor:
         frames = [w.frames for w in workers if w.frames is not None]
         ready = set(
             wait(
-                [w.conn for w in workers if w.conn_open]
-                + [w.process.sentinel for w in workers]
-                + frames
-                + list(wake or ()),
+                [w.conn for w in workers if w.conn_open] + [w.process.sentinel for w in workers] + frames + list(wake),
                 timeout,
             )
         )
@@ -205,15 +201,15 @@ class LocalExecutor:
 
     def _read_frames(self, w: _Worker) -> list[ExecutorEvent]:
         """The newest frame the worker sent (older ones waiting behind it are dropped), if its run is current."""
-        newest = None
+        newest: Frame | None = None
         try:
             while w.frames is not None and w.frames.poll():
                 newest = w.frames.recv()
         except (EOFError, OSError):
             self._close_frames(w)
-        if newest is None or w.run_id is None or newest.get("run_id") != w.run_id:
+        if newest is None or w.run_id is None or newest.run_id != w.run_id:
             return []
-        return [(w.run_id, {"type": "frame", **newest})]
+        return [(w.run_id, newest)]
 
     @staticmethod
     def _close_frames(w: _Worker) -> None:
@@ -246,7 +242,7 @@ class LocalExecutor:
             try:
                 if not w.conn.poll():
                     break
-                message = w.conn.recv()
+                message: RunEvent = w.conn.recv()
             except (EOFError, OSError):
                 # End of file, or a message cut short by the process's death: the worker said all it will.
                 w.conn_open = False
@@ -255,17 +251,17 @@ class LocalExecutor:
                 continue  # a spare has nothing to say
             run_id = w.run_id
             events.append((run_id, message))
-            if message.get("type") in TERMINAL_MESSAGES and not w.finished:
+            if ends_run(message) and not w.finished:
                 # Its run is over: the slot is free now, not when the interpreter has finished tearing down.
                 w.finished = True
                 if self._busy.get(run_id) is w:
                     del self._busy[run_id]
-                    if message["type"] == "done" and not w.last and not w.stop.is_set():
+                    done = isinstance(message, Done)
+                    if done and not w.last and not w.stop.is_set():
                         self._release(w)
-                        events.append((run_id, {"type": "exited", "exitcode": None, "finished": True,
-                                                "reason": "kept warm for the next run"}))  # fmt: skip
+                        events.append((run_id, Exited(finished=True, reason="kept warm for the next run")))
                         break
-                    if message["type"] == "done" and not w.last:
+                    if done and not w.last:
                         self._retire(w)  # it would wait for another run (cancelled as it finished): there is none
                     self._exiting.append(w)
         return events
@@ -302,7 +298,7 @@ class LocalExecutor:
         if w.run_id is None:
             return []
         code = w.process.exitcode
-        return [(w.run_id, {"type": "exited", "exitcode": code, "finished": w.finished, "reason": _describe(code)})]
+        return [(w.run_id, Exited(finished=w.finished, reason=_describe(code), exitcode=code))]
 
     def _enforce_deadlines(self) -> None:
         now = time.monotonic()

@@ -1,9 +1,9 @@
 """The Ray executor: every run is a Ray task, on this machine or across a Ray cluster, through the local one's contract.
 
-The contract (design notes section 5, server/executor/local.py): `submit`, `cancel` (a cooperative flag, then
-`ray.cancel(force=True)` after the grace period), `kill`, `watch` (the live view's flag: frames, the newest only,
-while it is set), `poll(timeout, wake) -> events`, `shutdown`, `running`, `keep_spares`. As with the local executor,
-`poll` reports {"type": "exited", "finished", "reason"} after every event a run's task sent; `finished` is False
+The contract is the Executor protocol (protocol.py) and its events (events.py): `submit`, `cancel` (a
+cooperative flag, then `ray.cancel(force=True)` after the grace period), `kill`, `watch` (the live view's flag:
+frames, the newest only, while it is set), `poll(timeout, wake) -> events`, `shutdown`, `running`, `keep_spares`.
+As with the local executor, `poll` reports `Exited` after every event a run's task sent; `finished` is False
 when the task ended without a last word (its Ray worker process was killed, its node died, it ran out of memory),
 and the supervisor resumes it from its checkpoint. Ray's own task retries are off (max_retries=0): a retry from the
 start would redo what the checkpoint saved.
@@ -19,16 +19,16 @@ import logging
 import os
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 from typing import Any
 
 from server.executor import ray_run
+from server.executor.events import ExecutorEvent, Exited, RunEvent, ends_run
 
 log = logging.getLogger(__name__)
 
-ExecutorEvent = tuple[int, dict[str, Any]]
-TERMINAL_MESSAGES = frozenset({"done", "failed", "stopped"})
 PUMP_WAIT_S = 0.25  # the longest the relay is waited on before the tasks are looked at again
 PROJECT_PACKAGES = ("sim", "learners", "server")
 
@@ -39,8 +39,8 @@ class _Task:
     token: int
     ref: Any
     next_seq: int = 0
-    held: dict[int, list[dict[str, Any]]] = field(default_factory=dict)  # arrived early, by seq
-    finished: bool = False  # sent done, failed or stopped
+    held: dict[int, list[RunEvent]] = field(default_factory=dict)  # arrived early, by seq
+    finished: bool = False  # said its last word (Done, Failed or Stopped)
     kill_at: float | None = None
     force_cancelled: bool = False
 
@@ -131,13 +131,13 @@ class RayExecutor:
         if task is not None:
             self._force_cancel(task)
 
-    def poll(self, timeout: float, wake: list[Any] | None = None) -> list[ExecutorEvent]:
+    def poll(self, timeout: float, wake: Sequence[int] = ()) -> list[ExecutorEvent]:
         """Events of all runs, waiting at most `timeout` s for the first (or for one of `wake` to be ready)."""
         self._enforce_deadlines()
         with self._lock:
             waiting = not self._outbox
         if waiting:
-            wait([self._ready_r, *(wake or ())], timeout)
+            wait([self._ready_r, *wake], timeout)
         with contextlib.suppress(BlockingIOError):
             while os.read(self._ready_r, 4096):
                 pass
@@ -158,7 +158,7 @@ class RayExecutor:
         events.extend(self.poll(0))
         with self._lock:
             for task in self._tasks.values():  # never reported to end: say so, as the local executor would
-                events.append((task.run_id, _exited(task.finished, "stopped with the server")))
+                events.append((task.run_id, Exited(task.finished, "stopped with the server")))
             self._tasks.clear()
             self._busy.clear()
         self._ray.kill(self._relay)
@@ -201,10 +201,10 @@ class RayExecutor:
             with self._lock:
                 for token, seq, events in batches:
                     self._accept(token, seq, events)
-                for token, frame in frames.items():
+                for token, (_, frame) in frames.items():
                     task = self._tasks.get(token)
                     if task is not None and not task.finished:
-                        self._outbox.append((task.run_id, frame[1]))
+                        self._outbox.append((task.run_id, frame))
                 for ref in ended:
                     self._end(refs[ref])
                 ready = bool(self._outbox)
@@ -212,14 +212,14 @@ class RayExecutor:
                 with contextlib.suppress(BlockingIOError):  # a full pipe is ringing already
                     os.write(self._ready_w, b"x")
 
-    def _accept(self, token: int, seq: int, events: list[dict[str, Any]]) -> None:
+    def _accept(self, token: int, seq: int, events: list[RunEvent]) -> None:
         task = self._tasks.get(token)
         if task is None:
             return  # an attempt that has been reported to end: nothing of it may count now
         task.held[seq] = events
         while task.next_seq in task.held:
             for event in task.held.pop(task.next_seq):
-                if event.get("type") in TERMINAL_MESSAGES and not task.finished:
+                if ends_run(event) and not task.finished:
                     task.finished = True  # its slot is free now
                     if self._busy.get(task.run_id) is task:
                         del self._busy[task.run_id]
@@ -242,7 +242,7 @@ class RayExecutor:
         if self._busy.get(task.run_id) is task:
             del self._busy[task.run_id]
         self._relay.forget.remote(task.token)
-        self._outbox.append((task.run_id, _exited(task.finished, reason)))
+        self._outbox.append((task.run_id, Exited(task.finished, reason)))
 
     def _force_cancel(self, task: _Task) -> None:
         if not task.force_cancelled:
@@ -257,10 +257,6 @@ class RayExecutor:
             log.warning("run %s did not stop within its grace period; cancelling its Ray task", task.run_id)
             task.kill_at = None
             self._force_cancel(task)
-
-
-def _exited(finished: bool, reason: str) -> dict[str, Any]:
-    return {"type": "exited", "exitcode": None, "finished": finished, "reason": reason}
 
 
 def _package_dir(name: str) -> str:

@@ -17,8 +17,10 @@ import contextlib
 import os
 import time
 import traceback
-from dataclasses import asdict
 from typing import Any
+
+from server.executor.events import Failed, Frame, RunEvent, Started, Stopped
+from server.executor.watching import Pacer
 
 FLAG_POLL_S = 0.2  # how often a task asks for its flags: a cancel takes effect within this (plus one episode)
 PRUNE_EVERY = 64  # sends between forgetting the acknowledgements already received
@@ -28,21 +30,21 @@ class Relay:
     """An async actor: one per executor, never training, holding events until the executor drains them."""
 
     def __init__(self) -> None:
-        self._events: list[tuple[int, int, list[dict[str, Any]]]] = []  # (token, seq, events)
-        self._frames: dict[int, tuple[int, dict[str, Any]]] = {}  # token -> (seq, frame): the latest only
+        self._events: list[tuple[int, int, list[RunEvent]]] = []  # (token, seq, events)
+        self._frames: dict[int, tuple[int, Frame]] = {}  # token -> (seq, frame): the latest only
         self._flags: dict[int, dict[str, bool]] = {}
         self._arrived = asyncio.Event()
 
-    async def push(self, token: int, seq: int, events: list[dict[str, Any]]) -> None:
+    async def push(self, token: int, seq: int, events: list[RunEvent]) -> None:
         # Frames are never stored and the live view wants the newest: keep one per run, replace it.
-        frames = [e for e in events if e.get("type") == "frame"]
+        frames = [e for e in events if isinstance(e, Frame)]
         if frames:
             self._frames[token] = (seq, frames[-1])
-            events = [e for e in events if e.get("type") != "frame"]
+            events = [e for e in events if not isinstance(e, Frame)]
         self._events.append((token, seq, events))
         self._arrived.set()
 
-    async def drain(self, wait_s: float) -> tuple[list[tuple[int, int, list[dict[str, Any]]]], dict[int, Any]]:
+    async def drain(self, wait_s: float) -> tuple[list[tuple[int, int, list[RunEvent]]], dict[int, Any]]:
         """Everything pushed since the last drain (waiting up to `wait_s` for something), and the latest frames."""
         if not self._events and not self._frames and wait_s > 0:
             with contextlib.suppress(TimeoutError):
@@ -74,7 +76,7 @@ class _Link:
         self._next_flags = 0.0
         self.flags = {"stop": False, "watched": False}
 
-    def send(self, events: list[dict[str, Any]]) -> None:
+    def send(self, events: list[RunEvent]) -> None:
         self._unacknowledged.append(self.relay.push.remote(self.token, self._seq, events))
         self._seq += 1
         if len(self._unacknowledged) >= PRUNE_EVERY:
@@ -106,19 +108,16 @@ class _Watcher:
     most every FRAME_EVERY_S is recorded and sent as a frame; the relay keeps only the newest, so training never
     waits for a viewer."""
 
-    def __init__(self, link: _Link, run_id: int, every_s: float) -> None:
-        self.link, self.run_id, self.every_s = link, run_id, every_s
-        self._next = 0.0
+    def __init__(self, link: _Link, run_id: int) -> None:
+        self.link, self.run_id, self.pacer = link, run_id, Pacer()
 
     def wants_episode(self) -> bool:
-        return self.link.flag("watched") and time.monotonic() >= self._next
+        return self.pacer.due(self.link.flag("watched"))
 
     def episode(self, point: Any, result: Any) -> None:
-        self._next = time.monotonic() + self.every_s
+        self.pacer.recorded()
         with contextlib.suppress(Exception):  # a frame is a courtesy: it must never fail the run
-            frame = {"type": "frame", "run_id": self.run_id, "episode": point.episode, "point": asdict(point),
-                     "summary": result.summary(), "trajectory": result.trajectory}  # fmt: skip
-            self.link.send([frame])
+            self.link.send([Frame.of(self.run_id, point, result)])
 
 
 _niced = False
@@ -129,9 +128,9 @@ def train(
 ) -> bool:
     """Train one run (a Ray task), sending what learners.training.execute reports; True when it finished.
 
-    The events are those of the local worker (server/executor/worker.py): started (with the pid of the Ray
-    worker process and its node), execute's own, frames while the run is watched, then stopped or failed when it
-    did not finish.
+    The events are those of the local worker (server/executor/worker.py): `Started` (with the pid of the Ray
+    worker process and its node), execute's own, frames while the run is watched, then `Stopped` or `Failed`
+    when it did not finish.
     """
     import ray
 
@@ -144,21 +143,20 @@ def train(
     finished = False
     try:
         from learners.training import RunSpec, execute
-        from server.executor.watching import FRAME_EVERY_S
 
         spec = RunSpec.model_validate_json(spec_json)
-        link.send([{"type": "started", "pid": os.getpid(), "node": ray.util.get_node_ip_address()}])
+        link.send([Started(os.getpid(), ray.util.get_node_ip_address())])
         finished = execute(
             spec,
             lambda e: link.send([e]),
             checkpoint=checkpoint,
             should_stop=lambda: link.flag("stop"),
             batch=batch,
-            watcher=_Watcher(link, run_id, FRAME_EVERY_S),
+            watcher=_Watcher(link, run_id),
         )
         if not finished:
-            link.send([{"type": "stopped"}])
+            link.send([Stopped()])
     except Exception:
-        link.send([{"type": "failed", "error": traceback.format_exc()}])
+        link.send([Failed(traceback.format_exc())])
     link.flush()
     return finished

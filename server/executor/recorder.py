@@ -17,10 +17,12 @@ from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session
 
 from learners.metrics import final_performance
-from learners.version import evonav_version
+from learners.network_file import Provenance
+from learners.training import EpisodePoint, EpisodeReplay
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
+from server.db.lifecycle import refresh_status
 from server.db.models import (
     CheckpointRecord,
     EpisodeReplayRecord,
@@ -29,9 +31,20 @@ from server.db.models import (
     NetworkRecord,
     RunRecord,
 )
-from server.executor.local import ExecutorEvent
-from server.executor.specs import learner_params, run_spec
-from server.status import TERMINAL, Status, experiment_status
+from server.executor.events import (
+    Checkpoint,
+    CurvePoints,
+    Done,
+    EvaluationPoint,
+    ExecutorEvent,
+    Exited,
+    Failed,
+    RunEvent,
+    Started,
+    Stopped,
+)
+from server.executor.specs import run_spec
+from server.status import Status
 
 
 @dataclass(frozen=True)
@@ -95,7 +108,7 @@ class Recorder:
             run.resumed_from = start
             run.started_at = now
             run.worker_pid = None
-            self._touch(s, exp, now)
+            refresh_status(s, exp, now)
             spec = run_spec(exp, run)
             return Assignment(run_id, spec.model_dump_json(), None if checkpoint is None else checkpoint.state, start)
 
@@ -119,7 +132,7 @@ class Recorder:
                 if run.status == Status.cancelled:
                     run.finished_at = now
             for exp in {run.experiment for run in runs}:
-                self._touch(s, exp, now)
+                refresh_status(s, exp, now)
             return len(runs)
 
     # -- events ---------------------------------------------------------------------------------------------
@@ -135,8 +148,8 @@ class Recorder:
             now = utcnow()
             ids = {run_id for run_id, _ in events}
             runs = {r.id: r for r in s.scalars(select(RunRecord).where(RunRecord.id.in_(ids)))}
-            points: dict[int, list[dict[str, Any]]] = {}
-            replays: dict[int, list[dict[str, Any]]] = {}
+            points: dict[int, list[EpisodePoint]] = {}
+            replays: dict[int, list[EpisodeReplay]] = {}
             changed: set[ExperimentRecord] = set()
 
             def write_points(run: RunRecord) -> None:
@@ -150,9 +163,9 @@ class Recorder:
                 run = runs.get(run_id)
                 if run is None or run.status != Status.running:
                     continue  # deleted, or cancelled while queued: nothing of it is kept
-                if event.get("type") == "curve":
-                    points.setdefault(run_id, []).extend(event["points"])
-                    replays.setdefault(run_id, []).extend(event.get("replays", ()))
+                if isinstance(event, CurvePoints):
+                    points.setdefault(run_id, []).extend(event.points)
+                    replays.setdefault(run_id, []).extend(event.replays)
                     continue
                 write_points(run)
                 self._apply_one(s, run, event, stop_reasons.get(run_id), now)
@@ -161,64 +174,56 @@ class Recorder:
             for run in runs.values():
                 write_points(run)
             for exp in changed:
-                self._touch(s, exp, now)
+                refresh_status(s, exp, now)
 
-    def _apply_one(
-        self, s: Session, run: RunRecord, event: dict[str, Any], stop_reason: str | None, now: datetime
-    ) -> None:
-        kind = event.get("type")
-        if kind == "started":
-            run.worker_pid = int(event["pid"])
-        elif kind == "evaluation":
-            values = {k: float(event[k]) for k in ("objective_mean", "objective_std", "reached_fraction")}
-            point = s.get(EvaluationRecord, (run.id, int(event["episode"])))
-            if point is None:
-                s.add(EvaluationRecord(run_id=run.id, episode=int(event["episode"]), **values))
-            else:
-                for k, v in values.items():
-                    setattr(point, k, v)
-        elif kind == "checkpoint":
-            s.merge(
-                CheckpointRecord(run_id=run.id, episode=int(event["episode"]), state=event["state"], created_at=now)
-            )
-        elif kind == "done":
-            self._finish(s, run, event, now)
-        elif kind == "failed":
-            self._end(run, Status.failed, now, error=str(event.get("error", "failed")))
-        elif kind == "stopped":
-            self._stopped(run, stop_reason, now)
-        elif kind == "exited" and not event.get("finished"):
-            self._died(run, stop_reason, str(event.get("reason", "unknown")), now)
+    def _apply_one(self, s: Session, run: RunRecord, event: RunEvent, stop_reason: str | None, now: datetime) -> None:
+        match event:
+            case Started(pid=pid):
+                run.worker_pid = pid
+            case EvaluationPoint():
+                s.merge(
+                    EvaluationRecord(
+                        run_id=run.id,
+                        episode=event.episode,
+                        objective_mean=event.objective_mean,
+                        objective_std=event.objective_std,
+                        reached_fraction=event.reached_fraction,
+                    )
+                )
+            case Checkpoint(episode=episode, state=state):
+                s.merge(CheckpointRecord(run_id=run.id, episode=episode, state=state, created_at=now))
+            case Done():
+                self._finish(s, run, event, now)
+            case Failed(error=error):
+                self._end(run, Status.failed, now, error=error)
+            case Stopped():
+                self._stopped(run, stop_reason, now)
+            case Exited(finished=False, reason=reason):
+                self._died(run, stop_reason, reason, now)
 
-    def _finish(self, s: Session, run: RunRecord, event: dict[str, Any], now: datetime) -> None:
-        run.episodes_done = int(event.get("episodes", run.episodes))
+    def _finish(self, s: Session, run: RunRecord, done: Done, now: datetime) -> None:
+        run.episodes_done = done.episodes
         run.final_performance = final_performance(curve_store.read_run(s, run.id))
-        network = event.get("network")
-        if network is not None:
+        if done.network is not None:
             exp = run.experiment
+            provenance = Provenance.of_run(
+                run_spec(exp, run),
+                label=run.learner,
+                run_index=run.run_index,
+                created_at=now,
+                experiment_id=exp.id,
+                experiment_name=exp.name,
+                run_id=run.id,
+            )
             s.add(
                 NetworkRecord(
                     run_id=run.id,
                     experiment_id=exp.id,
                     learner=run.learner,
                     kind=run.kind,
-                    architecture=network["architecture"],
-                    params=network["params"],
-                    provenance={
-                        "scenario": exp.scenario.get("name"),
-                        "platform": exp.scenario.get("platform"),
-                        "learner": run.kind,
-                        "learner_params": learner_params(exp, run.learner),
-                        "seed": run.seed,
-                        "episodes": run.episodes,
-                        "evonav_version": evonav_version(),
-                        "created_at": now.isoformat(),
-                        "experiment_id": exp.id,
-                        "experiment_name": exp.name,
-                        "run_id": run.id,
-                        "run_index": run.run_index,
-                        "label": run.learner,
-                    },
+                    architecture=done.network.architecture,
+                    params=done.network.params,
+                    provenance=provenance.model_dump(mode="json"),
                     created_at=now,
                 )
             )
@@ -255,20 +260,10 @@ class Recorder:
         run.worker_pid = None
         run.error = error
 
-    @staticmethod
-    def _touch(s: Session, exp: ExperimentRecord, now: datetime) -> None:
-        s.flush()
-        statuses = s.scalars(select(RunRecord.status).where(RunRecord.experiment_id == exp.id)).all()
-        status = experiment_status(exp.cancel_requested, statuses)
-        exp.status = status
-        exp.updated_at = now
-        if exp.finished_at is None and statuses and set(statuses) <= TERMINAL:
-            exp.finished_at = now
 
-
-def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> None:
+def _write_replays(s: Session, run_id: int, replays: list[EpisodeReplay]) -> None:
     # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
-    episodes = [int(r["episode"]) for r in replays]
+    episodes = [r.episode for r in replays]
     s.execute(
         delete(EpisodeReplayRecord).where(
             EpisodeReplayRecord.run_id == run_id, EpisodeReplayRecord.episode.in_(episodes)
@@ -277,9 +272,9 @@ def _write_replays(s: Session, run_id: int, replays: list[dict[str, Any]]) -> No
     s.add_all(
         EpisodeReplayRecord(
             run_id=run_id,
-            episode=int(r["episode"]),
-            network=None if r["network"] is None else np.asarray(r["network"], dtype="<f8").tobytes(),
-            rng=r["rng"],
+            episode=r.episode,
+            network=None if r.network is None else np.asarray(r.network, dtype="<f8").tobytes(),
+            rng=r.rng,
         )
         for r in replays
     )

@@ -17,7 +17,8 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from server.executor.local import ExecutorEvent, LocalExecutor
+from server.executor.events import ExecutorEvent, Exited, Frame, ends_attempt
+from server.executor.protocol import Executor
 from server.executor.recorder import CANCEL, SHUTDOWN, Recorder
 
 log = logging.getLogger(__name__)
@@ -29,7 +30,6 @@ APPLY_ATTEMPTS = 5
 # per transaction; a run's end is written at once. Holding points back loses nothing if the server dies: a run
 # resumes from its last stored checkpoint, and every point after it is produced again.
 COALESCE_S = 0.5
-URGENT = frozenset({"done", "failed", "stopped", "exited"})
 
 
 @dataclass(frozen=True)
@@ -53,11 +53,11 @@ class Supervisor:
     def __init__(
         self,
         recorder: Recorder,
-        executor: LocalExecutor,
+        executor: Executor,
         *,
         workers: int,
         grace_s: float,
-        frames: Callable[[int, dict], None] | None = None,
+        frames: Callable[[int, Frame], None] | None = None,
     ) -> None:
         self.recorder = recorder
         self._frames = frames  # where watched runs' recorded episodes go (the live view); never stored
@@ -142,12 +142,12 @@ class Supervisor:
             timeout = max(0.0, min(POLL_S, self._pending_since + COALESCE_S - time.monotonic()))
         events = self.executor.poll(timeout, wake=[self._doorbell_r])
         self._drain_doorbell()
-        if any(e.get("type") == "frame" for _, e in events):
+        if any(isinstance(e, Frame) for _, e in events):
             events = self._hand_frames(events)
         if events and not self._pending:
             self._pending_since = time.monotonic()
         self._pending.extend(events)
-        urgent = any(e.get("type") in URGENT for _, e in events)
+        urgent = any(ends_attempt(e) for _, e in events)
         if self._pending and (urgent or time.monotonic() >= self._pending_since + COALESCE_S):
             pending, self._pending = self._pending, []
             self._record(pending)
@@ -214,7 +214,7 @@ class Supervisor:
         """Frames go to the live view at once (it keeps the latest per run); the rest is recorded."""
         rest = []
         for run_id, event in events:
-            if event.get("type") != "frame":
+            if not isinstance(event, Frame):
                 rest.append((run_id, event))
             elif self._frames is not None:
                 try:
@@ -235,10 +235,9 @@ class Supervisor:
                 log.warning("recording worker events failed (attempt %d); retrying", attempt, exc_info=True)
                 time.sleep(RETRY_PAUSE_S)
         for run_id, event in events:
-            kind = event.get("type")
-            if kind in ("done", "failed", "stopped", "exited"):
+            if ends_attempt(event):
                 self._look_for_work = True  # a slot is free (and a died run may be queued again)
-            if kind == "exited":
+            if isinstance(event, Exited):
                 self._stop_reasons.pop(run_id, None)
 
     def _shut_down(self) -> None:

@@ -1,19 +1,18 @@
 """The worker process: trains the runs it is given with learners.training.execute, sends every event back.
 
 A worker never opens the database. It talks to the server over its own pipe: first it imports the simulator
-and learners (so a spare worker can be started before there is a run for it), then waits for an assignment
-(None: exit), then sends {"type": "started", "pid"}, the events of `execute`, and at the end nothing more
-(`done` came from execute), {"type": "stopped"} (asked to stop) or {"type": "failed", "error": traceback}.
+and learners (so a spare worker can be started before there is a run for it), then waits for an `Assign`
+(None: exit), then sends `Started`, the events of `execute`, and at the end nothing more (`Done` came from
+execute), `Stopped` (asked to stop) or `Failed` with the traceback (server/executor/events.py).
 
-After a run that ended with `done`, and unless its assignment said it was the last, the worker waits for the
+After a run that ended with `Done`, and unless its assignment said it was the last, the worker waits for the
 next assignment: a warm process starts a run without a second of imports and numba cache loading, which is
 what `evonav train`'s pool saves too. It trains one run at a time, so a kill -9 still takes down one run only,
 and a run that stopped or failed ends its process, so no half-finished state is ever carried into another run.
 
-While its run is watched (the executor says so on the same pipe, {"watch": bool, "run_id"}), the worker
-records an episode now and then and sends it as a frame ({"type": "frame", "run_id", "episode", "point",
-"summary", "trajectory"}) on a second pipe of its own, from a thread, latest wins (server/executor/watching.py):
-training never waits for a viewer.
+While its run is watched (the executor says so on the same pipe with `SetWatched`), the worker records an
+episode now and then and sends it as a `Frame` on a second pipe of its own, from a thread, latest wins
+(server/executor/watching.py): training never waits for a viewer.
 
 It stops cooperatively when its stop flag is set, and by itself when the server has gone away (its parent pid
 changes, or the pipe breaks): an orphaned worker must not keep burning a core.
@@ -25,8 +24,59 @@ import contextlib
 import os
 import signal
 import traceback
+from collections import deque
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.synchronize import Event
+from typing import Any
+
+
+@dataclass(frozen=True, slots=True)
+class Assign:
+    """A run for the worker: its spec (learners.training.RunSpec as JSON), where to resume, how to batch."""
+
+    run_id: int
+    spec_json: str
+    checkpoint: dict[str, Any] | None
+    batch: int
+    last: bool  # the worker exits after this run, whatever its end
+
+
+@dataclass(frozen=True, slots=True)
+class SetWatched:
+    """Someone watches the run (or no longer does): record episodes for the live view while watched."""
+
+    run_id: int
+    watched: bool
+
+
+class Inbox:
+    """The worker's side of its pipe from the executor: assignments, and watch changes in between."""
+
+    def __init__(self, conn: Connection) -> None:
+        self.conn = conn
+        self._kept: deque[Assign | None] = deque()
+        self.watched: dict[int, bool] = {}
+
+    def next_assignment(self) -> Assign | None:
+        """The next run (None: exit); watch changes that arrive between runs are noted on the way."""
+        while True:
+            message = self._kept.popleft() if self._kept else self.conn.recv()
+            if not self._note(message):
+                return message
+
+    def poll_watch(self) -> None:
+        """Read whatever arrived without waiting; anything but a watch change is kept for next_assignment."""
+        while self.conn.poll():
+            message = self.conn.recv()
+            if not self._note(message):
+                self._kept.append(message)
+
+    def _note(self, message: Assign | SetWatched | None) -> bool:
+        if isinstance(message, SetWatched):
+            self.watched[message.run_id] = message.watched
+            return True
+        return False
 
 
 def main(conn: Connection, stop: Event, parent_pid: int, nice: int, frames: Connection | None = None) -> None:
@@ -37,36 +87,35 @@ def main(conn: Connection, stop: Event, parent_pid: int, nice: int, frames: Conn
     os.nice(nice)
     try:
         from learners.training import RunSpec, execute
-        from server.executor.watching import FrameSender, Inbox, RunWatcher
+        from server.executor.events import Started, Stopped
+        from server.executor.watching import FrameSender, RunWatcher
 
         def should_stop() -> bool:
             return stop.is_set() or os.getppid() != parent_pid
 
         inbox = Inbox(conn)
         sender = None if frames is None else FrameSender(frames)
-        while (assignment := inbox.next_assignment()) is not None:
-            spec = RunSpec.model_validate_json(assignment["spec"])
-            run_id = assignment.get("run_id")
-            watcher = None if sender is None or run_id is None else RunWatcher(run_id, inbox, sender)
-            conn.send({"type": "started", "pid": os.getpid()})
+        while (task := inbox.next_assignment()) is not None:
+            spec = RunSpec.model_validate_json(task.spec_json)
+            watcher = None if sender is None else RunWatcher(task.run_id, inbox, sender)
+            conn.send(Started(os.getpid()))
             finished = execute(
-                spec,
-                conn.send,
-                checkpoint=assignment["checkpoint"],
-                should_stop=should_stop,
-                batch=assignment["batch"],
-                watcher=watcher,
+                spec, conn.send, checkpoint=task.checkpoint, should_stop=should_stop, batch=task.batch, watcher=watcher
             )
-            inbox.watched.pop(run_id, None)
+            inbox.watched.pop(task.run_id, None)
             if not finished:
-                conn.send({"type": "stopped"})
+                conn.send(Stopped())
                 return
-            if assignment.get("last", True):
+            if task.last:
                 return
     except (EOFError, BrokenPipeError, ConnectionResetError):
         pass  # the server is gone: there is nobody to report to
     except BaseException:
-        with contextlib.suppress(OSError):
-            conn.send({"type": "failed", "error": traceback.format_exc()})
+        error = traceback.format_exc()
+        # Even when the imports above were what failed: the run fails with the traceback rather than dying.
+        with contextlib.suppress(Exception):
+            from server.executor.events import Failed
+
+            conn.send(Failed(error))
     finally:
         conn.close()

@@ -21,6 +21,7 @@ from learners.mlp import MLPArchitecture, MLPPolicy
 from learners.training import EpisodeReplay, Run, RunSpec, episode_rng
 from server.db.models import EpisodeReplayRecord, ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound
+from server.executor.events import Frame
 from server.executor.specs import run_spec
 from server.live.targets import Target
 from sim.episode import EpisodeResult, Simulator
@@ -135,17 +136,16 @@ def replay_episode(ctx: RunContext, replay: EpisodeReplay, serial: int = 0) -> R
     return _recording(ctx.caption("episode", replay.episode), ctx.spec.scenario, run.sim, result, details, serial)
 
 
-def from_frame(ctx: RunContext, frame: dict[str, Any], serial: int) -> Recording:
+def from_frame(ctx: RunContext, frame: Frame, serial: int) -> Recording:
     """A watched run's recorded episode, as its worker sent it."""
     scenario = ctx.spec.scenario
-    episode = int(frame["episode"])
     return Recording(
-        ctx.caption("live", episode),
+        ctx.caption("live", frame.episode),
         scenario,
         get_platform(scenario.platform),
-        frame["summary"],
-        frame["trajectory"],
-        {"seed": ctx.spec.seed, "noise_level": frame["summary"]["noise_level"]},
+        frame.summary,
+        frame.trajectory,
+        {"seed": ctx.spec.seed, "noise_level": frame.summary["noise_level"]},
         serial,
     )
 

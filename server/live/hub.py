@@ -11,14 +11,16 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+
+from server.executor.events import Frame
 
 
 @dataclass(frozen=True)
-class Frame:
-    serial: int  # increases with every frame offered, across runs
-    run_id: int
-    data: dict[str, Any]  # {"episode", "point", "summary", "trajectory"}
+class Latest:
+    """A run's newest frame, numbered: `serial` increases with every frame offered, across runs."""
+
+    serial: int
+    frame: Frame
 
 
 class FrameHub:
@@ -26,7 +28,7 @@ class FrameHub:
         self._set_watched = set_watched
         self._lock = threading.Condition()
         self._watchers: dict[int, int] = {}
-        self._latest: dict[int, Frame] = {}
+        self._latest: dict[int, Latest] = {}
         self._untaken: set[int] = set()  # runs whose latest frame no viewer has taken yet
         self._serial = 0
         self.offered = 0
@@ -63,7 +65,7 @@ class FrameHub:
         with self._lock:
             return set(self._watchers)
 
-    def offer(self, run_id: int, data: dict[str, Any]) -> None:
+    def offer(self, run_id: int, frame: Frame) -> None:
         """A watched run's recorded episode; one nobody watches any more is dropped."""
         with self._lock:
             self.offered += 1
@@ -73,11 +75,11 @@ class FrameHub:
             self._serial += 1
             if run_id in self._untaken:
                 self.dropped += 1
-            self._latest[run_id] = Frame(self._serial, run_id, data)
+            self._latest[run_id] = Latest(self._serial, frame)
             self._untaken.add(run_id)
             self._lock.notify_all()
 
-    def newer(self, run_id: int, serial: int, timeout: float) -> Frame | None:
+    def newer(self, run_id: int, serial: int, timeout: float) -> Latest | None:
         """The run's latest frame if it is newer than `serial`, waiting up to `timeout` s for one."""
         with self._lock:
             self._lock.wait_for(lambda: self._has_newer(run_id, serial), timeout)

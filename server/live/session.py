@@ -165,11 +165,11 @@ class Session:
         serial = 0
         replayed: int | None = None
         while not self.closed:
-            frame = self.hub.newer(run_id, serial, WAIT_S)
-            if frame is not None:
-                serial = frame.serial
+            latest = self.hub.newer(run_id, serial, WAIT_S)
+            if latest is not None:
+                serial = latest.serial
                 self._jump.clear()
-                self._play(episodes.from_frame(ctx, frame.data, frame.serial), "live: the run is training")
+                self._play(episodes.from_frame(ctx, latest.frame, latest.serial), "live: the run is training")
                 continue
             status, last = self._run_state(run_id)
             if status in TERMINAL and last is not None:

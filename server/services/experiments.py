@@ -16,12 +16,13 @@ from learners.network_file import Network
 from learners.registry import learner_class
 from server.db.base import utcnow
 from server.db.engine import Database
+from server.db.lifecycle import refresh_status
 from server.db.models import CheckpointRecord, ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import Conflict, InvalidInput, LimitExceeded, NotFound
 from server.executor.supervisor import Supervisor
 from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
 from server.settings import Settings
-from server.status import TERMINAL, Status, experiment_status
+from server.status import Status
 from sim.presets import load_preset
 
 _FIELD_PREFIX = re.compile(r"^(?:Value error, )?(?P<path>[a-z_][a-z0-9_]*(?:\.[a-z0-9_]+)*): (?P<msg>.+)$", re.DOTALL)
@@ -265,15 +266,11 @@ def cancel(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
             .where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.queued)
             .values(status=Status.cancelled, finished_at=now)
         )
-        statuses = s.scalars(select(RunRecord.status).where(RunRecord.experiment_id == experiment_id)).all()
         running = s.scalars(
             select(RunRecord.id).where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.running)
         )
         running_ids = list(running)
-        exp.status = experiment_status(True, statuses)
-        exp.updated_at = now
-        if exp.finished_at is None and set(statuses) <= TERMINAL:
-            exp.finished_at = now
+        refresh_status(s, exp, now)
     supervisor.cancel(running_ids)
 
 

@@ -172,22 +172,23 @@ def test_neuroevolution_bookkeeping_parent_credit_and_replacement():
 
 
 def test_a_run_asked_to_stop_checkpoints_where_it_stopped_and_resumes_from_there():
+    from learners.events import Checkpoint, CurvePoints, TrainingEvent
     from learners.training import execute
 
     spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=30, seed=5, eval_every=0,
                    checkpoint_every=10)  # fmt: skip
-    whole: list[dict] = []
+    whole: list[TrainingEvent] = []
     assert execute(spec, whole.append)
-    events: list[dict] = []
+    events: list[TrainingEvent] = []
     asked = iter(range(1000))  # should_stop is asked before each episode: stop before the 15th
     assert not execute(spec, events.append, should_stop=lambda: next(asked) == 14)
     last = events[-1]
-    assert last["type"] == "checkpoint" and last["episode"] == 14
-    rest: list[dict] = []
-    assert execute(spec, rest.append, checkpoint=last["state"])
+    assert isinstance(last, Checkpoint) and last.episode == 14
+    rest: list[TrainingEvent] = []
+    assert execute(spec, rest.append, checkpoint=last.state)
 
-    def curve(evs: list[dict]) -> list[dict]:
-        return [p for e in evs if e["type"] == "curve" for p in e["points"]]
+    def curve(evs: list[TrainingEvent]) -> list:
+        return [p for e in evs if isinstance(e, CurvePoints) for p in e.points]
 
     assert curve(events) + curve(rest) == curve(whole)
     assert rest[-1] == whole[-1]  # the same converged network

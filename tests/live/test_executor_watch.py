@@ -1,6 +1,6 @@
 """The executor's watch/frame contract with real worker processes (server/executor/local.py's docstring).
 
-`watch(run_id, True)` makes the run's worker record episodes and send them as `frame` events (at most one a
+`watch(run_id, True)` makes the run's worker record episodes and send them as `Frame` events (at most one a
 second, latest wins); `watch(run_id, False)` stops them; a frame never replaces or delays a curve point, and a
 worker reused for the next run does not carry the watch over.
 """
@@ -10,7 +10,8 @@ from __future__ import annotations
 import time
 
 from learners.training import RunSpec
-from server.executor.local import ExecutorEvent, LocalExecutor
+from server.executor.events import CurvePoints, Done, ExecutorEvent, Frame, RunEvent, Started
+from server.executor.local import LocalExecutor
 from sim.presets import load_preset
 
 
@@ -20,19 +21,21 @@ def spec_json(episodes: int, seed: int = 1) -> str:
     return spec.model_dump_json()
 
 
-def collect(executor: LocalExecutor, seconds: float, until: tuple[int, str] | None = None) -> list[ExecutorEvent]:
+def collect(
+    executor: LocalExecutor, seconds: float, until: tuple[int, type[RunEvent]] | None = None
+) -> list[ExecutorEvent]:
     """Events for `seconds` (or, with `until`, until that run sends that event, within 60 s)."""
     events: list[ExecutorEvent] = []
     deadline = time.monotonic() + (60.0 if until else seconds)
     while time.monotonic() < deadline:
         events.extend(executor.poll(0.1))
-        if until and any(r == until[0] and e["type"] == until[1] for r, e in events):
+        if until and any(r == until[0] and isinstance(e, until[1]) for r, e in events):
             break
     return events
 
 
-def frames(events: list[ExecutorEvent], run_id: int) -> list[dict]:
-    return [e for r, e in events if r == run_id and e["type"] == "frame"]
+def frames(events: list[ExecutorEvent], run_id: int) -> list[Frame]:
+    return [e for r, e in events if r == run_id and isinstance(e, Frame)]
 
 
 def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
@@ -40,20 +43,20 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
     try:
         executor.submit(1, spec_json(100_000), None)
         quiet = collect(executor, 4.0)
-        assert any(e["type"] == "curve" for _, e in quiet) and not frames(quiet, 1)
+        assert any(isinstance(e, CurvePoints) for _, e in quiet) and not frames(quiet, 1)
 
         executor.watch(1, True)
         watched = collect(executor, 4.5)
         got = frames(watched, 1)
         assert 2 <= len(got) <= 6, len(got)  # about one a second
         for frame in got:
-            tr = frame["trajectory"]
-            assert tr.true_pose.shape == (frame["summary"]["steps"] + 1, 3) and tr.quality.shape[1] == 360
-            assert frame["point"]["episode"] == frame["episode"] and frame["run_id"] == 1
-        episodes = [f["episode"] for f in got]
+            tr = frame.trajectory
+            assert tr.true_pose.shape == (frame.summary["steps"] + 1, 3) and tr.quality.shape[1] == 360
+            assert frame.point.episode == frame.episode and frame.run_id == 1
+        episodes = [f.episode for f in got]
         assert episodes == sorted(episodes) and len(set(episodes)) == len(episodes)
         # Curve points kept flowing, one per episode, none skipped.
-        points = [p["episode"] for _, e in quiet + watched if e["type"] == "curve" for p in e["points"]]
+        points = [p.episode for _, e in quiet + watched if isinstance(e, CurvePoints) for p in e.points]
         assert points == list(range(len(points)))
 
         executor.watch(1, False)
@@ -68,13 +71,13 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
         # A watched run that ends with done leaves its worker warm; the next run there is not watched.
         executor.submit(3, spec_json(40, seed=3), None)
         executor.watch(3, True)
-        third = collect(executor, 0, until=(3, "done"))
-        assert any(e["type"] == "done" for r, e in third if r == 3) and frames(third, 3)
-        pid = next(e["pid"] for r, e in third if r == 3 and e["type"] == "started")
+        third = collect(executor, 0, until=(3, Done))
+        assert any(isinstance(e, Done) for r, e in third if r == 3) and frames(third, 3)
+        pid = next(e.pid for r, e in third if r == 3 and isinstance(e, Started))
         executor.submit(4, spec_json(100_000, seed=4), None)
         fourth = collect(executor, 3.0)
-        assert next(e["pid"] for r, e in fourth if r == 4 and e["type"] == "started") == pid
-        assert any(e["type"] == "curve" for r, e in fourth if r == 4) and not frames(fourth, 4)
+        assert next(e.pid for r, e in fourth if r == 4 and isinstance(e, Started)) == pid
+        assert any(isinstance(e, CurvePoints) for r, e in fourth if r == 4) and not frames(fourth, 4)
         executor.watch(99, True)  # a run this executor does not have: nothing happens
     finally:
         executor.shutdown(2.0)

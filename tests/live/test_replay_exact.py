@@ -7,6 +7,7 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
+from learners.events import CurvePoints, TrainingEvent
 from learners.training import EpisodePoint, EpisodeReplay, Run, RunSpec, execute
 from sim.episode import EpisodeResult
 from sim.presets import load_preset
@@ -63,18 +64,18 @@ def test_execute_sends_each_points_replay_and_hands_recorded_episodes_to_a_watch
         def episode(self, point: EpisodePoint, result: EpisodeResult) -> None:
             self.got.append((point, result))
 
-    events: list[dict] = []
+    events: list[TrainingEvent] = []
     watcher = EveryThird()
     assert execute(spec, events.append, batch=4, watcher=watcher)
-    curve = [e for e in events if e["type"] == "curve"]
-    points = [p for e in curve for p in e["points"]]
-    replays = [r for e in curve for r in e["replays"]]
-    assert [p["episode"] for p in points] == [r["episode"] for r in replays] == list(range(9))
+    curve = [e for e in events if isinstance(e, CurvePoints)]
+    points = [p for e in curve for p in e.points]
+    replays = [r for e in curve for r in e.replays]
+    assert [p.episode for p in points] == [r.episode for r in replays] == list(range(9))
     assert watcher.asked == 9 and [p.episode for p, _ in watcher.got] == [0, 3, 6]
     for point, result in watcher.got:
         assert result.trajectory is not None and result.trajectory.path.shape[0] == result.steps
-        assert asdict(point)["objective"] == points[point.episode]["objective"]
+        assert asdict(point)["objective"] == points[point.episode].objective
     # Watching changes nothing: the same run unwatched sends the same points.
-    quiet: list[dict] = []
+    quiet: list[TrainingEvent] = []
     execute(spec, quiet.append, batch=4)
-    assert [p for e in quiet if e["type"] == "curve" for p in e["points"]] == points
+    assert [p for e in quiet if isinstance(e, CurvePoints) for p in e.points] == points

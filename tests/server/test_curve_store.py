@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
+from learners.training import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.engine import Database
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
 
-def point(episode: int, objective: float | None = None) -> dict:
+def point(episode: int, objective: float | None = None) -> EpisodePoint:
     value = float(episode) if objective is None else objective
-    return {"episode": episode, "objective": value, "reached": episode % 2, "time_s": 1.5, "path_length_m": 2.0,
-            "collision_time_s": 0.1, "noise_level": 0.05}  # fmt: skip
+    return EpisodePoint(episode, value, bool(episode % 2), time_s=1.5, path_length_m=2.0, collision_time_s=0.1,
+                        noise_level=0.05)  # fmt: skip
 
 
 @pytest.fixture

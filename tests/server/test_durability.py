@@ -15,6 +15,7 @@ import pytest
 from databases import KINDS
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
+from learners.events import CurvePoints, TrainingEvent
 from learners.experiment import run_seed
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
@@ -33,9 +34,9 @@ def direct_objectives(config: dict, label: str, index: int) -> list[float]:
                    scenario=Scenario.model_validate(config["scenario"]), episodes=config["episodes"],
                    seed=run_seed(config["seed"], index), eval_every=config["eval_every"],
                    eval_starts=config["eval_starts"])  # fmt: skip
-    events: list[dict] = []
+    events: list[TrainingEvent] = []
     execute(spec, events.append)
-    return [p["objective"] for e in events if e["type"] == "curve" for p in e["points"]]
+    return [p.objective for e in events if isinstance(e, CurvePoints) for p in e.points]
 
 
 def per_run_curves(server: LiveServer, experiment_id: int) -> dict[tuple[str, int], list]:

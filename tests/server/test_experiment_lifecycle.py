@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from server_harness import LiveServer, experiment_body
 
+from learners.events import CurvePoints, TrainingEvent
 from learners.experiment import run_seed
 from learners.network_file import FORMATS, loads
 from learners.training import RunSpec, execute
@@ -76,9 +77,9 @@ def test_curves_have_one_point_per_episode_and_run_matching_a_direct_run(shared_
         eval_every=config["eval_every"],
         eval_starts=config["eval_starts"],
     )
-    events: list[dict] = []
+    events: list[TrainingEvent] = []
     execute(spec, events.append)
-    direct = [p["objective"] for e in events if e["type"] == "curve" for p in e["points"]]
+    direct = [p.objective for e in events if isinstance(e, CurvePoints) for p in e.points]
     assert run1["values"] == direct
 
 

@@ -9,7 +9,8 @@ import time
 import pytest
 
 from learners.training import RunSpec
-from server.executor.local import ExecutorEvent, LocalExecutor
+from server.executor.events import Done, ExecutorEvent, Exited, RunEvent, Started, Stopped
+from server.executor.local import LocalExecutor
 from sim.presets import load_preset
 
 
@@ -19,7 +20,7 @@ def spec_json(episodes: int = 3, seed: int = 1) -> str:
     return spec.model_dump_json()
 
 
-def until(executor: LocalExecutor, run_id: int, kind: str, timeout_s: float = 60.0) -> list[ExecutorEvent]:
+def until(executor: LocalExecutor, run_id: int, kind: type[RunEvent], timeout_s: float = 60.0) -> list[ExecutorEvent]:
     """Poll until `run_id` reports an event of `kind`; returns everything seen for that run."""
     seen: list[ExecutorEvent] = []
     deadline = time.monotonic() + timeout_s
@@ -27,13 +28,14 @@ def until(executor: LocalExecutor, run_id: int, kind: str, timeout_s: float = 60
         for event in executor.poll(0.2):
             if event[0] == run_id:
                 seen.append(event)
-                if event[1]["type"] == kind:
+                if isinstance(event[1], kind):
                     return seen
-    raise AssertionError(f"run {run_id} sent no {kind!r} within {timeout_s} s; saw {[e[1]['type'] for e in seen]}")
+    seen_kinds = [type(e).__name__ for _, e in seen]
+    raise AssertionError(f"run {run_id} sent no {kind.__name__} within {timeout_s} s; saw {seen_kinds}")
 
 
 def started_pid(events: list[ExecutorEvent]) -> int:
-    return next(e["pid"] for _, e in events if e["type"] == "started")
+    return next(e.pid for _, e in events if isinstance(e, Started))
 
 
 @pytest.fixture
@@ -52,66 +54,66 @@ def make_executor():
 def test_a_worker_whose_run_is_done_trains_the_next_run_in_the_same_process(make_executor) -> None:
     executor = make_executor(reuse_runs=5)
     executor.submit(1, spec_json(seed=1), None)
-    first = until(executor, 1, "exited")
-    assert [e["type"] for _, e in first].count("done") == 1
-    assert first[-1][1]["finished"] is True
+    first = until(executor, 1, Exited)
+    assert [type(e) for _, e in first].count(Done) == 1
+    assert first[-1][1].finished is True
     assert executor.running == set()
 
     executor.submit(2, spec_json(seed=2), None)
-    second = until(executor, 2, "exited")
+    second = until(executor, 2, Exited)
     assert started_pid(second) == started_pid(first)
-    assert any(e["type"] == "done" for _, e in second)
+    assert any(isinstance(e, Done) for _, e in second)
 
 
 def test_reuse_runs_1_gives_every_run_a_fresh_process(make_executor) -> None:
     executor = make_executor(reuse_runs=1)
     executor.submit(1, spec_json(seed=1), None)
-    first = until(executor, 1, "exited")
-    assert first[-1][1]["exitcode"] == 0
+    first = until(executor, 1, Exited)
+    assert first[-1][1].exitcode == 0
     executor.submit(2, spec_json(seed=2), None)
-    second = until(executor, 2, "exited")
+    second = until(executor, 2, Exited)
     assert started_pid(second) != started_pid(first)
 
 
 def test_the_last_run_of_a_process_ends_it(make_executor) -> None:
     executor = make_executor(reuse_runs=2)
     executor.submit(1, spec_json(seed=1), None)
-    pid = started_pid(until(executor, 1, "exited"))
+    pid = started_pid(until(executor, 1, Exited))
     executor.submit(2, spec_json(seed=2), None)
-    second = until(executor, 2, "exited")
-    assert second[-1][1]["exitcode"] == 0  # its second run was its last: the process itself has ended
+    second = until(executor, 2, Exited)
+    assert second[-1][1].exitcode == 0  # its second run was its last: the process itself has ended
     executor.submit(3, spec_json(seed=3), None)
-    assert started_pid(until(executor, 3, "exited")) != pid
+    assert started_pid(until(executor, 3, Exited)) != pid
 
 
 def test_a_warm_worker_killed_mid_run_reports_an_unfinished_exit(make_executor) -> None:
     executor = make_executor(reuse_runs=5)
     executor.submit(1, spec_json(seed=1), None)
-    until(executor, 1, "exited")
+    until(executor, 1, Exited)
     executor.submit(2, spec_json(episodes=100_000, seed=2), None)
-    pid = started_pid(until(executor, 2, "started"))
+    pid = started_pid(until(executor, 2, Started))
     os.kill(pid, signal.SIGKILL)
-    exited = until(executor, 2, "exited")[-1][1]
-    assert exited["finished"] is False
-    assert "SIGKILL" in exited["reason"]
+    exited = until(executor, 2, Exited)[-1][1]
+    assert exited.finished is False
+    assert "SIGKILL" in exited.reason
 
 
 def test_a_cancelled_run_ends_its_process_and_is_not_reused(make_executor) -> None:
     executor = make_executor(reuse_runs=5)
     executor.submit(1, spec_json(episodes=100_000), None)
-    pid = started_pid(until(executor, 1, "started"))
+    pid = started_pid(until(executor, 1, Started))
     executor.cancel(1)
-    events = until(executor, 1, "exited")
-    assert [e["type"] for _, e in events][-2:] == ["stopped", "exited"]
-    assert events[-1][1]["exitcode"] == 0
+    events = until(executor, 1, Exited)
+    assert [type(e) for _, e in events][-2:] == [Stopped, Exited]
+    assert events[-1][1].exitcode == 0
     executor.submit(2, spec_json(), None)
-    assert started_pid(until(executor, 2, "started")) != pid
+    assert started_pid(until(executor, 2, Started)) != pid
 
 
 def test_an_idle_warm_worker_leaves_after_its_idle_time(make_executor) -> None:
     executor = make_executor(reuse_runs=5, idle_s=0.5)
     executor.submit(1, spec_json(), None)
-    pid = started_pid(until(executor, 1, "exited"))
+    pid = started_pid(until(executor, 1, Exited))
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline and _alive(pid):
         executor.poll(0.2)

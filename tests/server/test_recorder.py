@@ -13,9 +13,21 @@ import numpy as np
 import pytest
 from sqlalchemy import select
 
+from learners.training import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.engine import Database
 from server.db.models import CheckpointRecord, EvaluationRecord, ExperimentRecord, NetworkRecord, RunRecord
+from server.executor.events import (
+    Checkpoint,
+    ConvergedNetwork,
+    CurvePoints,
+    Done,
+    EvaluationPoint,
+    Exited,
+    Failed,
+    Started,
+    Stopped,
+)
 from server.executor.recorder import CANCEL, SHUTDOWN, Recorder
 from server.settings import Settings
 from sim.presets import load_preset
@@ -45,10 +57,9 @@ def new_experiment(db: Database, runs: int = 1, episodes: int = 30) -> list[int]
         return list(s.scalars(select(RunRecord.id).order_by(RunRecord.id)))
 
 
-def points(first: int, last: int, value: float = 1.0) -> dict:
-    return {"type": "curve", "points": [{"episode": e, "objective": value + e, "reached": True, "time_s": 1.0,
-                                         "path_length_m": 1.0, "collision_time_s": 0.0, "noise_level": 0.0}
-                                        for e in range(first, last)]}  # fmt: skip
+def points(first: int, last: int, value: float = 1.0) -> CurvePoints:
+    return CurvePoints(tuple(EpisodePoint(e, value + e, True, time_s=1.0, path_length_m=1.0, collision_time_s=0.0,
+                                          noise_level=0.0) for e in range(first, last)), ())  # fmt: skip
 
 
 def run(db: Database, run_id: int) -> RunRecord:
@@ -75,15 +86,14 @@ def test_a_claim_builds_the_run_spec_and_marks_the_run_running(db: Database, rec
 def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: Recorder) -> None:
     (run_id,) = new_experiment(db)
     recorder.claim(run_id)
-    recorder.apply([(run_id, {"type": "started", "pid": 4242}), (run_id, points(0, 10)),
-                    (run_id, {"type": "evaluation", "episode": 10, "objective_mean": 1.0, "objective_std": 0.0,
-                              "reached_fraction": 1.0}),
-                    (run_id, {"type": "checkpoint", "episode": 10, "state": {"learner": {"x": 2**70}}}),
+    recorder.apply([(run_id, Started(4242)), (run_id, points(0, 10)),
+                    (run_id, EvaluationPoint(10, objective_mean=1.0, objective_std=0.0, reached_fraction=1.0)),
+                    (run_id, Checkpoint(10, {"learner": {"x": 2**70}})),
                     (run_id, points(10, 17)),
-                    (run_id, {"type": "evaluation", "episode": 15, "objective_mean": 2.0, "objective_std": 0.0,
-                              "reached_fraction": 1.0})], {})  # fmt: skip
+                    (run_id, EvaluationPoint(15, objective_mean=2.0, objective_std=0.0, reached_fraction=1.0))],
+                   {})  # fmt: skip
     assert run(db, run_id).worker_pid == 4242 and run(db, run_id).episodes_done == 17
-    recorder.apply([(run_id, {"type": "exited", "exitcode": -9, "finished": False, "reason": "killed by SIGKILL"})], {})
+    recorder.apply([(run_id, Exited(finished=False, reason="killed by SIGKILL", exitcode=-9))], {})
     r = run(db, run_id)
     assert (r.status, r.deaths, r.worker_pid) == ("queued", 1, None) and "SIGKILL" in r.error
 
@@ -98,9 +108,8 @@ def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: R
 def test_done_stores_the_network_and_the_final_performance(db: Database, recorder: Recorder) -> None:
     (run_id,) = new_experiment(db)
     recorder.claim(run_id)
-    network = {"architecture": {"hidden": 2, "distance_scale_m": 4.0}, "params": [0.5] * 9}
-    recorder.apply([(run_id, points(0, 30, value=0.0)), (run_id, {"type": "done", "episodes": 30, "network": network})],
-                   {})  # fmt: skip
+    network = ConvergedNetwork({"hidden": 2, "distance_scale_m": 4.0}, [0.5] * 9)
+    recorder.apply([(run_id, points(0, 30, value=0.0)), (run_id, Done(30, network))], {})
     r = run(db, run_id)
     assert (r.status, r.episodes_done, r.error) == ("done", 30, None)
     assert r.final_performance == pytest.approx(np.mean([27, 28, 29]))  # the last 10% of episodes
@@ -114,12 +123,11 @@ def test_an_exception_in_the_worker_fails_the_run_with_its_traceback(db: Databas
     run_ids = new_experiment(db, runs=2)
     for run_id in run_ids:
         recorder.claim(run_id)
-    recorder.apply([(run_ids[0], {"type": "failed", "error": "Traceback ...\nZeroDivisionError: division by zero"})],
-                   {})  # fmt: skip
+    recorder.apply([(run_ids[0], Failed("Traceback ...\nZeroDivisionError: division by zero"))], {})
     assert run(db, run_ids[0]).status == "failed" and "ZeroDivisionError" in run(db, run_ids[0]).error
     with db.read() as s:
         assert s.get_one(ExperimentRecord, 1).status == "running"  # the other run still trains
-    recorder.apply([(run_ids[1], {"type": "done", "episodes": 30, "network": None})], {})
+    recorder.apply([(run_ids[1], Done(30, None))], {})
     with db.read() as s:
         assert s.get_one(ExperimentRecord, 1).status == "failed"
 
@@ -128,7 +136,7 @@ def test_deaths_beyond_the_retry_limit_fail_the_run(db: Database, recorder: Reco
     (run_id,) = new_experiment(db)
     for death in (1, 2):
         assert recorder.claim(run_id) is not None
-        recorder.apply([(run_id, {"type": "exited", "exitcode": -9, "finished": False, "reason": "killed"})], {})
+        recorder.apply([(run_id, Exited(finished=False, reason="killed", exitcode=-9))], {})
         assert run(db, run_id).deaths == death
     r = run(db, run_id)
     assert r.status == "failed" and "2 times" in r.error and "retry limit 1" in r.error
@@ -138,8 +146,7 @@ def test_a_stop_is_a_cancel_or_a_wait_and_never_a_death(db: Database, recorder: 
     a, b = new_experiment(db, runs=2)
     recorder.claim(a)
     recorder.claim(b)
-    recorder.apply([(a, {"type": "stopped"}), (b, {"type": "exited", "exitcode": -9, "finished": False,
-                                                   "reason": "killed after its grace period"})],
+    recorder.apply([(a, Stopped()), (b, Exited(finished=False, reason="killed after its grace period", exitcode=-9))],
                    {a: CANCEL, b: SHUTDOWN})  # fmt: skip
     assert run(db, a).status == "cancelled" and run(db, b).status == "queued"
     assert run(db, a).deaths == run(db, b).deaths == 0
@@ -150,7 +157,7 @@ def test_events_of_deleted_or_cancelled_runs_change_nothing(db: Database, record
     recorder.claim(run_id)
     with db.write.begin() as s:
         s.delete(s.get_one(ExperimentRecord, 1))
-    recorder.apply([(run_id, points(0, 5)), (run_id, {"type": "checkpoint", "episode": 5, "state": {}})], {})
+    recorder.apply([(run_id, points(0, 5)), (run_id, Checkpoint(5, {}))], {})
     with db.read() as s:
         assert s.scalars(select(CheckpointRecord)).all() == [] and curve_store.read_experiment(s, 1) == {}
 
@@ -158,7 +165,7 @@ def test_events_of_deleted_or_cancelled_runs_change_nothing(db: Database, record
 def test_a_restart_requeues_running_runs_and_keeps_their_checkpoints(db: Database, recorder: Recorder) -> None:
     a, b = new_experiment(db, runs=2)
     recorder.claim(a)
-    recorder.apply([(a, points(0, 10)), (a, {"type": "checkpoint", "episode": 10, "state": {"k": 1}})], {})
+    recorder.apply([(a, points(0, 10)), (a, Checkpoint(10, {"k": 1}))], {})
     assert Recorder(db, retry_limit=1).recover() == 1
     assert run(db, a).status == "queued" and run(db, b).status == "queued"
     assert recorder.claim(a).start_episode == 10  # type: ignore[union-attr]
