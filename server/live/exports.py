@@ -11,6 +11,7 @@ import threading
 
 import viser
 
+from server.live import viser_adapter
 from server.live.episodes import Recording
 from server.live.scene import EpisodeScene, camera_for
 
@@ -26,7 +27,7 @@ class Exporter:
         with self._lock:
             server = self._studio()
             server.scene.reset()
-            server._run_garbage_collector(force=True)  # noqa: SLF001 - drop the last export's removed nodes
+            viser_adapter.collect_garbage(server)  # drop the last export's removed nodes
             position, look_at = camera_for(rec.scenario)
             server.initial_camera.position = position
             server.initial_camera.look_at = look_at

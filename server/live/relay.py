@@ -12,10 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from functools import cache
-from pathlib import Path
 
-import viser
 import websockets
 from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, RedirectResponse
@@ -23,17 +20,12 @@ from starlette.websockets import WebSocketDisconnect, WebSocketState
 
 from server.errors import NotFound
 from server.live.targets import BadTarget, parse
-from server.live.viewer import SUBPROTOCOL
+from server.live.viser_adapter import SUBPROTOCOL, client_page
 
 router = APIRouter(include_in_schema=False)
 
 NO_CACHE = {"Cache-Control": "no-cache"}
 MAX_MESSAGE = 64 * 1024 * 1024  # viser's own limit is 50 MB
-
-
-@cache
-def client_page() -> bytes:
-    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
 
 
 @router.get("/viser")

@@ -14,9 +14,9 @@ import warnings
 from typing import Any
 
 import viser
-from viser import _messages
 
 from server.db.engine import Database
+from server.live import viser_adapter
 from server.live.hub import FrameHub
 from server.live.session import Session
 from server.live.targets import BadTarget, parse
@@ -25,9 +25,6 @@ log = logging.getLogger(__name__)
 
 # A player may be between two steps when its browser leaves; what it sends then goes nowhere, as it should.
 warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning)
-
-VISER_VERSION = viser.__version__
-SUBPROTOCOL = f"viser-v{VISER_VERSION}"
 
 
 class LiveView:
@@ -42,10 +39,13 @@ class LiveView:
 
     def start(self) -> None:
         server = viser.ViserServer(host="127.0.0.1", port=self._port, label="evonav", verbose=False)
+        try:
+            viser_adapter.check(server)  # a viser whose internals moved is refused here, saying which
+        except viser_adapter.ViserInternalsMoved:
+            server.stop()
+            raise
         server.gui.configure_theme(show_share_button=False, control_width="medium")
-        ws = server._websock_server  # noqa: SLF001 - viser has no public switch for its share handlers
-        for message in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
-            ws.unregister_handler(message)
+        viser_adapter.disable_sharing(server)
         server.on_client_connect(self._connected)
         server.on_client_disconnect(self._disconnected)
         server.scene.set_up_direction("+z")
@@ -97,8 +97,6 @@ class LiveView:
             session.close()
 
     def _request_path(self, client_id: int) -> str:
-        # The relay puts the browser's target in the path of its upstream connection; viser keeps the raw
-        # connection of each client, and nothing public carries the request's path.
+        # The relay puts the browser's target in the path of its upstream connection.
         assert self._server is not None
-        connection = self._server._websock_server._live_connections.get(client_id)  # noqa: SLF001
-        return "" if connection is None else connection.request.path
+        return viser_adapter.request_path(self._server, client_id)
