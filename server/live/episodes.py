@@ -155,8 +155,7 @@ def network_scenario(s: Session, record: NetworkRecord, target: Target) -> Scena
     overrides = {"platform": target.platform} if target.platform else None
     try:
         if target.preset is not None:
-            params = {} if target.obstacles is None else {"obstacles": target.obstacles}
-            return load_preset(target.preset, overrides, **params)
+            return load_preset(target.preset, overrides, **dict(target.parameters))
         exp = s.get(ExperimentRecord, record.experiment_id)
         if exp is None:
             raise NotFound(f"network {record.id}'s experiment is gone; name a preset to replay it in")

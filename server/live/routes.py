@@ -16,15 +16,16 @@ import re
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Path, Query, Request, Response
+from pydantic import BaseModel, Field, create_model
 
 from server.deps import DatabaseDep
 from server.errors import InvalidInput
 from server.live import episodes
 from server.live.episodes import Recording
-from server.live.targets import Target
+from server.live.targets import BadTarget, Target, preset_parameters_of
 from server.schemas.common import INVALID, NOT_FOUND
 from sim.platform import PLATFORMS
-from sim.presets import MAX_DENSITY, PRESETS
+from sim.presets import PRESETS, preset_parameters
 
 router = APIRouter(tags=["live"], responses={**NOT_FOUND, **INVALID})
 
@@ -32,6 +33,20 @@ RunId = Annotated[int, Path(ge=1, le=2**62, description="the run's id")]
 Episode = Annotated[int, Path(ge=0, le=1_000_000, description="the episode, from 0")]
 NetworkId = Annotated[int, Path(ge=1, le=2**62, description="the network's id")]
 FILE = {200: {"description": "the file, as an attachment", "content": {"application/json": {}, "text/html": {}}}}
+
+
+def _preset_query() -> type[BaseModel]:
+    """Every preset parameter as an optional query parameter, typed and bounded by the preset that takes it."""
+    fields: dict[str, Any] = {}
+    for name, presets in preset_parameters().items():
+        field = presets[0].Parameters.model_fields[name]
+        takes = ", ".join(p.name for p in presets)
+        typed = Annotated[field.annotation, *field.metadata] if len(presets) == 1 else field.annotation
+        fields[name] = (typed | None, Field(None, description=f"{field.description} (the {takes} preset)"))
+    return create_model("PresetParametersQuery", **fields)
+
+
+PresetQuery = _preset_query()
 
 
 def _episode(db: DatabaseDep, run_id: int, episode: int) -> Recording:
@@ -105,17 +120,24 @@ def network_replay(
     network_id: NetworkId,
     db: DatabaseDep,
     request: Request,
+    own: Annotated[PresetQuery, Query()],  # type: ignore[valid-type]
     preset: Annotated[Literal[tuple(PRESETS)] | None, Query(description="default: the world it was trained in")] = None,  # type: ignore[valid-type]
     platform: Annotated[Literal[tuple(sorted(PLATFORMS))] | None, Query(description="default: the world's own")] = None,  # type: ignore[valid-type]
-    obstacles: Annotated[int | None, Query(ge=0, le=MAX_DENSITY, description="the density preset's obstacles")] = None,
     seed: Annotated[int, Query(ge=0, lt=2**32, description="draws the start and the noise")] = 0,
     fmt: Annotated[Literal["json", "html"], Query(alias="format")] = "json",
 ) -> Response:
     """One episode of a stored network, greedily, from a start drawn with `seed`: a network trained on
-    `compact` driving `pioneer-3dx` in `lab` is the paper's transfer test."""
-    if obstacles is not None and preset != "density":
-        raise InvalidInput.at(("query", "obstacles"), "only the density preset takes a number of obstacles")
-    target = Target("network", network_id=network_id, preset=preset, platform=platform, obstacles=obstacles, seed=seed)
+    `compact` driving `pioneer-3dx` in `lab` is the paper's transfer test. A preset's own parameters (GET
+    /api/presets) go beside it, e.g. `preset=density&obstacles=10`."""
+    given = own.model_dump(exclude_none=True)
+    try:
+        parameters = preset_parameters_of(preset, given)
+    except BadTarget as e:
+        name = str(e).split(":", 1)[0]
+        raise InvalidInput.at(("query", name), str(e)) from None
+    target = Target(
+        "network", network_id=network_id, preset=preset, platform=platform, parameters=parameters, seed=seed
+    )
     with db.read() as s:
         rec = episodes.replay_network(s, target)
     return _file(request, rec, fmt)

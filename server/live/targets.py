@@ -6,17 +6,18 @@ The viser client connects to its own page's address, so the page `/viser/run/5/`
     (nothing)                                     the newest run that is training, or waits for one
     run/<run id>                                  watch a run: live while it trains, its last episode after
     run/<run id>/episode/<k>                      replay episode k of a run exactly (network, start, noise)
-    network/<id>[/preset/<p>][/platform/<q>][/obstacles/<n>][/seed/<s>]
-                                                  drive a stored network on any preset and platform
+    network/<id>[/preset/<p>[/<parameter>/<value>...]][/platform/<q>][/seed/<s>]
+                                                  drive a stored network on any preset and platform; a preset's
+                                                  own parameters follow it (density: obstacles/<n>)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from sim.platform import PLATFORMS
-from sim.presets import MAX_DENSITY, PRESETS
+from sim.presets import PRESETS, PresetParameterError, preset_parameters
 
 MAX_ID = 2**62
 
@@ -35,7 +36,7 @@ class Target:
     network_id: int | None = None
     preset: str | None = None
     platform: str | None = None
-    obstacles: int | None = None
+    parameters: tuple[tuple[str, Any], ...] = ()  # the preset's own, in its parameter model's order
     seed: int = 0
 
     def path(self) -> str:
@@ -47,10 +48,11 @@ class Target:
         if self.kind == "episode":
             return f"run/{self.run_id}/episode/{self.episode}"
         parts = [f"network/{self.network_id}"]
-        for key in ("preset", "platform", "obstacles"):
-            value = getattr(self, key)
-            if value is not None:
-                parts.append(f"{key}/{value}")
+        if self.preset is not None:
+            parts.append(f"preset/{self.preset}")
+        parts += [f"{name}/{value}" for name, value in self.parameters]
+        if self.platform is not None:
+            parts.append(f"platform/{self.platform}")
         parts.append(f"seed/{self.seed}")
         return "/".join(parts)
 
@@ -59,6 +61,24 @@ def _int(key: str, text: str, low: int = 0, high: int = MAX_ID) -> int:
     if not text.isdigit() or not low <= int(text) <= high:
         raise BadTarget(f"{key}: {text!r} is not an integer from {low} to {high}")
     return int(text)
+
+
+def preset_parameters_of(preset: str | None, given: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """The preset's own parameters from a path or a query, checked by its parameter model (BadTarget if not)."""
+    takers = preset_parameters()
+    for name in given:
+        if preset is None or name not in PRESETS[preset].Parameters.model_fields:
+            names = ", ".join(p.name for p in takers[name])
+            raise BadTarget(f"{name}: only the {names} preset takes {name}")
+    if preset is None:
+        return ()
+    p = PRESETS[preset]
+    try:
+        checked = p.parameters(given)
+    except PresetParameterError as e:
+        name = e.problems[0][0] or ""
+        raise BadTarget(f"{name}: {given.get(name)!r} is not {p.Parameters.describe(name)}") from None
+    return tuple((name, getattr(checked, name)) for name in p.Parameters.model_fields if name in given)
 
 
 def parse(path: str) -> Target:
@@ -82,10 +102,13 @@ def parse(path: str) -> Target:
             return Target("episode", run_id=run_id, episode=_int("episode", values["episode"], 0, 1_000_000))
         return Target("run", run_id=run_id)
     if keys[0] == "network":
-        allowed = {"network", "preset", "platform", "obstacles", "seed"}
+        own = {"network", "preset", "platform", "seed"}
+        allowed = own | set(preset_parameters())
         if set(keys) - allowed:
+            takes = ", ".join(f"{name} ({'/'.join(p.name for p in ps)})" for name, ps in preset_parameters().items())
             raise BadTarget(
-                f"network: unknown {sorted(set(keys) - allowed)}; allowed: preset, platform, obstacles, seed"
+                f"network: unknown {sorted(set(keys) - allowed)}; allowed: preset, platform, seed"
+                + (f" and a preset's own: {takes}" if takes else "")
             )
         preset = values.get("preset")
         if preset is not None and preset not in PRESETS:
@@ -93,17 +116,12 @@ def parse(path: str) -> Target:
         platform = values.get("platform")
         if platform is not None and platform not in PLATFORMS:
             raise BadTarget(f"platform: unknown platform {platform!r}; allowed: {', '.join(sorted(PLATFORMS))}")
-        obstacles = None
-        if "obstacles" in values:
-            if preset != "density":
-                raise BadTarget("obstacles: only the density preset takes a number of obstacles")
-            obstacles = _int("obstacles", values["obstacles"], 0, MAX_DENSITY)
         return Target(
             "network",
             network_id=_int("network", values["network"], 1),
             preset=preset,
             platform=platform,
-            obstacles=obstacles,
+            parameters=preset_parameters_of(preset, {k: v for k, v in values.items() if k not in own}),
             seed=_int("seed", values.get("seed", "0"), 0, 2**32 - 1),
         )
     raise BadTarget(f"{keys[0]!r}: a live view watches run/<id>[/episode/<k>] or network/<id>[/preset/<name>...]")

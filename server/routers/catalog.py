@@ -10,36 +10,21 @@ from fastapi import APIRouter
 from learners.registry import describe_learners
 from server.schemas.catalog import LearnerOut, PresetOut
 from sim.platform import PLATFORMS
-from sim.presets import DENSE_OBSTACLES, MAX_DENSITY, PRESETS, load_preset
+from sim.presets import PRESETS, load_preset
 from sim.scenario import Scenario
 
 router = APIRouter(tags=["catalog"])
 
-# The presets' own parameters, as JSON schema, so a client can check them before it posts (sim/presets.py).
-PRESET_PARAMETERS: dict[str, dict[str, Any]] = {
-    "obstacles": {
-        "type": "integer",
-        "minimum": 0,
-        "maximum": MAX_DENSITY,
-        "default": DENSE_OBSTACLES,
-        "description": "obstacles of the dense world's nested list (figure 10)",
-    },
-}
-
-
-def _parameter_schema(names: tuple[str, ...]) -> dict[str, Any]:
-    properties = {n: PRESET_PARAMETERS.get(n, {"type": "integer"}) for n in names}
-    return {"type": "object", "properties": properties, "additionalProperties": False}
-
 
 @cache
 def _presets() -> list[PresetOut]:
+    # A preset's parameters, as its parameter model's JSON schema, so a client can check them before it posts.
     return [
         PresetOut(
             name=p.name,
             summary=p.summary,
-            parameters=list(p.parameters),
-            parameter_schema=_parameter_schema(p.parameters),
+            parameters=list(p.Parameters.model_fields),
+            parameter_schema=p.Parameters.schema_of(),
             scenario=load_preset(p.name).model_dump(mode="json"),
         )
         for p in PRESETS.values()

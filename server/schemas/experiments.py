@@ -34,8 +34,10 @@ class ScenarioChoice(BaseModel):
     )
 
     preset: PresetName = Field(description="one of GET /api/presets")
-    parameters: dict[str, int] = Field(
-        default_factory=dict, description="the preset's own parameters, e.g. {'obstacles': 10} for density"
+    parameters: dict[str, Any] = Field(
+        default_factory=dict,
+        description="the preset's own parameters (GET /api/presets: parameter_schema), e.g. {'obstacles': 10} for "
+        "density",
     )
 
 

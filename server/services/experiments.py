@@ -23,7 +23,7 @@ from server.executor.supervisor import Supervisor
 from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
 from server.settings import Settings
 from server.status import Status
-from sim.presets import load_preset
+from sim.presets import PresetParameterError, load_preset
 
 _FIELD_PREFIX = re.compile(r"^(?:Value error, )?(?P<path>[a-z_][a-z0-9_]*(?:\.[a-z0-9_]+)*): (?P<msg>.+)$", re.DOTALL)
 
@@ -48,11 +48,15 @@ def resolve_scenario(
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The full scenario of a preset, its parameters and changes; or the problems, located under `where`."""
     try:
-        scenario = load_preset(choice.preset, choice.model_extra or None, **choice.parameters)
+        scenario = load_preset(choice.preset, choice.model_extra or None, strict=True, **choice.parameters)
     except ValidationError as e:
         return {}, _located(InvalidInput.from_pydantic(e, where).problems)
-    except (ValueError, TypeError) as e:  # a preset parameter out of range or unknown
-        return {}, _located(InvalidInput.at((*where, "parameters"), str(e)).problems)
+    except PresetParameterError as e:  # a preset parameter unknown or out of range
+        problems = []
+        for name, msg in e.problems:
+            at = (*where, "parameters") if name is None else (*where, "parameters", name)
+            problems += InvalidInput.at(at, msg if name is None else f"{name}: {msg}").problems
+        return {}, problems
     return scenario.model_dump(mode="json"), []
 
 

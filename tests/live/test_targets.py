@@ -20,7 +20,10 @@ from server.live.targets import BadTarget, Target, parse
             "network/3/preset/lab/platform/pioneer-3dx/seed/9",
             Target("network", network_id=3, preset="lab", platform="pioneer-3dx", seed=9),
         ),
-        ("network/3/preset/density/obstacles/4", Target("network", network_id=3, preset="density", obstacles=4)),
+        (
+            "network/3/preset/density/obstacles/4",
+            Target("network", network_id=3, preset="density", parameters=(("obstacles", 4),)),
+        ),
     ],
 )
 def test_paths_name_targets_and_round_trip(path: str, target: Target) -> None:

@@ -10,7 +10,8 @@ import pytest
 from server_harness import LiveServer, experiment_body
 
 from sim.platform import PLATFORMS
-from sim.presets import MAX_DENSITY, load_preset
+from sim.presets import load_preset
+from sim.presets.density import MAX_OBSTACLES
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +84,7 @@ def test_scenario_preview_is_what_an_experiment_would_run(server: LiveServer) ->
     bad = server.post("/api/scenario-preview", json={"preset": "density", "parameters": {"obstacles": 21}})
     assert bad.status_code == 422
     assert bad.json()["detail"][0]["loc"] == ["body", "parameters", "obstacles"]
-    assert f"allowed: 0 to {MAX_DENSITY}" in bad.json()["detail"][0]["msg"]
+    assert f"allowed: 0 to {MAX_OBSTACLES}" in bad.json()["detail"][0]["msg"]
     outside = server.post("/api/scenario-preview", json={"preset": "dense", "destination": {"x": 6, "y": 1}})
     assert outside.status_code == 422 and outside.json()["detail"][0]["loc"] == ["body", "destination"]
     assert server.post("/api/scenario-preview", json={"preset": "maze"}).status_code == 422
@@ -94,7 +95,7 @@ def test_presets_publish_their_parameters_and_the_schema_its_platforms(server: L
     presets = {p["name"]: p for p in server.get("/api/presets").json()}
     obstacles = presets["density"]["parameter_schema"]["properties"]["obstacles"]
     assert obstacles | {"description": ""} == {
-        "type": "integer", "minimum": 0, "maximum": MAX_DENSITY, "default": 15, "description": ""
+        "type": "integer", "minimum": 0, "maximum": MAX_OBSTACLES, "default": 15, "description": ""
     }  # fmt: skip
     assert presets["dense"]["parameter_schema"]["properties"] == {}
     platform = server.get("/api/scenario-schema").json()["properties"]["platform"]

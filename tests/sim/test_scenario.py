@@ -1,4 +1,4 @@
-"""Scenarios: validation names the offending field, presets load and round-trip, starts are drawn where allowed."""
+"""Scenarios: validation names the offending field, starts are drawn where allowed (presets: test_presets.py)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from sim import PRESETS, Scenario, Simulator, get_platform, load_preset
+from sim import Scenario, Simulator, get_platform, load_preset
 from sim.scenario import START_MARGIN_M
-
-ALL_PRESETS = ["no-obstacles", "fence", "dense", "dense-noise", "density", "lab"]
 
 
 def valid() -> dict[str, Any]:
@@ -135,96 +133,6 @@ def test_validation_errors_are_value_errors() -> None:
     # Callers that only know ValueError (the CLI) still catch them.
     with pytest.raises(ValueError, match="destination"):
         Scenario.model_validate(with_changes(destination={"x": 6.0, "y": 2.0}))
-
-
-# -- presets ---------------------------------------------------------------------------------------------
-
-
-def test_the_preset_list_is_the_papers_experiments() -> None:
-    assert list(PRESETS) == ALL_PRESETS
-
-
-@pytest.mark.parametrize("name", ALL_PRESETS)
-def test_every_preset_loads_and_round_trips_through_json(name: str) -> None:
-    s = load_preset(name)
-    assert isinstance(s, Scenario)
-    assert s.name == name
-    again = Scenario.model_validate_json(s.model_dump_json())
-    assert again == s
-    assert again.model_dump() == s.model_dump()
-    assert Scenario.model_validate(s.model_dump()) == s
-
-
-@pytest.mark.parametrize("count", [0, 1, 5, 10, 15, 20])
-def test_density_preset_has_the_asked_obstacle_count(count: int) -> None:
-    s = load_preset("density", obstacles=count)
-    assert len(s.obstacles) == count
-    assert Scenario.model_validate_json(s.model_dump_json()) == s
-
-
-def test_density_layouts_are_nested() -> None:
-    # Figure 10's sweep adds obstacles to the same world; it never moves the ones already there.
-    layouts = [load_preset("density", obstacles=n).obstacles for n in range(21)]
-    for fewer, more in zip(layouts, layouts[1:], strict=False):
-        assert more[: len(fewer)] == fewer
-
-
-@pytest.mark.parametrize("count", [-1, 21, 99])
-def test_density_out_of_range_names_the_allowed_range(count: int) -> None:
-    with pytest.raises(ValueError, match="0 to 20"):
-        load_preset("density", obstacles=count)
-
-
-def test_unknown_preset_names_the_allowed_ones() -> None:
-    with pytest.raises(ValueError) as err:
-        load_preset("maze")
-    text = str(err.value)
-    assert "maze" in text
-    for name in ALL_PRESETS:
-        assert name in text
-
-
-def test_a_parameter_on_a_preset_without_parameters_is_rejected() -> None:
-    with pytest.raises(ValueError, match="obstacles"):
-        load_preset("dense", obstacles=5)
-
-
-def test_preset_facts() -> None:
-    dense, noisy, lab = load_preset("dense"), load_preset("dense-noise"), load_preset("lab")
-    assert len(dense.obstacles) == 15
-    assert load_preset("no-obstacles").obstacles == []
-    assert dense.noise.level_at(0) == 0.0
-    # dense-noise is the dense world plus noise.
-    assert noisy.model_dump(exclude={"name", "description", "noise"}) == dense.model_dump(
-        exclude={"name", "description", "noise"}
-    )
-    assert lab.platform == "pioneer-3dx"
-    assert [p.label for p in lab.starts.poses] == ["A", "B", "C", "D", "E"]
-    assert {ob.shape for ob in lab.obstacles} == {"square"}
-    assert all(ob.side_m == pytest.approx(14 * 0.0254) for ob in lab.obstacles)
-    assert load_preset("density") == load_preset("density", obstacles=15).model_copy()
-
-
-def test_overrides_deep_merge_and_do_not_leak_into_later_loads() -> None:
-    s = load_preset("fence", {"arena": {"width_m": 6.0}, "episode": {"duration_s": 30.0}})
-    assert s.arena.width_m == 6.0
-    assert s.arena.height_m == 5.0  # merged, not replaced
-    assert s.episode.duration_s == 30.0
-    assert s.episode.control_hz == 10.0
-    assert s.steps == 300
-    plain = load_preset("fence")
-    assert plain.arena.width_m == 5.0
-    assert plain.episode.duration_s == 60.0
-
-    pioneer = load_preset("dense", {"platform": "pioneer-3dx"})
-    assert pioneer.platform == "pioneer-3dx"
-    assert pioneer.obstacles == load_preset("dense").obstacles
-    assert load_preset("dense").platform == "compact"
-
-
-def test_an_invalid_override_is_a_validation_error() -> None:
-    with pytest.raises(ValidationError, match="destination"):
-        load_preset("no-obstacles", {"destination": {"x": 9.0}})
 
 
 # -- where episodes start ----------------------------------------------------------------------------

@@ -94,6 +94,9 @@ export function create({ id, signal } = {}) {
   // Pioneer 3-DX in the lab).
   const network = el("select", { id: "live-network", "aria-label": "Network" });
   const preset = el("select", { id: "live-preset", "aria-label": "Preset" }, el("option", { value: "" }, "its own world"));
+  // The picked preset's own parameters (density: obstacles), drawn from its parameter schema (GET /api/presets).
+  const presetParams = el("span", { class: "preset-parameters", id: "live-preset-parameters" });
+  let presetSchemas = {};
   const platform = el("select", { id: "live-platform", "aria-label": "Platform" }, el("option", { value: "" }, "its own platform"));
   const seed = el("input", { id: "live-seed", type: "number", min: "0", step: "1", value: "0", "aria-label": "Seed" });
   const networkButton = el("button", { type: "button", id: "live-replay-network", onclick: () => replayNet(Number(network.value)) }, "Replay network");
@@ -102,6 +105,7 @@ export function create({ id, signal } = {}) {
     { class: "chart-controls", hidden: true },
     el("label", {}, "Network ", network),
     el("label", {}, " on ", preset),
+    presetParams,
     el("label", {}, " with ", platform),
     el("label", {}, " seed ", seed),
     networkButton,
@@ -163,6 +167,11 @@ export function create({ id, signal } = {}) {
     const parts = [`network/${networkId}`];
     const query = new URLSearchParams({ seed: String(Math.max(0, Math.floor(Number(seed.value) || 0))) });
     if (preset.value) parts.push(`preset/${preset.value}`), query.set("preset", preset.value);
+    for (const input of presetParams.querySelectorAll("input")) {
+      if (input.value === "") continue;
+      parts.push(`${input.name}/${input.value}`);
+      query.set(input.name, input.value);
+    }
     if (platform.value) parts.push(`platform/${platform.value}`), query.set("platform", platform.value);
     parts.push(`seed/${query.get("seed")}`);
     const base = `/api/networks/${networkId}/replay?${query}`;
@@ -235,8 +244,34 @@ export function create({ id, signal } = {}) {
     close();
   });
 
+  function showPresetParameters() {
+    const schema = presetSchemas[preset.value];
+    const fields = Object.entries(schema?.properties ?? {}).map(([name, p]) =>
+      el(
+        "label",
+        { title: p.description ?? "" },
+        ` ${name} `,
+        el("input", {
+          id: `live-parameter-${name}`,
+          name,
+          type: p.type === "integer" || p.type === "number" ? "number" : "text",
+          min: p.minimum,
+          max: p.maximum,
+          step: p.type === "integer" ? "1" : "any",
+          value: p.default ?? "",
+          "aria-label": name,
+        }),
+      ),
+    );
+    presetParams.replaceChildren(...fields);
+  }
+  preset.addEventListener("change", showPresetParameters);
+
   getJSON("/api/presets", signal)
-    .then((list) => preset.append(...list.map((p) => el("option", { value: p.name }, p.name))))
+    .then((list) => {
+      presetSchemas = Object.fromEntries(list.map((p) => [p.name, p.parameter_schema]));
+      preset.append(...list.map((p) => el("option", { value: p.name }, p.name)));
+    })
     .catch(() => {});
   getJSON("/api/scenario-schema", signal)
     .then((schema) => platform.append(...(schema.properties?.platform?.enum ?? []).map((q) => el("option", { value: q }, q))))
