@@ -1,21 +1,25 @@
-"""Alembic, driven from code: the service upgrades its database to the newest revision when it starts."""
+"""Alembic, driven from code: the service upgrades its database to the newest revision when it starts.
+
+The migrations are found by server/assets.py (the checkout's migrations/, or a wheel's package data), so an
+installed evonav migrates from any working directory. Everything Alembic needs is set here; alembic.ini, in a
+checkout only, is for running Alembic by hand (and is read, when there, for its logging and hooks).
+"""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 from alembic import command
 from alembic.config import Config
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-MIGRATIONS = PROJECT_ROOT / "migrations"
+from server.assets import CHECKOUT, migrations_dir
 
 
 def alembic_config(url: str) -> Config:
     """The project's Alembic configuration, pointed at `url`."""
-    ini = PROJECT_ROOT / "alembic.ini"
-    cfg = Config(str(ini)) if ini.exists() else Config()
-    cfg.set_main_option("script_location", str(MIGRATIONS))
+    scripts = migrations_dir()
+    ini = CHECKOUT / "alembic.ini"
+    in_checkout = ini.exists() and scripts == CHECKOUT / "migrations"
+    cfg = Config(str(ini)) if in_checkout else Config()
+    cfg.set_main_option("script_location", str(scripts))
     # configparser interpolates '%': a URL with an escaped character (a password, say) must survive it.
     cfg.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
     cfg.attributes["configure_logging"] = False  # the service configures logging; Alembic must not reset it

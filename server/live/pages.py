@@ -7,14 +7,13 @@ older than the server it talks to.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from fastapi import APIRouter
 from fastapi.responses import FileResponse, RedirectResponse
 
+from server.assets import web_dir
 from server.errors import NotFound
 
-WEB_LIVE = Path(__file__).resolve().parents[2] / "web" / "live"
+WEB_LIVE = web_dir() / "live"
 NO_CACHE = {"Cache-Control": "no-cache"}
 MEDIA = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8"}
 

@@ -1,5 +1,7 @@
 """The dashboard: web/ served as it is (no build step), its pages by path, plotly.js from the plotly wheel.
 
+web/ is found by server/assets.py: the checkout's own in an editable install, the package data of a wheel.
+
 The pages are one HTML shell; the ES modules route by path, so every page has a URL that can be reloaded or
 shared (/experiments/12). Only the pages' own paths get the shell: anything else stays a 404, and nothing here
 shadows /api, /docs or a route another module adds. HTML and modules are served with `no-cache` (revalidated
@@ -17,7 +19,9 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.types import Scope
 
-WEB_DIR = Path(__file__).resolve().parents[2] / "web"
+from server.assets import web_dir
+
+WEB_DIR = web_dir()
 PLOTLY_JS = Path(str(resources.files("plotly").joinpath("package_data", "plotly.min.js")))
 PAGES = ("/", "/new", "/compare", "/experiments/{experiment_id:int}")
 NO_CACHE = {"Cache-Control": "no-cache"}
