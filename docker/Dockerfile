@@ -2,26 +2,32 @@
 #   docker build -f docker/Dockerfile -t evonav .          (from the repository's root)
 #   docker run -p 127.0.0.1:8000:8000 -v evonav-data:/data evonav
 # EXTRAS picks the optional extras: `postgres` by default; `postgres,ray` for the Ray executor (compose.yaml).
-# What was and was not run without a Docker engine: docs/deploy.md.
+# PIP_CERT: a CA bundle inside the base image for pip, where the network re-signs TLS (docker/test.sh sets it).
+# `make docker-test` builds this image and checks it (docker/test.sh); what it checked: docs/deploy.md.
 
 ARG PYTHON_IMAGE=python:3.11-slim-bookworm
 
-# -- build: the virtual environment, installed as `make run` installs it (pip install -e .) -----------------------
+# -- build: a wheel of evonav (code, dashboard, migrations), installed into a virtual environment ---------------
 FROM ${PYTHON_IMAGE} AS build
 ARG EXTRAS=postgres
+ARG PIP_CERT=
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
-WORKDIR /app
-COPY pyproject.toml README.md alembic.ini ./
+WORKDIR /src
+COPY pyproject.toml README.md LICENSE ./
 COPY sim ./sim
 COPY learners ./learners
 COPY server ./server
+COPY web ./web
 COPY migrations ./migrations
-# Editable, like the Makefile: the migrations are found next to the code (server/db/migrate.py), not in a wheel.
+# The wheel carries web/ and migrations/ as package data (pyproject.toml), so the image holds no source tree:
+# what runs is what `pip install evonav` installs.
 RUN python -m venv /app/.venv \
-    && /app/.venv/bin/python -m pip install --no-cache-dir -e ".[${EXTRAS}]" \
+    && /app/.venv/bin/python -m pip wheel --no-cache-dir ${PIP_CERT:+--cert "$PIP_CERT"} --no-deps --wheel-dir /wheels . \
+    && set -- /wheels/evonav-*.whl \
+    && /app/.venv/bin/python -m pip install --no-cache-dir ${PIP_CERT:+--cert "$PIP_CERT"} "$1[${EXTRAS}]" \
     && find /app -name '__pycache__' -prune -exec rm -rf {} +
 
-# -- run: the same files without the build's leftovers, as a user without privileges ---------------------------
+# -- run: the virtual environment alone, as a user without privileges ------------------------------------------
 FROM ${PYTHON_IMAGE} AS run
 RUN groupadd --system --gid 10001 evonav \
     && useradd --system --uid 10001 --gid evonav --home-dir /home/evonav --create-home evonav \

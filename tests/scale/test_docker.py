@@ -1,9 +1,10 @@
 """docker/: what can be checked without a Docker engine (none runs on the test machines).
 
-hadolint lints the Dockerfile; the image installs and starts evonav the way the Makefile does; its health check
-command, run here against a live server, passes when the service is healthy and fails when it is not; compose's
-default is the service alone on a volume, its `scale` profile PostgreSQL, a Ray head, Ray workers and the service
-on Ray, with settings the service accepts. Building and running the image is not tested (docs/deploy.md).
+hadolint lints the Dockerfile; the image installs evonav from its wheel (as tests/scale/test_packaging.py
+installs one) and starts it the way the Makefile does; its health check command, run here against a live server,
+passes when the service is healthy and fails when it is not; compose's default is the service alone on a volume,
+its `scale` profile PostgreSQL, a Ray head, Ray workers and the service on Ray, with settings the service
+accepts. Building and running the image is `make docker-test` (docker/test.sh), run by hand: docs/deploy.md.
 """
 
 from __future__ import annotations
@@ -64,16 +65,22 @@ def test_hadolint_finds_nothing() -> None:
     assert result.returncode == 0 and not result.stdout.strip(), result.stdout + result.stderr
 
 
-def test_the_image_installs_and_starts_evonav_as_make_run_does() -> None:
+def test_the_image_installs_evonavs_wheel_and_starts_it_as_make_run_does() -> None:
     # make run: `pip install -e .` into a virtual environment, then `evonav serve` from it.
     run = make_recipe("run")
     (make_install,) = [c for c in run if "pip install" in c and "--upgrade" not in c]
     assert shlex.split(make_install)[-2:] == ["-e", "."]
     assert run[-1].endswith("/bin/evonav serve")
 
+    # The image: a wheel of this tree (code, dashboard, migrations), installed with the deployment's extras; the
+    # running stage has the virtual environment only, no source tree (what pip install of a wheel gives).
     runs = [rest for k, rest in instructions(DOCKERFILE) if k == "RUN"]
     (image_install,) = [r for r in runs if "pip install" in r]
-    assert '-e ".[${EXTRAS}]"' in image_install  # the same editable install, with the deployment's extras
+    assert "pip wheel" in image_install and "--no-deps" in image_install
+    assert '"$1[${EXTRAS}]"' in image_install and "-e " not in image_install
+    copies = [rest for k, rest in instructions(DOCKERFILE) if k == "COPY"]
+    assert {"web ./web", "migrations ./migrations"} <= set(copies)
+    assert [c for c in copies if "--from=build" in c] == ["--from=build --chown=root:root /app /app"]
     assert json.loads(only("CMD")) == ["evonav", "serve"]
     assert "ENV PATH=/app/.venv/bin:$PATH" in " ".join(f"{k} {r}" for k, r in instructions(DOCKERFILE))
     # And the README says the same start command.
