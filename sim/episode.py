@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 
 from sim.drive import Drive, speed_from_quality
-from sim.objective import ObjectiveTerms, objective
+from sim.objective import ObjectiveTerms, episode_objective
 from sim.odometry import Odometry
 from sim.physics import World
 from sim.platform import Platform, get_platform
@@ -209,18 +209,16 @@ class Simulator:
 
     def result(self) -> EpisodeResult:
         dt = self.dt
-        gx, gy = self.destination
-        sx, sy = self.start.x, self.start.y
-        x, y, _ = self.pose
-        remaining = 0.0 if self.reached else max(0.0, math.hypot(x - gx, y - gy) - self.goal_radius)
-        straight = max(0.0, math.hypot(sx - gx, sy - gy) - self.goal_radius)
-        terms = objective(
+        terms = episode_objective(
             self.scenario.objective,
-            straight_line_m=straight,
+            start=(self.start.x, self.start.y),
+            end=self.pose[:2],
+            destination=self.destination,
+            goal_radius_m=self.goal_radius,
+            reached=self.reached,
             path_length_m=self.path_length,
             time_s=self.t_steps * dt,
             collision_time_s=self.collision_steps * dt,
-            remaining_m=remaining,
             max_speed_mps=self.platform.max_speed_mps,
         )
         return EpisodeResult(
@@ -231,7 +229,7 @@ class Simulator:
             collision_time_s=self.collision_steps * dt,
             recovery_time_s=self.recovery_steps * dt,
             contact_time_s=self.contact_steps * dt,
-            remaining_m=remaining,
+            remaining_m=terms.remaining_m,
             noise_level=self.noise,
             start=self.start,
             end=self.pose,

@@ -14,6 +14,7 @@ robot that ends near the goal scores better than one that ends far away.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -35,6 +36,7 @@ class ObjectiveTerms:
     t_actual: float
     t_collision: float
     objective: float
+    remaining_m: float  # d_actual's part still to go: the distance from where it stopped to the goal circle
 
 
 def objective(
@@ -53,4 +55,41 @@ def objective(
     d_actual = path_length_m + remaining_m
     t_actual = time_s + remaining_m / max_speed_mps
     r = weights.alpha * (d_best - d_actual) + weights.beta * (t_best - t_actual) - weights.gamma * collision_time_s
-    return ObjectiveTerms(d_best, d_actual, t_best, t_actual, collision_time_s, r)
+    return ObjectiveTerms(d_best, d_actual, t_best, t_actual, collision_time_s, r, remaining_m)
+
+
+def at_goal(x: float, y: float, destination: tuple[float, float], goal_radius_m: float) -> bool:
+    """The robot's true position is within the goal radius of the destination: the episode is won."""
+    return math.hypot(x - destination[0], y - destination[1]) <= goal_radius_m
+
+
+def episode_objective(
+    weights: ObjectiveWeights,
+    *,
+    start: tuple[float, float],
+    end: tuple[float, float],
+    destination: tuple[float, float],
+    goal_radius_m: float,
+    reached: bool,
+    path_length_m: float,
+    time_s: float,
+    collision_time_s: float,
+    max_speed_mps: float,
+) -> ObjectiveTerms:
+    """Equation 1 for an episode that started at `start` and ended (or is looked at) at `end`.
+
+    The one place that turns an episode into its terms: the simulator at an episode's end, and the live view for
+    the objective so far at any step of a recorded one.
+    """
+    gx, gy = destination
+    remaining = 0.0 if reached else max(0.0, math.hypot(end[0] - gx, end[1] - gy) - goal_radius_m)
+    straight = max(0.0, math.hypot(start[0] - gx, start[1] - gy) - goal_radius_m)
+    return objective(
+        weights,
+        straight_line_m=straight,
+        path_length_m=path_length_m,
+        time_s=time_s,
+        collision_time_s=collision_time_s,
+        remaining_m=remaining,
+        max_speed_mps=max_speed_mps,
+    )

@@ -8,7 +8,6 @@ stored network driven on any preset and platform (the paper's transfer test, mad
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,7 +24,7 @@ from server.executor.events import Frame
 from server.executor.specs import run_spec
 from server.live.targets import Target
 from sim.episode import EpisodeResult, Simulator
-from sim.objective import objective
+from sim.objective import at_goal, episode_objective
 from sim.platform import Platform, get_platform
 from sim.presets import load_preset
 from sim.scenario import Scenario
@@ -207,19 +206,18 @@ def objective_so_far(rec: Recording, j: int) -> dict[str, float]:
     length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if j > 0 else 0.0
     collided = float((tr.recovering[:j] | tr.contact[:j]).sum()) * dt
     sc = rec.scenario
-    gx, gy = sc.destination.x, sc.destination.y
+    destination = (sc.destination.x, sc.destination.y)
     x, y = float(tr.true_pose[j, 0]), float(tr.true_pose[j, 1])
-    x0, y0 = float(tr.true_pose[0, 0]), float(tr.true_pose[0, 1])
-    reached = math.hypot(x - gx, y - gy) <= sc.goal_radius_m
-    remaining = 0.0 if reached else max(0.0, math.hypot(x - gx, y - gy) - sc.goal_radius_m)
-    straight = max(0.0, math.hypot(x0 - gx, y0 - gy) - sc.goal_radius_m)
-    terms = objective(
+    terms = episode_objective(
         sc.objective,
-        straight_line_m=straight,
+        start=(float(tr.true_pose[0, 0]), float(tr.true_pose[0, 1])),
+        end=(x, y),
+        destination=destination,
+        goal_radius_m=sc.goal_radius_m,
+        reached=at_goal(x, y, destination, sc.goal_radius_m),
         path_length_m=length,
         time_s=j * dt,
         collision_time_s=collided,
-        remaining_m=remaining,
         max_speed_mps=rec.platform.max_speed_mps,
     )
     speed = 0.0 if j == 0 else float(np.hypot(*(tr.true_pose[j, :2] - tr.true_pose[j - 1, :2]))) / dt
