@@ -21,8 +21,9 @@ Flat parameter layout (float64, length n_params = 4 H + 1), the vector the evolv
     [3H, 4H)     w2, shape (H,)
     4H           b2
 
-Two evaluations exist. `forward` is the plain float64 numpy reference, used for `path_quality`,
-gradients and tests. `MLPPolicy.choose_path` is the per-control-step hot path (figure 4, steps
+Two evaluations exist. `forward` is the plain float64 numpy reference, used for `path_quality` and
+tests (its gradients, which the policy gradient's kernel is checked against, are in
+tests/learners/oracles.py). `MLPPolicy.choose_path` is the per-control-step hot path (figure 4, steps
 3.1-3.2): float32, two small numba kernels around numpy's SIMD exp, argmax on the pre-activation s.
 """
 
@@ -163,36 +164,6 @@ def forward(
     """Path qualities (N,) for scaled inputs x (N, 2); with return_hidden, also the hidden layer."""
     fp = forward_pass(arch, params, x)
     return (fp.output, fp.hidden) if return_hidden else fp.output
-
-
-def preactivation_and_grad(arch: MLPArchitecture, params: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Output pre-activation s (N,) and ds/dparams (N, n_params), columns in the flat layout.
-
-    ds/dW1[k, j] = w2_j h_j (1 - h_j) x_k,   ds/db1_j = w2_j h_j (1 - h_j),
-    ds/dw2_j = h_j,                          ds/db2 = 1.
-    """
-    _, b1, w2, _ = unpack(params, arch)
-    fp = forward_pass(arch, params, x)
-    x = np.asarray(x, dtype=np.float64)
-    n, h = fp.hidden.shape
-    delta = fp.hidden * (1.0 - fp.hidden) * w2  # (N, H): ds / d(hidden pre-activation)
-    grad = np.empty((n, arch.n_params))
-    grad[:, : 2 * h] = (x[:, :, None] * delta[:, None, :]).reshape(n, 2 * h)  # row-major W1
-    grad[:, 2 * h : 3 * h] = delta
-    grad[:, 3 * h : 4 * h] = fp.hidden
-    grad[:, 4 * h] = 1.0
-    return fp.preactivation, grad
-
-
-def output_and_grad(arch: MLPArchitecture, params: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Path quality q (N,) and dq/dparams (N, n_params) = q (1 - q) ds/dparams.
-
-    For the policy-gradient learner: with a softmax over qualities at temperature T,
-    grad log p_i = (dq_i - sum_k p_k dq_k) / T.
-    """
-    s, ds = preactivation_and_grad(arch, params, x)
-    q = sigmoid(s)
-    return q, ds * (q * (1.0 - q))[:, None]
 
 
 # --- the fast path --------------------------------------------------------------------------------

@@ -42,28 +42,12 @@ class PolicyGradientParams(NetworkParams):
     )
 
 
-# The numpy reference of what `_sample_and_trace` computes in one pass; the tests check the kernel against it.
-
-
-def softmax(q: np.ndarray, temperature: float) -> np.ndarray:
-    """p_i = exp(q_i / T) / sum_k exp(q_k / T), computed without overflow."""
-    logits = q / temperature
-    logits -= logits.max()
-    p = np.exp(logits)
-    p /= p.sum()
-    return p
-
-
-def log_softmax_grad(p: np.ndarray, dq: np.ndarray, temperature: float, i: int) -> np.ndarray:
-    """grad log p_i w.r.t. the network's parameters, from p and dq/dparams (360, n_params)."""
-    return (dq[i] - p @ dq) / temperature
-
-
 @numba.njit(cache=True, error_model="numpy")
 def _sample_and_trace(distance, heading_diff, params, hidden, q, inv_scale, temperature, u, decay, trace):
     """One OLPOMDP step on all paths at once (float64): qualities, a softmax draw, the trace update.
 
-    Same arithmetic as `output_and_grad` + `softmax` + `log_softmax_grad`, without the (360, n_params)
+    Same arithmetic as the numpy reference of tests/learners/oracles.py (`output_and_grad` + `softmax` +
+    `log_softmax_grad`), without the (360, n_params)
     Jacobian: E_p[dq] is accumulated directly. Returns the chosen path. `hidden` (360, H) and `q` (360,)
     are work buffers; `q` holds the qualities afterwards.
     """

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracles import log_softmax_grad, output_and_grad, softmax
 
-from learners.mlp import MLPArchitecture, init_params, output_and_grad, scale_inputs
-from learners.policy_gradient import log_softmax_grad, softmax
+from learners.mlp import MLPArchitecture, init_params, scale_inputs
 from learners.registry import LEARNERS, describe_learners, learner_params, make_learner
 from learners.rule_based import RuleBasedPolicy
 from learners.training import Run, RunSpec

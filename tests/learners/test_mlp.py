@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracles import output_and_grad, preactivation_and_grad
 
 from learners import mlp
 from learners.mlp import (
@@ -17,9 +18,7 @@ from learners.mlp import (
     forward,
     forward_pass,
     init_params,
-    output_and_grad,
     pack,
-    preactivation_and_grad,
     scale_inputs,
     unpack,
 )
