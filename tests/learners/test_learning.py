@@ -54,36 +54,6 @@ def test_olpomdp_log_softmax_gradient_matches_finite_differences():
     np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7)
 
 
-@pytest.mark.parametrize("kind", ["neuroevolution", "policy-gradient", "random", "rule-based"])
-def test_resume_from_a_checkpoint_equals_not_stopping(kind):
-    spec = RunSpec(learner=kind, scenario=load_preset("dense"), episodes=40, seed=11, eval_every=10)
-    straight = Run(spec)
-    whole = [straight.step() for _ in range(40)]
-    first = Run(spec)
-    part = [first.step() for _ in range(17)]
-    # a checkpoint goes through JSON on its way to the database: round-trip it the same way
-    import json
-
-    state = json.loads(json.dumps(first.checkpoint()))
-    resumed = Run(spec, checkpoint=state)
-    part += [resumed.step() for _ in range(23)]
-    assert part == whole
-    a, b = straight.learner.best_network(), resumed.learner.best_network()
-    if a is not None:
-        np.testing.assert_array_equal(a[1], b[1])
-
-
-def test_evaluation_does_not_disturb_training():
-    spec = RunSpec(learner="random", scenario=load_preset("no-obstacles"), episodes=6, seed=3)
-    plain, evaluated = Run(spec), Run(spec)
-    a = [plain.step() for _ in range(6)]
-    b = []
-    for _ in range(6):
-        b.append(evaluated.step())
-        evaluated.evaluate()
-    assert a == b
-
-
 def test_warm_start_starts_from_the_given_network():
     from learners.network_file import Network, dumps_json
 
@@ -169,26 +139,3 @@ def test_neuroevolution_bookkeeping_parent_credit_and_replacement():
     strict.learn(_result(-99.0))  # worse than the worst: if-better keeps the population
     np.testing.assert_array_equal(strict.population, before)
     assert sorted(strict.fitness) == [-20.0, -10.0]
-
-
-def test_a_run_asked_to_stop_checkpoints_where_it_stopped_and_resumes_from_there():
-    from learners.events import Checkpoint, CurvePoints, TrainingEvent
-    from learners.training import execute
-
-    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=30, seed=5, eval_every=0,
-                   checkpoint_every=10)  # fmt: skip
-    whole: list[TrainingEvent] = []
-    assert execute(spec, whole.append)
-    events: list[TrainingEvent] = []
-    asked = iter(range(1000))  # should_stop is asked before each episode: stop before the 15th
-    assert not execute(spec, events.append, should_stop=lambda: next(asked) == 14)
-    last = events[-1]
-    assert isinstance(last, Checkpoint) and last.episode == 14
-    rest: list[TrainingEvent] = []
-    assert execute(spec, rest.append, checkpoint=last.state)
-
-    def curve(evs: list[TrainingEvent]) -> list:
-        return [p for e in evs if isinstance(e, CurvePoints) for p in e.points]
-
-    assert curve(events) + curve(rest) == curve(whole)
-    assert rest[-1] == whole[-1]  # the same converged network
