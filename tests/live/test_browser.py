@@ -39,7 +39,14 @@ def pixels(png: bytes) -> np.ndarray:
 
 
 def canvas_drawing(page: Any, frame_selector: str) -> None:
-    """viser's canvas inside the viewer's iframe is WebGL and draws a scene that moves."""
+    """viser's canvas inside the viewer's iframe is WebGL and draws a scene that moves; the page said it was
+    loading until the canvas had drawn (its note lies over the viewer, so the screenshots wait for it to go).
+    Chromium draws no frame of an iframe out of view, so the viewer is scrolled into view first."""
+    page.locator(frame_selector).scroll_into_view_if_needed()
+    wait_until(
+        lambda: page.locator(".live-viewer-box[data-loading]").count() == 0, 90, "the viewer to say it has drawn"
+    )
+    assert page.locator(".live-viewer-box .live-loading").is_hidden()
     frame = page.frame_locator(frame_selector)
     canvas = frame.locator("canvas").first
     canvas.wait_for(state="visible", timeout=60_000)
@@ -76,11 +83,33 @@ def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) ->
             page.select_option("#live-run", str(run["id"]))
             page.click("#live-watch")
             assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
+            assert page.locator(".live-viewer-box .live-loading").is_visible()  # until viser's first frames
             canvas_drawing(page, "iframe.live-viewer")
-            # A click on the learning curve replays that episode, with its downloads.
-            page.locator("#live-curve polyline").wait_for(state="attached", timeout=30_000)
-            box = page.locator("#live-curve").bounding_box()
-            page.mouse.click(box["x"] + box["width"] - 12, box["y"] + box["height"] / 2)
+            # The learning curve is a chart with axes (plotly, as on the dashboard); a click on it replays that
+            # episode, with its downloads.
+            chart = page.locator("#live-curve")
+            chart.locator(".main-svg").first.wait_for(timeout=30_000)
+            wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
+            assert chart.locator(".xtitle").text_content() == "episode" and chart.locator(".ytitle").text_content()
+            assert chart.locator(".xtick").count() > 1 and chart.locator(".ytick").count() > 1
+            chart.scroll_into_view_if_needed()
+            where = page.evaluate(
+                """() => {
+                    const gd = document.getElementById("live-curve");
+                    const trace = gd._fullData.find((t) => t.meta && t.meta.role === "run");
+                    const i = trace.x.length - 1;
+                    const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
+                    const fl = gd._fullLayout;
+                    return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i])];
+                }"""
+            )
+            page.mouse.move(where[0], where[1])
+            page.mouse.click(where[0], where[1])
+            wait_until(
+                lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
+                15,
+                "the click to replay an episode",
+            )
             src = page.locator("iframe.live-viewer").get_attribute("src")
             assert src.startswith(f"/viser/run/{run['id']}/episode/"), src
             href = page.locator("#live-downloads a").first.get_attribute("href")

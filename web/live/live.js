@@ -11,7 +11,10 @@
 // chart that announces each draw with a "drawn" event) replays that exact episode of the learner's run picked
 // here. Nothing here is fetched from outside: viser's client is served by this server at /viser/.
 
-const VIEWER_HEIGHT = "560px";
+// viser draws with WebGL; on a software renderer (a machine without a GPU, a headless browser) its first frames
+// can take many seconds, with the frame blank meanwhile: the viewer says it is loading until they are drawn.
+const LOADING = "Loading the 3D view… (without a graphics card the first frames can take a few seconds)";
+const SLOW_S = 45;
 
 function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);
@@ -43,23 +46,66 @@ export function viewerUrl(target) {
   return target ? `/viser/${target.replace(/^\/+|\/+$/g, "")}/` : "/viser/";
 }
 
+// Whether a canvas shows a drawn scene: copied into 64 x 32 pixels, more colours than a blank background has.
+const probe = Object.assign(document.createElement("canvas"), { width: 64, height: 32 });
+function sceneDrawn(canvas) {
+  const ctx = probe.getContext("2d", { willReadFrequently: true });
+  ctx.clearRect(0, 0, probe.width, probe.height);
+  ctx.drawImage(canvas, 0, 0, probe.width, probe.height);
+  const px = ctx.getImageData(0, 0, probe.width, probe.height).data;
+  const colours = new Set();
+  for (let i = 0; i < px.length; i += 4) colours.add(((px[i] >> 4) << 8) | ((px[i + 1] >> 4) << 4) | (px[i + 2] >> 4));
+  return colours.size > 12;
+}
+
 // A viewer element showing `target`; `show(target)` switches it (a new connection: the old one closes, and
-// the server drops everything that viewer had).
+// the server drops everything that viewer had). It shows a loading note until viser's canvas has drawn.
 export function viewer(target = "") {
-  const frame = el("iframe", {
-    class: "live-viewer",
-    title: "Live 3D view",
-    src: viewerUrl(target),
-    style: `width:100%;height:${VIEWER_HEIGHT};border:1px solid #ccc;border-radius:4px;background:#fff`,
-    allow: "fullscreen",
+  const frame = el("iframe", { class: "live-viewer", title: "Live 3D view", allow: "fullscreen" });
+  const note = el("p", { class: "live-loading", role: "status" }, LOADING);
+  const box = el("div", { class: "live-viewer-box", "data-loading": "1" }, frame, note);
+  let watching = 0;
+
+  // The viewer is this server's own page (same origin): its canvas can be looked at, once its document (not the
+  // one it replaces) has loaded. Drawn = the scene's canvas (viser has a 0 x 0 one besides), copied small in an
+  // animation frame of the viewer (after viser has drawn it), shows more than a blank background's colours.
+  let started = 0;
+  function loading() {
+    watching++;
+    started = performance.now();
+    box.dataset.loading = "1";
+    note.hidden = false;
+    note.textContent = LOADING;
+  }
+  frame.addEventListener("load", () => {
+    if (box.dataset.loading !== "1") return;
+    const mine = ++watching;
+    const look = () => {
+      if (mine !== watching) return;
+      const win = frame.contentWindow;
+      const scene = [...(frame.contentDocument?.querySelectorAll("canvas") ?? [])].find((c) => c.width && c.height);
+      if (performance.now() - started > SLOW_S * 1000) {
+        note.textContent = `Still loading the 3D view after ${SLOW_S} s: this browser may have no WebGL.`;
+      }
+      if (!win || !scene) return void setTimeout(look, 250);
+      win.requestAnimationFrame(() => {
+        if (mine !== watching) return;
+        if (!sceneDrawn(scene)) return void setTimeout(look, 250);
+        delete box.dataset.loading;
+        note.hidden = true;
+      });
+    };
+    look();
   });
-  return {
-    el: frame,
-    show(next) {
-      const url = viewerUrl(next);
-      if (frame.getAttribute("src") !== url) frame.setAttribute("src", url);
-    },
-  };
+
+  function show(next) {
+    const url = viewerUrl(next);
+    if (frame.getAttribute("src") === url) return;
+    loading();
+    frame.setAttribute("src", url);
+  }
+  show(target);
+  return { el: box, show };
 }
 
 export function replayNetwork(container, networkId, { preset, platform, seed = 0 } = {}) {
