@@ -52,6 +52,27 @@ def open_scenario(
     return Scenario.model_validate(data)
 
 
+def _recorded_run(kind: str, episodes: int = 10) -> tuple[Any, dict[int, Any], dict[int, Any]]:
+    """A run of `kind` trained on dense-noise with every episode recorded: (spec, results, replays) by episode."""
+    from learners.training import Run, RunSpec
+    from sim.presets import load_preset
+
+    spec = RunSpec(learner=kind, scenario=load_preset("dense-noise"), episodes=episodes, seed=5, eval_every=0)
+    run = Run(spec)
+    results, replays = {}, {}
+    while not run.done:
+        run.step(record=True)
+        results[run.last_replay.episode] = run.last_result
+        replays[run.last_replay.episode] = run.last_replay
+    return spec, results, replays
+
+
+@pytest.fixture
+def recorded_run() -> Callable[..., tuple[Any, dict[int, Any], dict[int, Any]]]:
+    """_recorded_run: train a run of a kind with every episode recorded."""
+    return _recorded_run
+
+
 @pytest.fixture
 def scripted() -> type[ScriptedPolicy]:
     return ScriptedPolicy

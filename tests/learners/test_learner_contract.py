@@ -16,7 +16,6 @@ import pytest
 from learners.events import Checkpoint, CurvePoints, TrainingEvent
 from learners.registry import LEARNERS, learner_class
 from learners.training import Run, RunSpec, execute
-from sim.episode import EpisodeResult
 from sim.presets import load_preset
 
 KINDS = list(LEARNERS)
@@ -72,20 +71,9 @@ def test_evaluation_does_not_disturb_training(kind):
     assert a == b
 
 
-def trained(kind: str, episodes: int = 10) -> tuple[RunSpec, dict[int, EpisodeResult], dict]:
-    spec = RunSpec(learner=kind, scenario=load_preset("dense-noise"), episodes=episodes, seed=5, eval_every=0)
-    run = Run(spec)
-    results, replays = {}, {}
-    while not run.done:
-        run.step(record=True)
-        results[run.last_replay.episode] = run.last_result
-        replays[run.last_replay.episode] = run.last_replay
-    return spec, results, replays
-
-
 @pytest.mark.parametrize("kind", KINDS)
-def test_a_replayed_episode_is_the_trained_one_step_for_step(kind: str) -> None:
-    spec, results, replays = trained(kind)
+def test_a_replayed_episode_is_the_trained_one_step_for_step(kind: str, recorded_run) -> None:
+    spec, results, replays = recorded_run(kind)
     for k in (0, 4, 9):
         again = Run(spec).replay_episode(replays[k])
         was = results[k]

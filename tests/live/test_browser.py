@@ -69,6 +69,29 @@ def canvas_drawing(page: Any, frame_selector: str) -> None:
     assert changed > 0.0005, f"the scene did not move in 3 s ({changed:.5f} of the pixels changed)"
 
 
+def click_curve(page: Any, chart_id: str, role: str, index: str) -> float:
+    """Click point `index` (a JS expression of `trace`) of the plotly trace whose meta.role is `role`; wait for
+    the viewer to replay an episode. Returns the point's episode (its x)."""
+    where = page.evaluate(
+        f"""() => {{
+            const gd = document.getElementById("{chart_id}");
+            const trace = gd._fullData.find((t) => t.meta && t.meta.role === "{role}");
+            const i = {index};
+            const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
+            const fl = gd._fullLayout;
+            return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i]), trace.x[i]];
+        }}"""
+    )
+    page.mouse.move(where[0], where[1])
+    page.mouse.click(where[0], where[1])
+    wait_until(
+        lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
+        15,
+        "the click to replay an episode",
+    )
+    return where[2]
+
+
 def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) -> None:
     sync_playwright = _browser_or_skip()
     server, exp = trained
@@ -93,23 +116,7 @@ def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) ->
             assert chart.locator(".xtitle").text_content() == "episode" and chart.locator(".ytitle").text_content()
             assert chart.locator(".xtick").count() > 1 and chart.locator(".ytick").count() > 1
             chart.scroll_into_view_if_needed()
-            where = page.evaluate(
-                """() => {
-                    const gd = document.getElementById("live-curve");
-                    const trace = gd._fullData.find((t) => t.meta && t.meta.role === "run");
-                    const i = trace.x.length - 1;
-                    const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
-                    const fl = gd._fullLayout;
-                    return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i])];
-                }"""
-            )
-            page.mouse.move(where[0], where[1])
-            page.mouse.click(where[0], where[1])
-            wait_until(
-                lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
-                15,
-                "the click to replay an episode",
-            )
+            click_curve(page, "live-curve", "run", "trace.x.length - 1")
             src = page.locator("iframe.live-viewer").get_attribute("src")
             assert src.startswith(f"/viser/run/{run['id']}/episode/"), src
             href = page.locator("#live-downloads a").first.get_attribute("href")
@@ -153,27 +160,11 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             chart.locator(".main-svg").first.wait_for(timeout=30_000)
             wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
             chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
-            where = page.evaluate(
-                """() => {
-                    const gd = document.getElementById("curves-chart");
-                    const trace = gd._fullData.find((t) => t.meta && t.meta.role === "mean");
-                    const i = Math.floor(trace.x.length / 2);
-                    const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
-                    const fl = gd._fullLayout;
-                    return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i]), trace.x[i]];
-                }"""
-            )
-            page.mouse.move(where[0], where[1])
-            page.mouse.click(where[0], where[1])
-            wait_until(
-                lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
-                15,
-                "the click to replay an episode",
-            )
+            clicked = click_curve(page, "curves-chart", "mean", "Math.floor(trace.x.length / 2)")
             src = page.locator("iframe.live-viewer").get_attribute("src")
             episode = int(src.rstrip("/").rsplit("/", 1)[1])
             assert src == f"/viser/run/{run['id']}/episode/{episode}/"
-            assert abs(episode - where[2]) <= 1 + server.experiment(exp["id"])["episodes"] // 400
+            assert abs(episode - clicked) <= 1 + server.experiment(exp["id"])["episodes"] // 400
             canvas_drawing(page, "iframe.live-viewer")
             # Leaving the page leaves nothing behind.
             page.goto(f"{server.url}/")

@@ -7,27 +7,16 @@ from dataclasses import asdict
 import pytest
 
 from learners.events import CurvePoints, TrainingEvent
-from learners.training import EpisodePoint, EpisodeReplay, Run, RunSpec, execute
+from learners.training import EpisodePoint, Run, RunSpec, execute
 from sim.episode import EpisodeResult
 from sim.presets import load_preset
 
 KINDS = ("neuroevolution", "policy-gradient", "random", "rule-based")
 
 
-def trained(kind: str, episodes: int = 10) -> tuple[RunSpec, dict[int, EpisodeResult], dict[int, EpisodeReplay]]:
-    spec = RunSpec(learner=kind, scenario=load_preset("dense-noise"), episodes=episodes, seed=5, eval_every=0)
-    run = Run(spec)
-    results, replays = {}, {}
-    while not run.done:
-        run.step(record=True)
-        results[run.last_replay.episode] = run.last_result
-        replays[run.last_replay.episode] = run.last_replay
-    return spec, results, replays
-
-
 @pytest.mark.parametrize("kind", KINDS)
-def test_what_each_kind_keeps_of_an_episode(kind: str) -> None:
-    _, _, replays = trained(kind)
+def test_what_each_kind_keeps_of_an_episode(kind: str, recorded_run) -> None:
+    _, _, replays = recorded_run(kind)
     # A network learner keeps its 4H+1 numbers per episode; a policy that draws keeps its generator's state.
     network = kind in ("neuroevolution", "policy-gradient")
     assert all((r.network is not None) == network for r in replays.values())
@@ -35,8 +24,8 @@ def test_what_each_kind_keeps_of_an_episode(kind: str) -> None:
     assert all((r.rng is not None) == (kind in ("policy-gradient", "random")) for r in replays.values())
 
 
-def test_one_fresh_run_replays_episodes_in_any_order() -> None:
-    spec, results, replays = trained("policy-gradient")
+def test_one_fresh_run_replays_episodes_in_any_order(recorded_run) -> None:
+    spec, results, replays = recorded_run("policy-gradient")
     run = Run(spec)
     for k in (7, 2, 7, 0):
         assert run.replay_episode(replays[k]).objective == results[k].objective
