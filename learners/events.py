@@ -11,7 +11,8 @@ Plain frozen dataclasses, so they pickle cheaply across pipes and Ray, and a con
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,19 @@ class CurvePoints:
 
     points: tuple[EpisodePoint, ...]
     replays: tuple[EpisodeReplay, ...]
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # Pickled as plain tuples of field values: a slotted dataclass pickles through Python-level state
+        # functions, 3x slower per point (benchmarks/event_encoding.py), and these are most of what workers send.
+        return _curve_points, (tuple(map(_POINT, self.points)), tuple(map(_REPLAY, self.replays)))
+
+
+_POINT = attrgetter(*(f.name for f in fields(EpisodePoint)))
+_REPLAY = attrgetter(*(f.name for f in fields(EpisodeReplay)))
+
+
+def _curve_points(points: tuple[tuple[Any, ...], ...], replays: tuple[tuple[Any, ...], ...]) -> CurvePoints:
+    return CurvePoints(tuple(EpisodePoint(*p) for p in points), tuple(EpisodeReplay(*r) for r in replays))
 
 
 @dataclass(frozen=True, slots=True)
