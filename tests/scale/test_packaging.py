@@ -1,7 +1,9 @@
 """A built wheel is all evonav: installed into a fresh virtual environment and run from another directory, it
 migrates its database, serves the dashboard and the live view, and trains an experiment.
 
-The wheel is built from this checkout (pip wheel, setuptools from the package index as for any build). The
+The wheel is built from a copy of this checkout's files (what git tracks, and new files it does not ignore, as
+they are now: a build in the checkout itself would leave build/ there, whose stale files setuptools would
+package next time), with pip wheel and setuptools from the package index as for any build. The
 fresh environment gets the wheel alone (--no-deps); its dependencies come from this test environment's
 site-packages through a .pth file, so nothing is downloaded twice and no file of the checkout is visible: not
 through the working directory (another one), not through PYTHONPATH (unset), not through the editable install
@@ -11,6 +13,7 @@ through the working directory (another one), not through PYTHONPATH (unset), not
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -29,8 +32,9 @@ SHIPPED = {"web": "server/web", "migrations": "server/migrations"}  # pyproject.
 
 def tracked_files() -> list[str]:
     """The checkout's files that a wheel must carry, as paths inside the wheel."""
-    out = subprocess.run(["git", "ls-files", "sim", "learners", "server", *SHIPPED], cwd=ROOT, capture_output=True,
-                         text=True, check=True).stdout.split()  # fmt: skip
+    out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "sim", "learners", "server",
+                          *SHIPPED], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+    out = [p for p in out if (ROOT / p).is_file()]
     inside = []
     for path in out:
         top, _, rest = path.partition("/")
@@ -40,9 +44,15 @@ def tracked_files() -> list[str]:
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("wheel")
+    source, out = tmp_path_factory.mktemp("source"), tmp_path_factory.mktemp("wheel")
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+    for name in files:
+        if (ROOT / name).is_file():  # a file deleted in the working tree is still listed by --cached
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "--wheel-dir", str(out),
-                            str(ROOT)], capture_output=True, text=True, timeout=600)  # fmt: skip
+                            str(source)], capture_output=True, text=True, timeout=600)  # fmt: skip
     assert build.returncode == 0, build.stderr[-3000:]
     (found,) = out.glob("evonav-*.whl")
     return found
