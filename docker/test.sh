@@ -15,7 +15,8 @@
 #     an experiment (2 learners x 1 run) trains to the end and its network downloads; Docker's own health check
 #     reports healthy; the database is on the /data volume.
 # Environment: EVONAV_DOCKER_PORT (default 18000), EVONAV_DOCKER_BASE (default local/python:3.11-bookworm),
-# EVONAV_DOCKER_KEEP=1 keeps the container and the image afterwards.
+# EVONAV_DOCKER_KEEP=1 keeps the container and its volume afterwards. The base image and evonav:docker-test stay, so
+# a second run reuses their layers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
