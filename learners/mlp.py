@@ -31,25 +31,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from sim.native import policies as native
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
 
 HEADING_SCALE_DEG = 180.0
 """x1 = |heading_diff| / 180: heading differences never exceed 180 degrees (section 2.1)."""
-
-# fastmath without "nnan"/"ninf": we only want reassociation and FMA contraction for vectorisation,
-# not licence to miscompile an infinite or NaN reading. error_model="numpy" matters more: numba's
-# default ("python") guards every float division against zero to raise ZeroDivisionError, which
-# stops LLVM from vectorising the 1 / (1 + e) loop (measured: 3.3 us -> 0.9 us for 3600 divisions).
-_FASTMATH = frozenset({"nsz", "arcp", "contract", "afn", "reassoc"})
-
-# Hidden pre-activations are clamped to +-_CLAMP before exp so float32 exp never overflows (exp(80)
-# ~ 5e34 < 3.4e38); sigmoid(+-80) is 1 or 0 to far beyond float32 precision, so nothing is lost.
-_CLAMP = 80.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,59 +159,17 @@ def forward(
 
 # --- the fast path --------------------------------------------------------------------------------
 #
-# The packed float32 vector is the flat layout followed by 1/distance_scale_m (index 4H+1): one
-# array argument instead of five, because each array argument costs numba dispatch time. The work
-# buffer is (H + 3, 360) float32: rows [0, H) the hidden pre-activations, then exp of them in place;
-# row H the output pre-activation s; rows H+1, H+2 the two scaled inputs. Paths are the inner
-# (contiguous) axis so every inner loop runs across paths and vectorises.
+# The packed float32 vector is the flat layout followed by 1/distance_scale_m (index 4H+1); the work buffer
+# is (H + 3, 360) float32 (learners/mlp_kernels.py says what each row holds). The numba kernels live in a
+# module of their own, imported on first use: the native engine (sim/native) runs this network without them,
+# so a worker process never loads numba.
 
 
-@numba.njit(cache=True, fastmath=set(_FASTMATH), error_model="numpy")
-def _hidden_kernel(distance, heading_diff, p, work):  # pragma: no cover - compiled
-    """work[j, i] = -(pre-activation of hidden unit j on path i), clamped; False on bad shapes."""
-    h = work.shape[0] - 3
-    n = work.shape[1]
-    if distance.shape[0] != n or heading_diff.shape[0] != n:
-        return False
-    inv_scale = p[4 * h + 1]
-    x0 = work[h + 1]
-    x1 = work[h + 2]
-    one = np.float32(1.0)
-    for i in range(n):
-        x0[i] = min(max(np.float32(distance[i] * inv_scale), np.float32(0.0)), one)
-        x1[i] = min(np.float32(abs(heading_diff[i]) * (1.0 / HEADING_SCALE_DEG)), one)
-    for j in range(h):
-        w0 = p[j]
-        w1 = p[h + j]
-        b = p[2 * h + j]
-        row = work[j]
-        for i in range(n):
-            a = -(w0 * x0[i] + w1 * x1[i] + b)
-            row[i] = min(max(a, np.float32(-_CLAMP)), np.float32(_CLAMP))
-    return True
+@cache
+def _kernels():
+    from learners import mlp_kernels
 
-
-@numba.njit(cache=True, fastmath=set(_FASTMATH), error_model="numpy")
-def _output_kernel(p, work):  # pragma: no cover - compiled
-    """s_i = b2 + sum_j w2_j / (1 + exp(-a_ji)) into work[H]; returns argmax s (lowest on ties)."""
-    h = work.shape[0] - 3
-    n = work.shape[1]
-    s = work[h]
-    b2 = p[4 * h]
-    for i in range(n):
-        s[i] = b2
-    for j in range(h):
-        w = p[3 * h + j]
-        row = work[j]
-        for i in range(n):
-            s[i] += w / (np.float32(1.0) + row[i])
-    best = 0
-    best_s = s[0]
-    for i in range(1, n):
-        if s[i] > best_s:  # strict: ties keep the lowest index
-            best_s = s[i]
-            best = i
-    return best
+    return mlp_kernels.hidden_kernel, mlp_kernels.output_kernel
 
 
 def _sigmoid_scalar(s: float) -> float:
@@ -272,17 +221,21 @@ class MLPPolicy(PathQualityPolicy):
         float32, which would turn distinct good paths into ties. `qualities`, when given, receives
         the 360 qualities of this float32 evaluation (for recording).
         """
+        hidden_kernel, output_kernel = _kernels()
         work = self._work
-        if not _hidden_kernel(state.distance, state.heading_diff, self._packed, work):
+        if not hidden_kernel(state.distance, state.heading_diff, self._packed, work):
             raise ValueError(
                 f"state arrays must have length {N_PATHS}, got "
                 f"{np.shape(state.distance)} and {np.shape(state.heading_diff)}"
             )
         np.exp(self._exp_view, out=self._exp_view)
-        i = _output_kernel(self._packed, work)
+        i = output_kernel(self._packed, work)
         if qualities is not None:
             qualities[:] = sigmoid(work[self._h].astype(np.float64))
         return i, _sigmoid_scalar(float(work[self._h, i]))
+
+    def native(self) -> native.NativeSpec | None:
+        return native.network(self._h, self._packed, self._work) if type(self) is MLPPolicy else None
 
     def fast_preactivation(self, state: PathState) -> np.ndarray:
         """The float32 output pre-activations s (360,) the fast path computed (a copy)."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.native import policies as native
 from sim.policy import PathQualityPolicy, PathState
 
 
@@ -19,3 +20,6 @@ class RandomPolicy(PathQualityPolicy):
 
     def path_quality(self, state: PathState) -> np.ndarray:
         return self.rng.random(out=self._q)
+
+    def native(self) -> native.NativeSpec | None:
+        return native.uniform(self.rng) if type(self) is RandomPolicy else None

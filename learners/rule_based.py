@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from sim.native import policies as native
 from sim.policy import PathQualityPolicy, PathState
 
 
@@ -53,6 +54,12 @@ class RuleBasedPolicy(PathQualityPolicy):
         out = np.subtract(distance, p.safe_min_m, out=out)
         out *= 1.0 / (p.safe_full_m - p.safe_min_m)
         return np.clip(out, 0.0, 1.0, out=out)
+
+    def native(self) -> native.NativeSpec | None:
+        if type(self) is not RuleBasedPolicy:
+            return None
+        p = self.params
+        return native.rule_based(p.direct_exponent, p.safe_min_m, p.safe_full_m)
 
     def path_quality(self, state: PathState) -> np.ndarray:
         q = self.p_direct(state.heading_diff, self._direct)

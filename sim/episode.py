@@ -4,18 +4,26 @@
 never affect each other. All randomness of an episode (its start, its noise) comes from the generator passed
 to `reset`; the same scenario, policy and seed give a bit-identical trajectory.
 
+Two engines drive the same episode. This module's `reset`/`step` loop is the reference: readable Python over
+numba kernels, and what the Gymnasium env steps. `run_episode` hands the whole episode to the native engine
+(sim/native: the same loop in C, every operation transcribed, the same numbers to the bit) whenever the
+policy has a native form (`PathQualityPolicy.native`), and runs the reference loop otherwise.
+
 The episode ends when the robot's true position is within the goal radius of the destination, or at t_epi.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
+from sim import native
 from sim.drive import Drive, speed_from_quality
+from sim.geometry import obstacle_arrays
 from sim.objective import ObjectiveTerms, episode_objective
 from sim.odometry import Odometry
 from sim.physics import World
@@ -23,10 +31,10 @@ from sim.platform import Platform, get_platform
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
 from sim.recovery import CollisionRecovery
 from sim.scenario import Scenario
-from sim.sonar import ClearanceQuery, make_sonar, obstacle_arrays
 from sim.starts import Start, StartSampler
-from sim.state import PathStateBuilder
 from sim.trajectory import Trajectory, TrajectoryRecorder
+
+Engine = Literal["native", "reference"]
 
 # The body is counted as touching when pymunk reports contact; asking it is only worth it this close.
 CONTACT_CHECK_M = 0.01
@@ -80,12 +88,24 @@ class EpisodeResult:
 
 
 class Simulator:
+    """One world and its robot. `engine`: "native" (the default when the extension is built) or "reference";
+    `sonar="reference"` (pymunk's ray fan, for tests) implies the reference engine."""
+
+    contact_check_m = CONTACT_CHECK_M
+
     def __init__(
         self,
         scenario: Scenario,
         platform: Platform | None = None,
         sonar: Literal["fast", "reference"] = "fast",
+        engine: Engine | None = None,
     ) -> None:
+        if engine is None:
+            engine = "native" if native.available() and sonar == "fast" else "reference"
+        if engine not in ("native", "reference"):
+            raise ValueError(f"unknown engine {engine!r}; allowed: native, reference")
+        if engine == "native" and sonar != "fast":
+            raise ValueError("the native engine has the exact sonar only; sonar='reference' needs engine='reference'")
         self.scenario = scenario
         self.platform = platform or get_platform(scenario.platform)
         self.dt = scenario.dt
@@ -94,27 +114,45 @@ class Simulator:
         self.goal_radius = scenario.goal_radius_m
         self.obstacles = obstacle_arrays(scenario)
         self.world = World(scenario, self.platform)
-        self.sonar = make_sonar(sonar, self.platform.sonar, self.obstacles)
-        self.starts = StartSampler(scenario, self.obstacles, self.world.reach)
-        self.states = PathStateBuilder(self.platform)
         self.drive = Drive(self.platform, self.dt)
         self.recovery = CollisionRecovery(self.platform, self.dt)
         self.odometry = Odometry()
+        self.engine = engine
+        self._native = native.NativeEngine(self) if engine == "native" else None
+        self._sonar_kind = sonar
+        self._reference: _ReferenceParts | None = None
+        clearance = self._native.clearance if self._native is not None else None
+        self.starts = StartSampler(scenario, self.obstacles, self.world.reach, clearance)
         self._n_sonar = len(self.platform.sonar.sonars)
         self._range = self.platform.sonar.range_m
         self._max_speed = self.platform.max_speed_mps
         self._reach = self.world.reach
-        self._nearest = ClearanceQuery(self.obstacles).nearest
         self._true = np.zeros(self._n_sonar)
         self._measured = np.zeros(self._n_sonar)
         self._factor = np.zeros(self._n_sonar)
         self._full_quality = scenario.speed_map.full_speed_quality
         self._rng: np.random.Generator | None = None
 
+    def _reference_parts(self) -> _ReferenceParts:
+        """The reference loop's numba parts, built on first use: a process that only runs native episodes
+        never imports numba (worker start-up)."""
+        if self._reference is None:
+            from sim.sonar import ClearanceQuery, make_sonar
+            from sim.state import PathStateBuilder
+
+            self._reference = _ReferenceParts(
+                make_sonar(self._sonar_kind, self.platform.sonar, self.obstacles),
+                PathStateBuilder(self.platform),
+                ClearanceQuery(self.obstacles).nearest,
+            )
+            self.sonar, self.states, self._nearest = self._reference
+        return self._reference
+
     # -- stepping interface (used by run_episode and the Gymnasium env) ------------------------------------
 
     def reset(self, rng: np.random.Generator, noise_level: float = 0.0, start: Start | None = None) -> PathState:
         """Start an episode; returns the first state. `start` None: drawn from the scenario's starts."""
+        self._reference_parts()
         self._rng = rng
         self.noise = float(noise_level)
         self.start = start if start is not None else self.starts.sample(rng)
@@ -207,7 +245,8 @@ class Simulator:
             self.recorder.add(after, self.odometry.pose(), self._measured, qualities, path, speed, recovering, contact)
         return state
 
-    def result(self) -> EpisodeResult:
+    def result(self, trajectory: Trajectory | None = None) -> EpisodeResult:
+        """The finished episode's result (`trajectory`: one recorded outside the reference loop)."""
         dt = self.dt
         terms = episode_objective(
             self.scenario.objective,
@@ -234,7 +273,7 @@ class Simulator:
             start=self.start,
             end=self.pose,
             terms=terms,
-            trajectory=self.recorder.finish(dt) if self.recorder is not None else None,
+            trajectory=self.recorder.finish(dt) if self.recorder is not None else trajectory,
         )
 
     # -- a whole episode -----------------------------------------------------------------------------------
@@ -248,6 +287,9 @@ class Simulator:
         start: Start | None = None,
         record: bool = False,
     ) -> EpisodeResult:
+        spec = policy.native() if self._native is not None else None
+        if spec is not None:
+            return self._run_native(spec, policy, rng, noise_level, start, record)
         state = self.reset(rng, noise_level, start)
         if record:
             self.record()
@@ -259,3 +301,39 @@ class Simulator:
             path, quality = choose(state, qualities)
             state = step(path, quality, qualities)
         return self.result()
+
+    def _run_native(
+        self,
+        spec: native.NativeSpec,
+        policy: PathQualityPolicy,
+        rng: np.random.Generator,
+        noise_level: float,
+        start: Start | None,
+        record: bool,
+    ) -> EpisodeResult:
+        """run_episode on the native engine: reset's start and placement here, the loop in C, result() here."""
+        self._rng = rng
+        self.noise = float(noise_level)
+        self.start = start if start is not None else self.starts.sample(rng)
+        h = math.radians(self.start.heading_deg)
+        self.world.place(self.start.x, self.start.y, h)
+        self.recorder = None
+        policy.begin_episode()
+        out = self._native.run(spec, rng, self.noise, self.start, h, record)
+        self.pose = out.end
+        self.odometry.reset(*out.estimate)
+        self.drive.v = out.drive_speed
+        self.t_steps = out.steps
+        self.path_length = out.path_length
+        self.recovery_steps = out.recovery_steps
+        self.contact_steps = out.contact_steps
+        self.collision_steps = out.collision_steps
+        self.reached = out.reached
+        self.done = True
+        return self.result(out.trajectory)
+
+
+class _ReferenceParts(NamedTuple):
+    sonar: Any
+    states: Any
+    nearest: Callable[[float, float], tuple[float, int, float]]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.native import policies as native
 from sim.policy import PathQualityPolicy, PathState
 
 
@@ -21,3 +22,6 @@ class GoalSeekingPolicy(PathQualityPolicy):
         self._q += 1.0
         self._q *= 0.5
         return self._q
+
+    def native(self) -> native.NativeSpec | None:
+        return native.goal_seeking() if type(self) is GoalSeekingPolicy else None

@@ -12,8 +12,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sim.native.policies import NativeSpec
 
 N_PATHS = 360
 
@@ -60,3 +64,9 @@ class PathQualityPolicy(ABC):
 
     def begin_episode(self) -> None:  # noqa: B027 - a hook most policies do not need
         """Called before the first step of every episode."""
+
+    def native(self) -> NativeSpec | None:
+        """This policy's form for the native engine (a spec from sim.native.policies), or None to be driven by
+        the reference loop. A policy returns one only when the native transcription computes exactly what its
+        own `choose_path` does; a subclass that changes how paths are chosen must return None."""
+        return None

@@ -21,71 +21,14 @@ Two implementations share one `read(x, y, heading, out)` signature:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Literal, Protocol
 
 import numpy as np
 import pymunk
 from numba import njit
 
+from sim.geometry import ObstacleArrays, sonar_frame
 from sim.platform import SonarRing
-from sim.scenario import Circle, Scenario, Square
-
-
-@dataclass(frozen=True, eq=False)
-class ObstacleArrays:
-    """A world's static geometry as plain arrays, the form the numba kernels take.
-
-    circles: (Nc, 3) float64, columns x, y, radius.
-    squares: (Ns, 4) float64, columns x_min, y_min, x_max, y_max (axis-aligned boxes).
-    width, height: the walled arena is [0, width] x [0, height]; beyond its boundary is solid.
-
-    The arrays are made read-only: one world is shared by every sonar and clearance query built
-    on it.
-    """
-
-    circles: np.ndarray
-    squares: np.ndarray
-    width: float
-    height: float
-
-    def __post_init__(self) -> None:
-        circles = _readonly_rows(self.circles, 3, "circles")
-        squares = _readonly_rows(self.squares, 4, "squares")
-        if np.any(circles[:, 2] <= 0):
-            raise ValueError("circles: every radius must be > 0")
-        if np.any(squares[:, 2] < squares[:, 0]) or np.any(squares[:, 3] < squares[:, 1]):
-            raise ValueError("squares: need x_min <= x_max and y_min <= y_max")
-        if not (self.width > 0 and self.height > 0):
-            raise ValueError(f"arena must have width, height > 0, got {self.width} x {self.height}")
-        object.__setattr__(self, "circles", circles)
-        object.__setattr__(self, "squares", squares)
-        object.__setattr__(self, "width", float(self.width))
-        object.__setattr__(self, "height", float(self.height))
-
-
-def _readonly_rows(values: np.ndarray, columns: int, name: str) -> np.ndarray:
-    rows = np.array(values, dtype=np.float64).reshape(-1, columns)
-    if not np.all(np.isfinite(rows)):
-        raise ValueError(f"{name}: values must be finite")
-    rows.setflags(write=False)
-    return rows
-
-
-def obstacle_arrays(scenario: Scenario) -> ObstacleArrays:
-    """The scenario's obstacles and arena as arrays (squares are centred, side `side_m`)."""
-    circles = [(o.x, o.y, o.radius_m) for o in scenario.obstacles if isinstance(o, Circle)]
-    squares = [
-        (o.x - o.side_m / 2, o.y - o.side_m / 2, o.x + o.side_m / 2, o.y + o.side_m / 2)
-        for o in scenario.obstacles
-        if isinstance(o, Square)
-    ]
-    return ObstacleArrays(
-        circles=np.array(circles, dtype=np.float64).reshape(-1, 3),
-        squares=np.array(squares, dtype=np.float64).reshape(-1, 4),
-        width=scenario.arena.width_m,
-        height=scenario.arena.height_m,
-    )
 
 
 class SonarModel(Protocol):
@@ -239,13 +182,8 @@ class FastSonar:
         self.obstacles = obstacles
         self.n_sonars = len(ring.sonars)
         self.range_m = float(ring.range_m)
-        half = math.radians(ring.cone_deg) / 2
         self._ring = np.zeros((12, self.n_sonars))
-        for i, sonar in enumerate(ring.sonars):
-            a = math.radians(sonar.angle_deg)
-            self._ring[:6, i] = (
-                (sonar.x, sonar.y) + (math.cos(a - half), math.sin(a - half)) + (math.cos(a + half), math.sin(a + half))
-            )
+        self._ring[:6] = sonar_frame(ring)
         # Private writable copies, one obstacle a column. Writable because numba's dispatcher checks
         # read-only arrays more slowly, which shows at a microsecond a call.
         self._circles = np.ascontiguousarray(obstacles.circles.T)

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from sim.geometry import ObstacleArrays
 from sim.scenario import START_MARGIN_M, Scenario
-from sim.sonar import ObstacleArrays, nearest_clearance
 
 MAX_TRIES = 10_000
 
@@ -24,7 +25,23 @@ class Start:
 
 
 class StartSampler:
-    def __init__(self, scenario: Scenario, obstacles: ObstacleArrays, reach: float) -> None:
+    """`clearance(x, y)`: sim.sonar.nearest_clearance of this world (the native engine's, which is the same
+    number, spares loading the reference's numba kernels); None: the reference's."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        obstacles: ObstacleArrays,
+        reach: float,
+        clearance: Callable[[float, float], float] | None = None,
+    ) -> None:
+        if clearance is None:
+            from sim.sonar import nearest_clearance
+
+            def clearance(x: float, y: float) -> float:
+                return nearest_clearance(obstacles, x, y)
+
+        self.clearance = clearance
         self.regions = scenario.starts.regions
         self.poses = scenario.starts.poses
         self.obstacles = obstacles
@@ -61,7 +78,7 @@ class StartSampler:
             r = self.regions[int(rng.choice(len(self.regions), p=self.weights))]
             x = float(rng.uniform(r.x_min, r.x_max))
             y = float(rng.uniform(r.y_min, r.y_max))
-            if nearest_clearance(self.obstacles, x, y) >= self.needed:
+            if self.clearance(x, y) >= self.needed:
                 return Start(x, y, float(rng.uniform(-180.0, 180.0)))
         # Scenario validation checks each region has room, so only a sliver of room gets here.
         raise ValueError(f"starts.regions: no free start position found in {MAX_TRIES} draws")

@@ -12,16 +12,9 @@ import math
 import numba
 import numpy as np
 
+from sim.geometry import path_sonars
 from sim.platform import Platform
-from sim.policy import N_PATHS, PathState
-
-
-def path_sonars(platform: Platform) -> np.ndarray:
-    """For each path, the index of the sonar whose axis is nearest in angle."""
-    axes = np.array([s.angle_deg for s in platform.sonar.sonars])
-    paths = np.arange(N_PATHS, dtype=np.float64)
-    gap = np.abs((paths[:, None] - axes[None, :] + 180.0) % 360.0 - 180.0)
-    return np.argmin(gap, axis=1).astype(np.int64)
+from sim.policy import PathState
 
 
 @numba.njit(cache=True, error_model="numpy")

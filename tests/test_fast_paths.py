@@ -13,12 +13,13 @@ import pytest
 
 from sim.drive import FORWARD_CONE_RAD, TURN_TIME_S, Drive, speed_from_quality
 from sim.episode import Simulator
+from sim.geometry import obstacle_arrays
 from sim.goal_seeking import GoalSeekingPolicy
 from sim.physics import World
 from sim.platform import COMPACT, PIONEER_3DX
 from sim.presets import load_preset
 from sim.recovery import _mean
-from sim.sonar import ClearanceQuery, _part_clearance, nearest_clearance, obstacle_arrays
+from sim.sonar import ClearanceQuery, _part_clearance, nearest_clearance
 from sim.state import _fill
 
 PRESETS = ["dense", "fence", "lab", "no-obstacles"]
@@ -93,7 +94,7 @@ def test_asking_only_the_nearest_part_about_contact_agrees_with_the_space_query(
         return answer
 
     monkeypatch.setattr(World, "contact_bearing", both)
-    sim = Simulator(load_preset(name))
+    sim = Simulator(load_preset(name), engine="reference")  # the native engine has the shortcut in C
     for seed in range(6):  # heads for the goal at full speed: recovery has plenty to do
         sim.run_episode(GoalSeekingPolicy(), np.random.default_rng(seed), noise_level=0.05 * (seed % 2))
     assert checked["pair"] > 50 and checked["touching"] > 20

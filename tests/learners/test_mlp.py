@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import output_and_grad, preactivation_and_grad
 
-from learners import mlp
+from learners import mlp, mlp_kernels
 from learners.mlp import (
     MLPArchitecture,
     MLPPolicy,
@@ -251,13 +251,13 @@ def test_building_policies_does_not_recompile():
     arch = MLPArchitecture()
     state = random_state(rng)
     MLPPolicy(arch, init_params(arch, rng)).choose_path(state)
-    n_hidden = len(mlp._hidden_kernel.signatures)
-    n_output = len(mlp._output_kernel.signatures)
+    n_hidden = len(mlp_kernels.hidden_kernel.signatures)
+    n_output = len(mlp_kernels.output_kernel.signatures)
     for _ in range(20):
         MLPPolicy(arch, init_params(arch, rng)).choose_path(state)
     MLPPolicy(MLPArchitecture(hidden=7, distance_scale_m=5.0), np.zeros(29)).choose_path(state)
-    assert len(mlp._hidden_kernel.signatures) == n_hidden
-    assert len(mlp._output_kernel.signatures) == n_output
+    assert len(mlp_kernels.hidden_kernel.signatures) == n_hidden
+    assert len(mlp_kernels.output_kernel.signatures) == n_output
 
 
 def test_other_hidden_sizes_and_scales_work():

@@ -133,7 +133,7 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             "name": "browser: watch while it trains",
             "scenario": {"preset": "dense"},
             "learners": [{"kind": "neuroevolution"}],
-            "episodes": 4000,
+            "episodes": 30000,  # long enough to be still training while the page watches it
             "runs": 1,
             "seed": 1,
             "eval_every": 0,

@@ -9,16 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sim.geometry import ObstacleArrays, obstacle_arrays
 from sim.platform import COMPACT, PIONEER_3DX, Sonar, SonarRing
 from sim.scenario import Circle, Point, Rect, Scenario, Square, Starts
-from sim.sonar import (
-    FastSonar,
-    ObstacleArrays,
-    PymunkSonar,
-    make_sonar,
-    nearest_clearance,
-    obstacle_arrays,
-)
+from sim.sonar import FastSonar, PymunkSonar, make_sonar, nearest_clearance
 
 # --------------------------------------------------------------------------------------------------
 # Brute force, plain numpy and independent of the kernel: sample every obstacle boundary and wall

@@ -1,0 +1,32 @@
+"""The native episode engine (sim/native/*.c) as a C extension; everything else is in pyproject.toml.
+
+It links numpy's own random distributions (libnpyrandom, shipped with numpy for extensions like this) so
+that noise draws are numpy's to the bit, and reads numpy's ufunc structs from its headers. The flags keep
+the compiler from fusing or reordering floating-point arithmetic: the engine must give the reference's
+numbers exactly (sim/native/engine.h). Without a C compiler the build fails; EVONAV_NO_NATIVE=1 skips the
+extension and evonav runs on the reference engine alone.
+"""
+
+import os
+from pathlib import Path
+
+import numpy as np
+from setuptools import Extension, setup
+
+SOURCES = ["module.c", "episode.c", "geometry.c", "navigation.c", "physics.c", "policies.c"]
+
+extensions = []
+if os.environ.get("EVONAV_NO_NATIVE") != "1":
+    extensions.append(
+        Extension(
+            "sim.native._engine",
+            sources=[f"sim/native/{name}" for name in SOURCES],
+            depends=["sim/native/engine.h"],
+            include_dirs=[np.get_include()],
+            library_dirs=[str(Path(np.__file__).parent / "random" / "lib")],
+            libraries=["npyrandom", "m"],
+            extra_compile_args=["-O3", "-std=c11", "-ffp-contract=off", "-fno-fast-math", "-Wall"],
+        )
+    )
+
+setup(ext_modules=extensions)

@@ -1,0 +1,182 @@
+/* The native episode engine: the control loop of sim/episode.py in C, step for step.
+ *
+ * Every function here is a transcription of a Python or numba function of the reference engine, with the
+ * same floating-point operations in the same order, so that an episode gives the same arrays bit for bit.
+ * The file and function each one mirrors is named beside it. Where the reference calls compiled code
+ * (pymunk's Chipmunk, numpy's ufunc loops, numpy's random distributions, CPython's math.hypot), this calls
+ * the very same functions through pointers, so no transcription can drift from them.
+ *
+ * Built with -ffp-contract=off and without -ffast-math: the compiler must not fuse or reorder arithmetic.
+ * The one place the reference fuses (numba's fastmath network kernel) is fused explicitly with fmaf().
+ */
+#ifndef EVONAV_NATIVE_ENGINE_H
+#define EVONAV_NATIVE_ENGINE_H
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <math.h>
+
+#include <numpy/random/bitgen.h>
+
+#define N_PATHS 360
+#define MAX_SONARS 64 /* sim.platform.SonarRing: at most 64 sonars */
+
+/* ---- Chipmunk, reached through pymunk's own compiled library (pymunk._chipmunk) ---------------------- */
+
+typedef struct { double x, y; } cpVect;
+typedef struct {
+    int count;
+    cpVect normal;
+    struct { cpVect pointA, pointB; double distance; } points[2];
+} cpContactPointSet;
+typedef void (*cpShapeQueryFunc)(void *shape, cpContactPointSet *points, void *data);
+
+typedef struct {
+    void (*space_step)(void *space, double dt);
+    double (*body_get_angle)(void *body);
+    void (*body_set_velocity)(void *body, cpVect v);
+    void (*body_set_angular_velocity)(void *body, double w);
+    cpVect (*body_get_position)(void *body);
+    cpContactPointSet (*shapes_collide)(void *a, void *b);
+    unsigned char (*space_shape_query)(void *space, void *shape, cpShapeQueryFunc func, void *data);
+    uintptr_t (*shape_get_collision_type)(void *shape);
+} Chipmunk;
+
+/* ---- numpy's ufunc inner loops (the ones np.exp, np.cos, np.power dispatch to on this CPU) ---------- */
+
+typedef void (*UfuncLoop)(char **args, const Py_ssize_t *dimensions, const Py_ssize_t *steps, void *data);
+typedef struct { UfuncLoop fn; void *data; } Loop;
+typedef struct { Loop exp_f32, exp_f64, cos_f64, power_f64; } NumpyLoops;
+
+/* out[i] = f(in[i]) for n contiguous elements of `size` bytes (in == out allowed, as numpy allows). */
+void loop_unary(const Loop *loop, const void *in, void *out, Py_ssize_t n, Py_ssize_t size);
+
+/* ---- the world, the robot and the navigation layer: fixed for a Simulator ------------------------- */
+
+typedef struct {
+    /* sim.sonar.ObstacleArrays */
+    Py_ssize_t n_circles, n_squares;
+    double *circles; /* (n, 3) x, y, radius */
+    double *squares; /* (n, 4) x_min, y_min, x_max, y_max */
+    double width, height;
+    /* sim.sonar.FastSonar: rows mount x, mount y, e1x, e1y, e2x, e2y in the robot frame, one column a sonar */
+    int n_sonars;
+    double ring[6][MAX_SONARS];
+    double range_m;
+    int64_t path_sonar[N_PATHS]; /* sim.state.path_sonars */
+} Geometry;
+
+typedef struct {
+    /* sim.drive.Drive */
+    double dt, max_speed, max_turn, half_axle, accel_step, decel_step;
+    double turn_time_s, forward_cone_rad, full_speed_quality;
+    /* sim.recovery.CollisionRecovery */
+    int n_front, n_left, n_right;
+    int front[MAX_SONARS], left[MAX_SONARS], right[MAX_SONARS];
+    double stop, half_over_decel, release, turn;
+    int64_t recovery_max_steps;
+    /* sim.physics.World */
+    double reach, turn_sweep, substep_travel_m, contact_check_m;
+    int64_t max_substeps;
+    /* sim.episode.Simulator */
+    double dest_x, dest_y, goal_radius;
+    int64_t max_steps;
+} Robot;
+
+/* ---- the parts of one control step (geometry.c, navigation.c, physics.c) -------------------------- */
+
+void sonar_read(const Geometry *g, double x, double y, double heading, double *out);
+double clearance_at(const Geometry *g, double x, double y);
+double nearest_parts(const Geometry *g, double x, double y, Py_ssize_t *nearest, double *second);
+
+double py_mod(double a, double b); /* Python's float %, as CPython's float_rem computes it */
+double py_degrees(double rad);
+double py_radians(double deg);
+
+typedef struct {
+    double distance[N_PATHS];     /* metres, path i */
+    double heading_diff[N_PATHS]; /* degrees, path i minus the destination bearing */
+} PathState;
+void path_state(const Geometry *g, const double *readings, double ex, double ey, double eh, double dest_x,
+                double dest_y, PathState *state);
+
+typedef struct { double v; } Drive;
+double speed_from_quality(double quality, double max_speed, double full_speed_quality);
+void drive_plan(const Robot *r, double path_rad, double speed, double *target, double *omega);
+double drive_limit(const Robot *r, Drive *d, double target);
+double drive_turn_within_wheels(const Robot *r, double omega, double v);
+
+typedef struct { int active; double direction; int64_t steps; } Recovery;
+/* Returns 1 and sets *turn when recovery overrides the navigation layer; `contact` NAN for no contact. */
+int recovery_override(const Robot *r, Recovery *rec, const double *readings, double target, double v,
+                      double contact, double *turn);
+
+typedef struct { double x, y, heading; } Pose;
+void odometry_update(Pose *odo, Pose before, Pose after, const double *noise /* 3 or NULL */);
+
+typedef struct {
+    const Chipmunk *cp;
+    void *space, *body, *shape;
+    void **parts; /* sim.physics.World.parts: walls x=0, x=w, y=0, y=h, then circles, then squares */
+} Physics;
+Pose physics_advance(const Robot *r, const Physics *p, double v, double omega, double clearance);
+/* The contact's bearing from the nose in [-pi, pi), or NAN when the body touches nothing. */
+double physics_contact_bearing(const Physics *p, Pose pose, Py_ssize_t only /* -1: ask the space */);
+
+/* ---- policies (policies.c) ----------------------------------------------------------------------- */
+
+enum PolicyKind { POLICY_MLP, POLICY_RULE_BASED, POLICY_UNIFORM, POLICY_GOAL_SEEKING, POLICY_SOFTMAX_MLP };
+
+typedef struct {
+    enum PolicyKind kind;
+    const NumpyLoops *np;
+    int fused; /* cpu_has_fma(): whether numba fused the network's hidden layer (see policies.c) */
+    /* POLICY_MLP: learners.mlp.MLPPolicy's packed float32 parameters and work buffer */
+    int hidden;
+    const float *packed; /* 4H + 2: the flat layout, then 1 / distance_scale_m */
+    float *work;         /* (H + 3, 360) */
+    /* POLICY_RULE_BASED: learners.rule_based.RuleBasedParams */
+    double direct_exponent, safe_min_m, safe_full_m;
+    /* POLICY_UNIFORM, POLICY_SOFTMAX_MLP: the generator the policy draws from */
+    bitgen_t *rng;
+    /* POLICY_SOFTMAX_MLP: learners.policy_gradient.StochasticPathPolicy */
+    const double *params; /* 4H + 1, float64 */
+    double *hidden_buf;   /* (360, H) */
+    double *q;            /* (360,) */
+    double *trace;        /* (4H + 1,) */
+    double inv_scale, temperature, trace_decay;
+    /* scratch */
+    double scratch_a[N_PATHS], scratch_b[N_PATHS], scratch_q[N_PATHS];
+} Policy;
+
+int cpu_has_fma(void);
+/* The chosen path and its quality; `qualities` (360 doubles or NULL) receives what the choice was made from. */
+int policy_choose(Policy *p, const PathState *s, double *quality, double *qualities);
+
+/* ---- one episode (episode.c) ---------------------------------------------------------------------- */
+
+typedef struct {
+    double *true_pose;  /* (T + 1, 3) */
+    double *est_pose;   /* (T + 1, 3) */
+    double *sonar;      /* (T, n_sonars) */
+    float *quality;     /* (T, 360) */
+    int16_t *path;      /* (T,) */
+    double *speed;      /* (T,) */
+    uint8_t *recovering; /* (T,) */
+    uint8_t *contact;   /* (T,) */
+} Recording;
+
+typedef struct {
+    int64_t steps, recovery_steps, contact_steps, collision_steps;
+    double path_length;
+    int reached;
+    Pose end, estimate;
+    double drive_v;
+} EpisodeOutcome;
+
+/* Returns 0, or -1 with a Python exception set (a failing math.hypot call). */
+int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *policy, bitgen_t *noise_rng,
+                double noise, Pose start, Recording *rec, PyObject *hypot, EpisodeOutcome *out);
+
+#endif
