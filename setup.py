@@ -13,7 +13,10 @@ from pathlib import Path
 import numpy as np
 from setuptools import Extension, setup
 
-SOURCES = ["module.c", "episode.c", "geometry.c", "navigation.c", "physics.c", "policies.c"]
+# No fusing (-ffp-contract=off) and no reordering (no -ffast-math); errno and FP traps are never observed, so
+# the compiler may vectorise sqrt and speculate arithmetic, which changes no result.
+FLAGS = ["-O3", "-std=c11", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno", "-fno-trapping-math", "-Wall"]
+SOURCES = ["module.c", "episode.c", "exp.c", "geometry.c", "navigation.c", "physics.c", "policies.c"]
 
 extensions = []
 if os.environ.get("EVONAV_NO_NATIVE") != "1":
@@ -21,11 +24,11 @@ if os.environ.get("EVONAV_NO_NATIVE") != "1":
         Extension(
             "sim.native._engine",
             sources=[f"sim/native/{name}" for name in SOURCES],
-            depends=["sim/native/engine.h"],
+            depends=["sim/native/engine.h", "sim/native/exp_table.h"],
             include_dirs=[np.get_include()],
             library_dirs=[str(Path(np.__file__).parent / "random" / "lib")],
             libraries=["npyrandom", "m"],
-            extra_compile_args=["-O3", "-std=c11", "-ffp-contract=off", "-fno-fast-math", "-Wall"],
+            extra_compile_args=FLAGS,
         )
     )
 

@@ -1,25 +1,22 @@
-"""Whole-episode throughput on `dense`: the fast sonar against the pymunk reference, in one run.
+"""Whole-episode throughput: the native engine against the reference engine, in one run, on one core.
 
-The issue's target: at least 100 full-length episodes (600 control steps) a second on one core, with a
-policy that evaluates the 2-10-1 sigmoid network on all 360 paths every step. Each control step is the
-whole loop of the paper: sensing -> 360-path state -> policy -> path selection -> motion (pymunk).
+Each control step is the whole loop of the paper: sensing -> 360-path state -> policy -> path selection ->
+motion (pymunk). Episodes are made full length (600 control steps) by shrinking the goal radius to a
+micrometre: the world and everything the policy sees are those of the preset, but no episode can end early,
+and the script checks that every episode ran all its steps.
 
-Episodes are made full length by shrinking the goal radius to a micrometre: the world, the destination
-and so everything the policy sees are those of `dense`, but no episode can end early. The script checks
-that every episode ran all its steps.
+Configurations (the issue's table): `dense` with a network policy (a small population of random 2-10-1
+networks taking turns: a step's cost depends on what the robot does, pressed against an obstacle pymunk works
+harder, and random networks differ a lot in that), the rule-based navigator, the policy gradient's stochastic
+policy, the Pioneer 3-DX (16 sonars) with a network, and `dense-noise` (5% noise) with a network.
 
-The policies are a small population of random networks (`init_params`, one generator with a fixed seed),
-episode k driven by network k mod N, with start seeds 0, 1, 2, ...: how fast a step is depends on what the
-robot does (pressed against an obstacle, pymunk is asked about contact every step), and random networks
-differ a lot in that, so one network alone would make the number depend on the seed. The share of steps
-spent in contact or recovery is printed with the timings.
+The two engines alternate repetition by repetition (native, reference, native, ...) so that a change in the
+machine's speed hits both; the ratio is the median of the per-pair ratios of CPU time. Both engines drive the
+same episodes and give the same numbers (tests/test_native_engine.py); this only times them.
 
 Run by hand (prints, asserts nothing; timings depend on the machine):
 
-    .venv/bin/python benchmarks/episode_throughput.py [--episodes N] [--sonar fast|reference|both]
-
---episodes is the fast sonar's count per repetition; the reference (some 4 ms a step) runs
---reference-episodes (default 2). Peak memory is the process's ru_maxrss.
+    .venv/bin/python benchmarks/episode_throughput.py [--episodes N] [--repeats R] [--only NAME,...]
 """
 
 from __future__ import annotations
@@ -34,132 +31,131 @@ import argparse  # noqa: E402
 import resource  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from learners.mlp import MLPArchitecture, MLPPolicy, init_params  # noqa: E402
-from sim.episode import EpisodeResult, Simulator  # noqa: E402
+from learners.policy_gradient import StochasticPathPolicy  # noqa: E402
+from learners.rule_based import RuleBasedPolicy  # noqa: E402
+from sim.episode import Simulator  # noqa: E402
+from sim.policy import PathQualityPolicy  # noqa: E402
 from sim.presets import load_preset  # noqa: E402
 
 PARAMS_SEED = 0  # the generator of the networks' random parameters
 N_NETWORKS = 10
 GOAL_RADIUS_M = 1e-6  # unreachable in practice: every episode runs to t_epi
-TARGET_EPISODES_PER_S = 100.0
+TARGET_EPISODES_PER_S = 500.0  # the network on `dense`
+TARGET_RATIO = {"network": 5.0}  # the others: 4x
+ARCH = MLPArchitecture()
 
 
 @dataclass(frozen=True)
-class Timing:
-    sonar: str
-    episodes: int
-    steps: int
-    seconds: list[float]  # one per repetition
-    contact_share: float  # of all steps, those in which the body touched something
-    recovery_share: float  # ... and those in which collision recovery had control
-    maxrss_mb: float  # process peak resident set after this sonar's runs
+class Config:
+    name: str
+    preset: str
+    platform: str | None
+    noise: float
+    policies: Callable[[], list[PathQualityPolicy]]
 
-    @property
-    def median_s(self) -> float:
-        return statistics.median(self.seconds)
 
-    @property
-    def steps_per_s(self) -> float:
-        return self.steps / self.median_s
+def networks() -> list[PathQualityPolicy]:
+    rng = np.random.default_rng(PARAMS_SEED)
+    return [MLPPolicy(ARCH, init_params(ARCH, rng)) for _ in range(N_NETWORKS)]
 
-    @property
-    def episodes_per_s(self) -> float:
-        return self.episodes / self.median_s
+
+def stochastic() -> list[PathQualityPolicy]:
+    rng = np.random.default_rng(PARAMS_SEED)
+    draws = np.random.default_rng(PARAMS_SEED + 1)
+    return [StochasticPathPolicy(ARCH, init_params(ARCH, rng), 0.05, 0.995, draws) for _ in range(N_NETWORKS)]
+
+
+CONFIGS = [
+    Config("network", "dense", None, 0.0, networks),
+    Config("rule-based", "dense", None, 0.0, lambda: [RuleBasedPolicy()]),
+    Config("policy-gradient", "dense", None, 0.0, stochastic),
+    Config("pioneer-3dx", "dense", "pioneer-3dx", 0.0, networks),
+    Config("dense-noise", "dense-noise", None, 0.05, networks),
+]
 
 
 def peak_rss_mb() -> float:
-    # ru_maxrss is in kilobytes on Linux.
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kilobytes on Linux
 
 
-def run_batch(sim: Simulator, policies: list[MLPPolicy], episodes: int) -> tuple[float, list[EpisodeResult]]:
-    """Episode k: start seed k, network k mod len(policies); wall time and the results."""
-    results = []
-    t0 = time.perf_counter()
+def simulator(config: Config, engine: str) -> Simulator:
+    overrides: dict = {"goal_radius_m": GOAL_RADIUS_M}
+    if config.platform:
+        overrides["platform"] = config.platform
+    return Simulator(load_preset(config.preset, overrides), engine=engine)
+
+
+def run_batch(sim: Simulator, policies: list[PathQualityPolicy], episodes: int, noise: float) -> tuple[float, int]:
+    """Episode k: start seed k, policy k mod len(policies); CPU seconds and control steps."""
+    steps = 0
+    t0 = time.process_time()
     for seed in range(episodes):
-        results.append(sim.run_episode(policies[seed % len(policies)], np.random.default_rng(seed)))
-    elapsed = time.perf_counter() - t0
-    short = [r.steps for r in results if r.steps != sim.max_steps]
-    if short:
-        raise RuntimeError(f"expected full-length episodes of {sim.max_steps} steps, got some of {short}")
-    return elapsed, results
+        r = sim.run_episode(policies[seed % len(policies)], np.random.default_rng(seed), noise_level=noise)
+        if r.steps != sim.max_steps:
+            raise RuntimeError(f"expected a full-length episode of {sim.max_steps} steps, got {r.steps}")
+        steps += r.steps
+    return time.process_time() - t0, steps
 
 
-def time_sonar(sonar: str, episodes: int, repeats: int, policies: list[MLPPolicy]) -> Timing:
-    scenario = load_preset("dense", {"goal_radius_m": GOAL_RADIUS_M})
-    sim = Simulator(scenario, sonar=sonar)
-    sim.run_episode(policies[0], np.random.default_rng(0))  # warm up: numba compile or cache load
-    seconds = []
+def measure(config: Config, episodes: int, reference_episodes: int, repeats: int) -> dict:
+    sims = {engine: simulator(config, engine) for engine in ("native", "reference")}
+    counts = {"native": episodes, "reference": reference_episodes}
+    for sim in sims.values():  # warm up: numba compile or cache load
+        run_batch(sim, config.policies(), 1, config.noise)
+    per_step: dict[str, list[float]] = {"native": [], "reference": []}
     for _ in range(repeats):
-        elapsed, results = run_batch(sim, policies, episodes)
-        seconds.append(elapsed)
-    time_s = sum(r.time_s for r in results)
-    return Timing(
-        sonar,
-        episodes,
-        sum(r.steps for r in results),
-        seconds,
-        contact_share=sum(r.contact_time_s for r in results) / time_s,
-        recovery_share=sum(r.recovery_time_s for r in results) / time_s,
-        maxrss_mb=peak_rss_mb(),
-    )
-
-
-def report(t: Timing) -> None:
-    spread = ", ".join(f"{s:.3f}" for s in t.seconds)
-    print(f"{t.sonar:>9} sonar: {t.episodes} episodes x {t.steps // t.episodes} steps, {len(t.seconds)} reps")
-    print(f"           median {t.median_s:.3f} s  (reps: {spread})")
-    print(f"           {t.steps_per_s:10.0f} control steps/s")
-    print(f"           {t.episodes_per_s:10.2f} episodes/s   ({t.median_s / t.steps * 1e6:.1f} us/step)")
-    print(f"           steps in contact {t.contact_share:.0%}, in collision recovery {t.recovery_share:.0%}")
-    print(f"           peak RSS so far {t.maxrss_mb:.1f} MB")
+        for engine, sim in sims.items():
+            seconds, steps = run_batch(sim, config.policies(), counts[engine], config.noise)
+            per_step[engine].append(seconds / steps)
+    ratios = [r / n for n, r in zip(per_step["native"], per_step["reference"], strict=True)]
+    return {
+        "us_per_step": {e: statistics.median(v) * 1e6 for e, v in per_step.items()},
+        "episodes_per_s": {e: 1.0 / (statistics.median(v) * sims[e].max_steps) for e, v in per_step.items()},
+        "ratio": statistics.median(ratios),
+        "ratio_range": (min(ratios), max(ratios)),
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--episodes", type=int, default=200, help="episodes per repetition, fast sonar")
-    ap.add_argument("--reference-episodes", type=int, default=2, help="episodes per repetition, reference")
-    ap.add_argument("--repeats", type=int, default=5, help="repetitions, fast sonar (median reported)")
-    ap.add_argument("--reference-repeats", type=int, default=3, help="repetitions, reference sonar")
-    ap.add_argument("--networks", type=int, default=N_NETWORKS, help="random networks taking turns")
-    ap.add_argument("--sonar", choices=("fast", "reference", "both"), default="both")
+    ap.add_argument("--episodes", type=int, default=200, help="native episodes per repetition")
+    ap.add_argument("--reference-episodes", type=int, default=40, help="reference episodes per repetition")
+    ap.add_argument("--repeats", type=int, default=5, help="repetitions (medians reported)")
+    ap.add_argument("--only", default="", help=f"comma-separated configurations of {[c.name for c in CONFIGS]}")
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this CPU (default: the first allowed)")
     args = ap.parse_args()
 
     cpu = args.cpu if args.cpu is not None else min(os.sched_getaffinity(0))
     os.sched_setaffinity(0, {cpu})
-    arch = MLPArchitecture()
-    rng = np.random.default_rng(PARAMS_SEED)
-    policies = [MLPPolicy(arch, init_params(arch, rng)) for _ in range(args.networks)]
-    print(
-        f"dense, {args.networks} random MLPs 2-{arch.hidden}-1 sigmoid on all 360 paths per step, pinned to CPU {cpu}"
-    )
+    wanted = set(filter(None, args.only.split(",")))
+    print(f"full-length episodes ({600} steps), pinned to CPU {cpu}, load {os.getloadavg()[0]:.1f}")
     print(f"peak RSS after imports {peak_rss_mb():.1f} MB")
-
-    timings = {}
-    if args.sonar in ("fast", "both"):
-        timings["fast"] = time_sonar("fast", args.episodes, args.repeats, policies)
-        report(timings["fast"])
-    if args.sonar in ("reference", "both"):
-        timings["reference"] = time_sonar("reference", args.reference_episodes, args.reference_repeats, policies)
-        report(timings["reference"])
-    if len(timings) == 2:
-        # The reference runs only the first few episodes, whose mix of free driving and contact differs from
-        # the long run's; the ratio compares the two sonars on exactly those episodes.
-        same = time_sonar("fast", args.reference_episodes, args.repeats, policies)
-        ratio = same.steps_per_s / timings["reference"].steps_per_s
+    print(
+        f"{'configuration':<16} {'native eps/s':>12} {'us/step':>8} {'reference eps/s':>16} {'us/step':>8} "
+        f"{'ratio':>6}  (min-max)   target"
+    )
+    for config in CONFIGS:
+        if wanted and config.name not in wanted:
+            continue
+        m = measure(config, args.episodes, args.reference_episodes, args.repeats)
+        target = TARGET_RATIO.get(config.name, 4.0)
+        verdict = "meets" if m["ratio"] >= target else "misses"
+        lo, hi = m["ratio_range"]
         print(
-            f"fast / reference on the same {args.reference_episodes} episodes: {ratio:.0f} x "
-            f"({same.steps_per_s:.0f} vs {timings['reference'].steps_per_s:.0f} steps/s)"
+            f"{config.name:<16} {m['episodes_per_s']['native']:>12.1f} {m['us_per_step']['native']:>8.2f} "
+            f"{m['episodes_per_s']['reference']:>16.1f} {m['us_per_step']['reference']:>8.2f} "
+            f"{m['ratio']:>6.2f}  ({lo:.2f}-{hi:.2f})   >= {target:.0f}x: {verdict}"
         )
-    if "fast" in timings:
-        verdict = "meets" if timings["fast"].episodes_per_s >= TARGET_EPISODES_PER_S else "misses"
-        print(f"target >= {TARGET_EPISODES_PER_S:.0f} episodes/s (600 steps) on one core: {verdict}")
-    print(f"peak RSS (ru_maxrss) {peak_rss_mb():.1f} MB")
+        if config.name == "network":
+            ok = "meets" if m["episodes_per_s"]["native"] >= TARGET_EPISODES_PER_S else "misses"
+            print(f"{'':<16} target >= {TARGET_EPISODES_PER_S:.0f} episodes/s on one core: {ok}")
+    print(f"peak RSS (ru_maxrss) {peak_rss_mb():.1f} MB, load {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

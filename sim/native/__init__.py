@@ -161,8 +161,21 @@ class NativeEngine:
         )
 
     def choose(self, spec: NativeSpec, state: PathState, qualities: np.ndarray | None = None) -> tuple[int, float]:
-        """The policy's choose_path on `state`."""
+        """The policy's choose_path on any `state` (a network evaluates all 360 paths, as the reference does)."""
         return self._engine.choose(spec, state.distance, state.heading_diff, qualities)
+
+    def choose_at(
+        self,
+        spec: NativeSpec,
+        readings: np.ndarray,
+        estimate: tuple[float, float, float],
+        qualities: np.ndarray | None = None,
+        every_path: bool = False,
+    ) -> tuple[int, float]:
+        """The policy's choose_path on the state of `readings` at the estimated pose, as an episode chooses: a
+        network finds the argmax by bounds (sim/native/policies.c) unless `every_path`."""
+        readings = np.ascontiguousarray(readings, dtype=np.float64)
+        return self._engine.choose_at(spec, readings, *estimate, qualities, every_path)
 
     def run(
         self, spec: NativeSpec, rng: np.random.Generator, noise: float, start: Start, heading: float, record: bool

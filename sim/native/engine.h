@@ -65,6 +65,8 @@ typedef struct {
     double ring[6][MAX_SONARS];
     double range_m;
     int64_t path_sonar[N_PATHS]; /* sim.state.path_sonars */
+    int n_sectors;               /* maximal runs of consecutive paths on one sonar (the wrap at 0 splits one) */
+    int16_t sector_lo[N_PATHS], sector_hi[N_PATHS];
 } Geometry;
 
 typedef struct {
@@ -97,6 +99,8 @@ double py_radians(double deg);
 typedef struct {
     double distance[N_PATHS];     /* metres, path i */
     double heading_diff[N_PATHS]; /* degrees, path i minus the destination bearing */
+    double bearing;               /* the destination bearing, degrees, when from_bearing */
+    int from_bearing;             /* 1: heading_diff is path_state's, from `bearing` (its shape is known) */
 } PathState;
 void path_state(const Geometry *g, const double *readings, double ex, double ey, double eh, double dest_x,
                 double dest_y, PathState *state);
@@ -131,7 +135,10 @@ enum PolicyKind { POLICY_MLP, POLICY_RULE_BASED, POLICY_UNIFORM, POLICY_GOAL_SEE
 typedef struct {
     enum PolicyKind kind;
     const NumpyLoops *np;
-    int fused; /* cpu_has_fma(): whether numba fused the network's hidden layer (see policies.c) */
+    int fused;       /* cpu_has_fma(): whether numba fused the network's hidden layer (see policies.c) */
+    int every_path;  /* evaluate all 360 paths, as the reference does, instead of bounding (for the tests) */
+    int n_sectors;   /* Geometry's sectors, for the bounds */
+    const int16_t *sector_lo, *sector_hi;
     /* POLICY_MLP: learners.mlp.MLPPolicy's packed float32 parameters and work buffer */
     int hidden;
     const float *packed; /* 4H + 2: the flat layout, then 1 / distance_scale_m */
@@ -151,6 +158,10 @@ typedef struct {
 } Policy;
 
 int cpu_has_fma(void);
+
+/* exp.c: the C library's exp over an array (out may be x); exp_init picks the form that agrees with it. */
+void exp_array(const double *x, double *out, Py_ssize_t n);
+int exp_init(void);
 /* The chosen path and its quality; `qualities` (360 doubles or NULL) receives what the choice was made from. */
 int policy_choose(Policy *p, const PathState *s, double *quality, double *qualities);
 

@@ -69,31 +69,40 @@ static inline double box(double ox, double oy, double x0, double y0, double x1, 
     return dist == 0.0 ? 0.0 : seen;
 }
 
-/* sim.sonar._read_ring */
+/* sim.sonar._read_ring: the world frame of every sonar, then each obstacle against the whole ring (the inner
+ * loops run across sonars, as numba's do, and vectorise: every helper above is select-only). */
+#if defined(__x86_64__)
+__attribute__((target("avx2")))
+#endif
 void sonar_read(const Geometry *g, double x, double y, double heading, double *out) {
     double c = cos(heading);
     double s = sin(heading);
-    for (int i = 0; i < g->n_sonars; i++) {
-        double w[6];
-        for (int k = 0; k < 3; k++) {
-            w[2 * k] = c * g->ring[2 * k][i] - s * g->ring[2 * k + 1][i];
-            w[2 * k + 1] = s * g->ring[2 * k][i] + c * g->ring[2 * k + 1][i];
-        }
-        double ox = w[0] + x, oy = w[1] + y;
-        double e1x = w[2], e1y = w[3], e2x = w[4], e2y = w[5];
-        double best = nmin(g->range_m, wall(ox, -1.0, 0.0, e1x, e1y, e2x, e2y));
-        best = nmin(best, wall(g->width - ox, 1.0, 0.0, e1x, e1y, e2x, e2y));
-        best = nmin(best, wall(oy, 0.0, -1.0, e1x, e1y, e2x, e2y));
-        best = nmin(best, wall(g->height - oy, 0.0, 1.0, e1x, e1y, e2x, e2y));
-        for (Py_ssize_t j = 0; j < g->n_circles; j++) {
-            const double *cj = g->circles + 3 * j;
-            best = nmin(best, disc(cj[0] - ox, cj[1] - oy, cj[2], e1x, e1y, e2x, e2y));
-        }
-        for (Py_ssize_t j = 0; j < g->n_squares; j++) {
-            const double *sj = g->squares + 4 * j;
-            best = nmin(best, box(ox, oy, sj[0], sj[1], sj[2], sj[3], e1x, e1y, e2x, e2y));
-        }
-        out[i] = best;
+    int n = g->n_sonars;
+    double ox[MAX_SONARS], oy[MAX_SONARS], e1x[MAX_SONARS], e1y[MAX_SONARS], e2x[MAX_SONARS], e2y[MAX_SONARS];
+    for (int i = 0; i < n; i++) {
+        ox[i] = (c * g->ring[0][i] - s * g->ring[1][i]) + x;
+        oy[i] = (s * g->ring[0][i] + c * g->ring[1][i]) + y;
+        e1x[i] = c * g->ring[2][i] - s * g->ring[3][i];
+        e1y[i] = s * g->ring[2][i] + c * g->ring[3][i];
+        e2x[i] = c * g->ring[4][i] - s * g->ring[5][i];
+        e2y[i] = s * g->ring[4][i] + c * g->ring[5][i];
+    }
+    for (int i = 0; i < n; i++) {
+        double best = nmin(g->range_m, wall(ox[i], -1.0, 0.0, e1x[i], e1y[i], e2x[i], e2y[i]));
+        best = nmin(best, wall(g->width - ox[i], 1.0, 0.0, e1x[i], e1y[i], e2x[i], e2y[i]));
+        best = nmin(best, wall(oy[i], 0.0, -1.0, e1x[i], e1y[i], e2x[i], e2y[i]));
+        out[i] = nmin(best, wall(g->height - oy[i], 0.0, 1.0, e1x[i], e1y[i], e2x[i], e2y[i]));
+    }
+    for (Py_ssize_t j = 0; j < g->n_circles; j++) {
+        const double *cj = g->circles + 3 * j;
+        double cx = cj[0], cy = cj[1], r = cj[2];
+        for (int i = 0; i < n; i++) out[i] = nmin(out[i], disc(cx - ox[i], cy - oy[i], r, e1x[i], e1y[i], e2x[i], e2y[i]));
+    }
+    for (Py_ssize_t j = 0; j < g->n_squares; j++) {
+        const double *sj = g->squares + 4 * j;
+        double x0 = sj[0], y0 = sj[1], x1 = sj[2], y1 = sj[3];
+        for (int i = 0; i < n; i++)
+            out[i] = nmin(out[i], box(ox[i], oy[i], x0, y0, x1, y1, e1x[i], e1y[i], e2x[i], e2y[i]));
     }
 }
 

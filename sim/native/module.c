@@ -169,6 +169,11 @@ static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
             return -1;
         }
     }
+    g->n_sectors = 0;
+    for (int i = 0; i < N_PATHS; i++) {
+        if (i == 0 || g->path_sonar[i] != g->path_sonar[i - 1]) g->sector_lo[g->n_sectors++] = (int16_t)i;
+        g->sector_hi[g->n_sectors - 1] = (int16_t)i;
+    }
 
     Robot *r = &self->r;
     if (!PyArg_ParseTuple(robot, "dddddddddddddLdddLddddL", &r->dt, &r->max_speed, &r->max_turn, &r->half_axle,
@@ -259,6 +264,9 @@ static int parse_policy(EngineObject *self, PyObject *spec, HeldPolicy *hp) {
     Policy *p = &hp->p;
     p->np = &self->np;
     p->fused = self->fused;
+    p->n_sectors = self->g.n_sectors;
+    p->sector_lo = self->g.sector_lo;
+    p->sector_hi = self->g.sector_hi;
     if (!PyTuple_Check(spec) || PyTuple_GET_SIZE(spec) < 1) {
         PyErr_SetString(PyExc_TypeError, "policy: expected a tuple (kind, ...)");
         return -1;
@@ -403,11 +411,14 @@ static PyObject *engine_nearest(EngineObject *self, PyObject *args) {
     return Py_BuildValue("(dnd)", best, part, second);
 }
 
-/* choose(policy, distance f64[360], heading_diff f64[360], qualities f64[360] or None) -> (path, quality) */
+/* choose(policy, distance f64[360], heading_diff f64[360], qualities f64[360] or None, every_path=0)
+ *     -> (path, quality); every_path: the network evaluates all paths, as the reference does */
 static PyObject *engine_choose(EngineObject *self, PyObject *args) {
     PyObject *spec, *dist, *hd, *qual;
-    if (!PyArg_ParseTuple(args, "OOOO", &spec, &dist, &hd, &qual)) return NULL;
+    int every_path = 0;
+    if (!PyArg_ParseTuple(args, "OOOO|p", &spec, &dist, &hd, &qual, &every_path)) return NULL;
     PathState st;
+    st.from_bearing = 0; /* any arrays: nothing known of their shape */
     Py_buffer v;
     if (get_buffer(dist, &v, "distance", 'f', 8, N_PATHS, 0) < 0) return NULL;
     memcpy(st.distance, v.buf, sizeof(st.distance));
@@ -424,6 +435,37 @@ static PyObject *engine_choose(EngineObject *self, PyObject *args) {
     HeldPolicy hp;
     PyObject *result = NULL;
     if (parse_policy(self, spec, &hp) == 0) {
+        hp.p.every_path = every_path;
+        double quality;
+        int i = policy_choose(&hp.p, &st, &quality, q);
+        result = Py_BuildValue("(id)", i, quality);
+        release_policy(&hp);
+    }
+    if (q) PyBuffer_Release(&qv);
+    return result;
+}
+
+/* choose_at(policy, readings f64[n_sonars], x, y, heading, qualities f64[360] or None, every_path=0)
+ *     -> (path, quality): the state path_state makes of the readings and the estimated pose, then choose */
+static PyObject *engine_choose_at(EngineObject *self, PyObject *args) {
+    PyObject *spec, *readings, *qual;
+    double x, y, h;
+    int every_path = 0;
+    if (!PyArg_ParseTuple(args, "OOdddO|p", &spec, &readings, &x, &y, &h, &qual, &every_path)) return NULL;
+    Py_buffer rv, qv;
+    if (get_buffer(readings, &rv, "readings", 'f', 8, self->g.n_sonars, 0) < 0) return NULL;
+    PathState st;
+    path_state(&self->g, rv.buf, x, y, h, self->r.dest_x, self->r.dest_y, &st);
+    PyBuffer_Release(&rv);
+    double *q = NULL;
+    if (qual != Py_None) {
+        if (get_buffer(qual, &qv, "qualities", 'f', 8, N_PATHS, 1) < 0) return NULL;
+        q = qv.buf;
+    }
+    HeldPolicy hp;
+    PyObject *result = NULL;
+    if (parse_policy(self, spec, &hp) == 0) {
+        hp.p.every_path = every_path;
         double quality;
         int i = policy_choose(&hp.p, &st, &quality, q);
         result = Py_BuildValue("(id)", i, quality);
@@ -465,6 +507,7 @@ static PyMethodDef engine_methods[] = {
     {"clearance", (PyCFunction)engine_clearance, METH_VARARGS, "clearance(x, y) -> sim.sonar.nearest_clearance"},
     {"nearest", (PyCFunction)engine_nearest, METH_VARARGS, "nearest(x, y) -> ClearanceQuery.nearest"},
     {"choose", (PyCFunction)engine_choose, METH_VARARGS, "choose(policy, distance, heading_diff, qualities)"},
+    {"choose_at", (PyCFunction)engine_choose_at, METH_VARARGS, "choose_at(policy, readings, x, y, h, qualities)"},
     {"path_state", (PyCFunction)engine_path_state, METH_VARARGS, "path_state(readings, x, y, h, distance, hd)"},
     {NULL, NULL, 0, NULL},
 };
@@ -482,8 +525,33 @@ static PyTypeObject EngineType = {
 
 static PyObject *module_cpu_has_fma(PyObject *self, PyObject *unused) { return PyBool_FromLong(cpu_has_fma()); }
 
+static const char *EXP_MODES[] = {"the C library's", "vectorised, unfused", "vectorised, fused"};
+static int exp_mode_chosen = 0;
+
+static PyObject *module_exp_mode(PyObject *self, PyObject *unused) {
+    return PyUnicode_FromString(EXP_MODES[exp_mode_chosen]);
+}
+
+/* exp(x, out): exp_array over float64 buffers, for the tests that hold it to the C library's exp. */
+static PyObject *module_exp(PyObject *self, PyObject *args) {
+    PyObject *x, *out;
+    if (!PyArg_ParseTuple(args, "OO", &x, &out)) return NULL;
+    Py_buffer xv, ov;
+    if (get_buffer(x, &xv, "x", 'f', 8, -1, 0) < 0) return NULL;
+    if (get_buffer(out, &ov, "out", 'f', 8, xv.len / 8, 1) < 0) {
+        PyBuffer_Release(&xv);
+        return NULL;
+    }
+    exp_array(xv.buf, ov.buf, xv.len / 8);
+    PyBuffer_Release(&xv);
+    PyBuffer_Release(&ov);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef module_methods[] = {
     {"cpu_has_fma", module_cpu_has_fma, METH_NOARGS, "Whether the network kernel fuses (see policies.c)."},
+    {"exp_mode", module_exp_mode, METH_NOARGS, "How the float64 network's exp is computed (see exp.c)."},
+    {"exp", module_exp, METH_VARARGS, "exp(x, out): the C library's exp over an array (see exp.c)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -493,6 +561,7 @@ static struct PyModuleDef engine_module = {
 
 PyMODINIT_FUNC PyInit__engine(void) {
     if (PyType_Ready(&EngineType) < 0) return NULL;
+    exp_mode_chosen = exp_init();
     PyObject *m = PyModule_Create(&engine_module);
     if (!m) return NULL;
     Py_INCREF(&EngineType);

@@ -24,11 +24,16 @@ double py_degrees(double rad) { return rad * RAD_TO_DEG; }
 double py_radians(double deg) { return deg * DEG_TO_RAD; }
 
 /* sim.state.PathStateBuilder.update and sim.state._fill */
+#if defined(__x86_64__)
+__attribute__((target("avx2")))
+#endif
 void path_state(const Geometry *g, const double *readings, double ex, double ey, double eh, double dest_x,
                 double dest_y, PathState *st) {
     double dx = dest_x - ex, dy = dest_y - ey;
     double bearing = py_degrees(atan2(dy, dx) - eh);
     bearing = py_mod(bearing + 180.0, 360.0) - 180.0;
+    st->bearing = bearing;
+    st->from_bearing = 1;
     for (int i = 0; i < N_PATHS; i++) st->distance[i] = readings[g->path_sonar[i]];
     if (-180.0 <= bearing && bearing <= 180.0) {
         for (int i = 0; i < N_PATHS; i++) {
