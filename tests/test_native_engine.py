@@ -211,3 +211,54 @@ def test_the_engine_choice_is_checked() -> None:
     assert Simulator(sc).engine == "native"
     assert Simulator(sc, sonar="reference").engine == "reference"
     assert Simulator(sc, platform=PIONEER_3DX).engine == "native"
+
+
+# --- the shortcuts that change how, never what ----------------------------------------------------------
+
+
+def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
+    from sim.native import _engine
+
+    rng = np.random.default_rng(5)
+    x = np.concatenate(
+        [
+            rng.uniform(-745.0, 709.0, 400_000),
+            rng.uniform(-60.0, 20.0, 400_000),  # where the networks' arguments lie
+            rng.uniform(-1.0, 1.0, 100_000) * 2.0 ** rng.integers(-70, 0, 100_000),  # tiny, either side of 2^-54
+            [0.0, -0.0, 1e-300, -1e-300, 5e-324, 709.7, 709.78, -745.1, -708.4, 512.0, -512.0, 511.9999999999999],
+        ]
+    )
+    out = np.empty_like(x)
+    _engine.exp(x, out)
+    expected = np.array([math.exp(v) for v in x.tolist()])
+    assert np.array_equal(out.view(np.uint64), expected.view(np.uint64)), _engine.exp_mode()
+    big = np.array([710.0, 1e6, np.inf, -np.inf, np.nan, -1e6])
+    out = np.empty_like(big)
+    _engine.exp(big, out)
+    assert out[0] == out[1] == out[2] == np.inf and out[3] == out[5] == 0.0 and np.isnan(out[4])
+
+
+@pytest.mark.parametrize("platform", PLATFORMS)
+def test_the_networks_argmax_by_bounds_is_the_argmax_of_every_path(platform: str) -> None:
+    """On states as an episode makes them (path_state from readings and a pose), with ties made on purpose."""
+    ref, sim = both("dense", platform)
+    builder = PathStateBuilder(sim.platform)
+    rng = np.random.default_rng(6)
+    n = len(sim.platform.sonar.sonars)
+    for k in range(3000):
+        arch = MLPArchitecture(hidden=int(rng.choice([1, 2, 10, 17])))
+        params = init_params(arch, rng) * float(rng.choice([0.1, 1.0, 5.0, 40.0]))
+        if k % 7 == 0:
+            params[: arch.hidden] = 0.0  # x0 ignored: sectors tie with each other
+        policy = MLPPolicy(arch, params)
+        readings = rng.uniform(0.0, 5.0, n)
+        if k % 5 == 0:
+            readings[:] = float(rng.choice([4.0, 5.0, 0.0]))  # every sector alike
+        estimate = (float(rng.uniform(0, 5)), float(rng.uniform(0, 5)), float(rng.uniform(-7.0, 7.0)))
+        if k % 11 == 0:  # the destination bearing on a path, or halfway between two
+            gx, gy = sim.destination
+            estimate = (gx, gy - 1.0, math.radians(90.0 - int(rng.integers(-179, 180)) - 0.5 * (k % 2)))
+        state = builder.update(readings, estimate, sim.destination)
+        expected = policy.choose_path(state)
+        assert sim._native.choose_at(policy.native(), readings, estimate) == expected, k
+        assert sim._native.choose_at(policy.native(), readings, estimate, every_path=True) == expected, k
