@@ -63,10 +63,15 @@ def canvas_drawing(page: Any, frame_selector: str) -> None:
         return [shot] if colours > 40 else []
 
     (first,) = wait_until(scene_drawn, 60, "the viewer's canvas to draw the scene", interval=1.0)
-    time.sleep(3.0)
-    later = pixels(canvas.screenshot())
-    changed = np.mean(np.any(np.abs(later - first) > 24, axis=2))
-    assert changed > 0.0005, f"the scene did not move in 3 s ({changed:.5f} of the pixels changed)"
+    # The scene moves: within a few seconds (an episode that ends with the robot pressed against an obstacle
+    # moves little until the next one starts), enough of the canvas changes.
+    changed = 0.0
+    deadline = time.monotonic() + 15.0
+    while changed <= 0.0005 and time.monotonic() < deadline:
+        time.sleep(1.0)
+        later = pixels(canvas.screenshot())
+        changed = np.mean(np.any(np.abs(later - first) > 24, axis=2))
+    assert changed > 0.0005, f"the scene did not move in 15 s ({changed:.5f} of the pixels changed)"
 
 
 def click_curve(page: Any, chart_id: str, role: str, index: str) -> float:

@@ -11,7 +11,10 @@ from server_harness import LiveServer
 
 from learners import network_file
 
-EPISODES = 300
+# Long enough to be seen training between the page's polls (1.5 s) on the native engine; the chart draws at most
+# POINTS buckets a learner (web/panels/curves.js).
+EPISODES = 6000
+POINTS = 400
 LEARNERS = {"neuroevolution", "rule-based"}
 
 # Every fraction the progress bar shows, recorded in the page as it changes.
@@ -61,7 +64,7 @@ def test_launch_watch_and_download(server: LiveServer, page, tmp_path: Path) -> 
     # One trace group per learner: a mean line and its band, every episode drawn once the runs are done.
     page.wait_for_function(
         f"() => document.getElementById('curves-chart').data?.filter(t => t.meta.role === 'mean')"
-        f".every(t => t.x.length === {EPISODES})"
+        f".every(t => t.x.length === {min(POINTS, EPISODES)})"
     )
     traces = page.evaluate(TRACES, "curves-chart")
     assert {t["group"] for t in traces} == LEARNERS
@@ -74,7 +77,7 @@ def test_launch_watch_and_download(server: LiveServer, page, tmp_path: Path) -> 
     page.get_by_label("Show each run").check()
     page.wait_for_function("() => document.getElementById('curves-chart').data.some(t => t.meta.role === 'runs')")
     runs = [t for t in page.evaluate(TRACES, "curves-chart") if t["role"] == "runs"]
-    assert {t["group"] for t in runs} == LEARNERS and all(t["n"] == 2 * EPISODES for t in runs)
+    assert {t["group"] for t in runs} == LEARNERS and all(t["n"] == 2 * min(POINTS, EPISODES) for t in runs)
     page.get_by_label("Greedy evaluation").check()
     page.wait_for_function("() => document.getElementById('curves-chart').dataset.view === 'evaluation'")
     evaluations = [t for t in page.evaluate(TRACES, "curves-chart") if t["role"] == "mean"]
