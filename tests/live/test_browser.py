@@ -165,7 +165,8 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             chart.locator(".main-svg").first.wait_for(timeout=30_000)
             wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
             chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
-            clicked = click_curve(page, "curves-chart", "mean", "Math.floor(trace.x.length / 2)")
+            # An early episode: long enough to be seen moving (a trained robot is home in 10 s).
+            clicked = click_curve(page, "curves-chart", "mean", "1")
             src = page.locator("iframe.live-viewer").get_attribute("src")
             episode = int(src.rstrip("/").rsplit("/", 1)[1])
             assert src == f"/viser/run/{run['id']}/episode/{episode}/"
