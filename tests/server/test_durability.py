@@ -20,8 +20,9 @@ from learners.experiment import run_seed
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
 
-# Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator).
-EPISODES = 300
+# Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator),
+# long enough (a few seconds on the native engine) for a kill to land mid-run.
+EPISODES = 1500
 
 
 # Each test runs on SQLite and on PostgreSQL (tests/server/databases.py).
