@@ -13,7 +13,15 @@ ARG EXTRAS=postgres
 ARG PIP_CERT=
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
 WORKDIR /src
-COPY pyproject.toml README.md LICENSE ./
+# A C compiler for the native episode engine (sim/native, built into the wheel by setup.py), and Python's headers
+# where the base lacks them (a Debian-made base; the python:* images have their own). Only this stage has them.
+# hadolint ignore=DL3008
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends gcc libc6-dev \
+    && { [ -f "$(python -c 'import sysconfig; print(sysconfig.get_paths()["include"])')/Python.h" ] \
+         || apt-get install -y --no-install-recommends python3-dev; } \
+    && rm -rf /var/lib/apt/lists/*
+COPY pyproject.toml setup.py MANIFEST.in README.md LICENSE ./
 COPY sim ./sim
 COPY learners ./learners
 COPY server ./server
