@@ -6,23 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
+from learners.statistics import moving_average
+
 COLOURS = {
     "random": "#7f7f7f",
     "rule-based": "#1f77b4",
     "neuroevolution": "#d62728",
     "policy-gradient": "#2ca02c",
 }
-
-
-def smooth(values: np.ndarray, window: int) -> np.ndarray:
-    """Trailing moving average along the last axis (the first points average what exists so far)."""
-    if window <= 1:
-        return values
-    c = np.cumsum(values, axis=-1)
-    out = c.copy()
-    out[..., window:] = c[..., window:] - c[..., :-window]
-    counts = np.minimum(np.arange(1, values.shape[-1] + 1), window)
-    return out / counts
 
 
 def curve_matrix(outcomes, learner: str) -> np.ndarray:
@@ -43,7 +34,7 @@ def plot_curves(outcomes, path: Path, title: str = "", window: int | None = None
     for kind in learners:
         m = curve_matrix(outcomes, kind)
         w = window or max(1, m.shape[1] // 40)
-        s = smooth(m, w)
+        s = moving_average(m, w)
         mean, std = s.mean(axis=0), s.std(axis=0)
         x = np.arange(1, m.shape[1] + 1)
         colour = COLOURS.get(kind)

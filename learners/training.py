@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from learners.base import Learner
 from learners.registry import learner_params, make_learner
 from sim.episode import EpisodeResult, Simulator
+from sim.metrics import spl
 from sim.policy import PathQualityPolicy
 from sim.scenario import Scenario
 
@@ -65,10 +66,14 @@ class EpisodePoint:
     path_length_m: float
     collision_time_s: float
     noise_level: float
+    spl: float  # success weighted by path length, with the straight line as the shortest path (sim/metrics.py)
 
     @classmethod
     def of(cls, episode: int, r: EpisodeResult) -> EpisodePoint:
-        return cls(episode, r.objective, r.reached, r.time_s, r.path_length_m, r.collision_time_s, r.noise_level)
+        return cls(
+            episode, r.objective, r.reached, r.time_s, r.path_length_m, r.collision_time_s, r.noise_level,
+            spl(r.reached, r.terms.d_best, r.path_length_m),
+        )  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)

@@ -29,7 +29,17 @@ from server.live import routes as live_routes
 from server.live.exports import Exporter
 from server.live.hub import FrameHub
 from server.live.viewer import LiveView
-from server.routers import catalog, compare, curves, experiments, health, networks, scenario_preview, web
+from server.routers import (
+    catalog,
+    compare,
+    curves,
+    experiments,
+    health,
+    networks,
+    scenario_preview,
+    studies,
+    web,
+)
 from server.security import require_token
 from server.settings import Settings
 from server.timing import ServerTiming
@@ -94,6 +104,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
         openapi_tags=[
             {"name": "experiments", "description": "experiments and their runs"},
+            {"name": "studies", "description": "sweeps over any setting: points, results with confidence intervals"},
             {"name": "curves", "description": "learning curves and greedy evaluations over runs"},
             {"name": "networks", "description": "converged networks and their files"},
             {"name": "catalog", "description": "what can be run: presets and learner kinds"},
@@ -108,7 +119,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The guard only exists when there is a token, so the OpenAPI document says exactly what the server demands.
     guard = [Depends(require_token)] if settings.token() else []
     api = APIRouter(prefix="/api")
-    for router in (health.router, catalog.router, experiments.build(guard, settings), curves.router, networks.router):
+    routers = (
+        health.router,
+        catalog.router,
+        experiments.build(guard, settings),
+        studies.build(guard, settings),
+        curves.router,
+        networks.router,
+    )
+    for router in routers:
         api.include_router(router)
     api.include_router(compare.router)
     api.include_router(scenario_preview.router)

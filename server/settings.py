@@ -55,6 +55,7 @@ class Settings(BaseSettings):
     max_episodes: int = Field(100_000, ge=1, le=1_000_000, description="episodes per run, at most")
     max_runs: int = Field(100, ge=1, le=10_000, description="runs per learner of one experiment, at most")
     max_queued_runs: int = Field(10_000, ge=1, description="runs waiting across the server, at most")
+    max_study_points: int = Field(500, ge=1, le=100_000, description="points (experiments) of one study, at most")
     max_request_bytes: int = Field(1_048_576, ge=1024, description="request bodies larger than this get 413")
 
     # Durability.

@@ -11,6 +11,9 @@ const ROUTES = [
   { pattern: /^\/new$/, nav: "new", load: () => import("./pages/new.js") },
   { pattern: /^\/compare$/, nav: "compare", load: () => import("./pages/compare.js") },
   { pattern: /^\/experiments\/(?<id>\d+)$/, nav: "experiments", load: () => import("./pages/experiment.js") },
+  { pattern: /^\/studies$/, nav: "studies", load: () => import("./pages/studies.js") },
+  { pattern: /^\/studies\/new$/, nav: "new-study", load: () => import("./pages/new-study.js") },
+  { pattern: /^\/studies\/(?<id>\d+)$/, nav: "studies", load: () => import("./pages/study.js") },
 ];
 
 const main = document.getElementById("main");

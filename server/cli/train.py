@@ -40,7 +40,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    entries = _learners(args.learners, args.set)
+    entries = parse_learners(args.learners, args.set)
     for name, value, low, high in (("episodes", args.episodes, 1, 1_000_000), ("runs", args.runs, 1, 1000),
                                    ("workers", args.workers, 1, 256)):  # fmt: skip
         if not low <= value <= high:
@@ -67,8 +67,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learners(spec: str, settings: list[str]) -> list[LearnerEntry]:
-    """`a,b,label=kind` and `--set label.param=value` to learner entries, validated."""
+def parse_learners(spec: str, settings: list[str], *, check: bool = True) -> list[LearnerEntry]:
+    """`a,b,label=kind` and `--set label.param=value` to learner entries (validated unless `check` is False:
+    `evonav study` checks them as the service does)."""
     pairs = []
     for item in (s.strip() for s in spec.split(",")):
         if item:
@@ -89,6 +90,6 @@ def _learners(spec: str, settings: list[str]) -> list[LearnerEntry]:
             value = raw
         params[label][name] = value
     entries = [LearnerEntry(label, kind, params[label]) for label, kind in pairs]
-    for e in entries:
+    for e in entries if check else ():
         learner_params(e.kind, e.params)  # fails early, naming the field and what is allowed
     return entries

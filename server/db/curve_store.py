@@ -14,19 +14,22 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from learners.training import EpisodePoint
-from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, RunRecord
+from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
 DTYPE = np.dtype("<f8")
 
 
-def _decode(blob: bytes, size: int) -> np.ndarray:
+def _decode(blob: bytes | None, size: int) -> np.ndarray:
     values = np.full(size, np.nan)
+    if blob is None:  # a metric added after this block was stored (SPL): no values
+        return values
     stored = np.frombuffer(blob, dtype=DTYPE)
     values[: stored.size] = stored
     return values
@@ -75,7 +78,8 @@ def truncate(session: Session, run_id: int, episodes: int) -> None:
         if row is not None and row.count > partial:
             row.count = partial
             for m in CURVE_METRICS:
-                setattr(row, m, getattr(row, m)[: partial * DTYPE.itemsize])
+                blob = getattr(row, m)
+                setattr(row, m, None if blob is None else blob[: partial * DTYPE.itemsize])
     session.flush()
 
 
@@ -88,6 +92,8 @@ def _assemble(rows: Iterable[tuple[int, int, int, bytes]]) -> dict[int, np.ndarr
         size = max(block * CURVE_BLOCK + count for block, count, _ in parts)
         values = np.full(size, np.nan)
         for block, count, blob in parts:
+            if blob is None:
+                continue
             first = block * CURVE_BLOCK
             values[first : first + count] = np.frombuffer(blob, dtype=DTYPE, count=count)
         out[run_id] = values
@@ -103,13 +109,37 @@ def read_run(session: Session, run_id: int, metric: str = "objective") -> np.nda
     return _assemble(rows).get(run_id, np.empty(0))
 
 
+def read_run_metrics(session: Session, run_id: int, metrics: Iterable[str]) -> dict[str, np.ndarray]:
+    """One run's values of several metrics by episode, in one query."""
+    names = [_checked(m) for m in metrics]
+    rows = session.execute(
+        select(CurveBlock.block, CurveBlock.count, *(getattr(CurveBlock, m) for m in names)).where(
+            CurveBlock.run_id == run_id
+        )
+    ).all()
+    return {
+        m: _assemble((run_id, block, count, blobs[i]) for block, count, *blobs in rows).get(run_id, np.empty(0))
+        for i, m in enumerate(names)
+    }
+
+
 def read_experiment(session: Session, experiment_id: int, metric: str = "objective") -> dict[int, np.ndarray]:
     """Every run's values of `metric` by episode, keyed by run id (runs without points are absent)."""
+    return _read_where(session, RunRecord.experiment_id == experiment_id, metric)
+
+
+def read_study(session: Session, study_id: int, metric: str = "objective") -> dict[int, np.ndarray]:
+    """The same for every run of every point of a study, in one query."""
+    return _read_where(session, ExperimentRecord.study_id == study_id, metric)
+
+
+def _read_where(session: Session, condition: Any, metric: str) -> dict[int, np.ndarray]:
     column = getattr(CurveBlock, _checked(metric))
     rows = session.execute(
         select(CurveBlock.run_id, CurveBlock.block, CurveBlock.count, column)
         .join(RunRecord, RunRecord.id == CurveBlock.run_id)
-        .where(RunRecord.experiment_id == experiment_id)
+        .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+        .where(condition)
     )
     return _assemble(rows)
 

@@ -1,9 +1,13 @@
-"""The stored state of the service: experiments, their runs, and what the runs produced.
+"""The stored state of the service: studies, experiments, their runs, and what the runs produced.
+
+A study is a sweep: a base experiment and axes (a dotted path into the experiment's body and a list of values);
+each of its points is one experiment, stored like any other, with `study_id` and `study_point` saying where it
+belongs. Deleting a study deletes its experiments.
 
 An experiment is a set of runs (learners x run indices); a run is one learner, one seed, N episodes. Runs
 produce curve points (one per episode), greedy evaluation points, checkpoints (only the latest is kept: it is
-what a restart resumes from) and, at the end, a network. Everything a run produced goes with it (ON DELETE
-CASCADE), and deleting an experiment deletes its runs.
+what a restart resumes from) and, at the end, a network and its final metrics. Everything a run produced goes
+with it (ON DELETE CASCADE), and deleting an experiment deletes its runs.
 
 Curve points are stored in blocks of `CURVE_BLOCK` consecutive episodes, one float64 array per metric: a
 point's (run, episode) fixes its block and its slot in the block, so a point can only ever exist once (a point
@@ -34,7 +38,7 @@ from server.db.base import Base, utcnow
 from server.status import Status
 
 CURVE_BLOCK = 1024  # episodes per stored curve block; part of the stored format (changing it needs a migration)
-CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level")
+CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level", "spl")
 
 # Row ids: INTEGER on SQLite (its rowid, which AUTOINCREMENT needs), BIGINT on PostgreSQL, so that every id the API
 # accepts (up to 2**62) can be looked up there (PostgreSQL binds a parameter as its column's type: an INTEGER
@@ -42,6 +46,33 @@ CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_t
 ID = Integer().with_variant(BigInteger(), "postgresql")
 
 _STATUS_CHECK = "status IN ({})".format(", ".join(f"'{s.value}'" for s in Status))
+
+
+class StudyRecord(Base):
+    __tablename__ = "studies"
+    __table_args__ = (
+        CheckConstraint(_STATUS_CHECK, name="status"),
+        Index("ix_studies_status_id", "status", "id"),
+        {"sqlite_autoincrement": True},
+    )
+
+    id: Mapped[int] = mapped_column(ID, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    status: Mapped[str] = mapped_column(String(16), default=Status.queued)
+    cancel_requested: Mapped[bool] = mapped_column(default=False)
+    base: Mapped[dict[str, Any]] = mapped_column(JSON, doc="the base experiment as posted (POST /api/experiments)")
+    axes: Mapped[list[dict[str, Any]]] = mapped_column(JSON, doc="[{path, values}]; the points are their product")
+    points: Mapped[int] = mapped_column(doc="the number of points (experiments) of the study")
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow)
+    finished_at: Mapped[datetime | None]
+
+    experiments: Mapped[list[ExperimentRecord]] = relationship(
+        back_populates="study",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="ExperimentRecord.study_point",
+    )
 
 
 class ExperimentRecord(Base):
@@ -65,10 +96,15 @@ class ExperimentRecord(Base):
     eval_every: Mapped[int]
     eval_starts: Mapped[int]
     checkpoint_every: Mapped[int]
+    study_id: Mapped[int | None] = mapped_column(
+        ID, ForeignKey("studies.id", ondelete="CASCADE"), index=True, doc="the study this experiment is a point of"
+    )
+    study_point: Mapped[int | None] = mapped_column(doc="its point's index in the study (the axes' product order)")
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow)
     finished_at: Mapped[datetime | None]
 
+    study: Mapped[StudyRecord | None] = relationship(back_populates="experiments")
     runs: Mapped[list[RunRecord]] = relationship(
         back_populates="experiment", cascade="all, delete-orphan", passive_deletes=True, order_by="RunRecord.id"
     )
@@ -96,6 +132,9 @@ class RunRecord(Base):
     resumed_from: Mapped[int] = mapped_column(default=0, doc="the episode the current attempt started at")
     worker_pid: Mapped[int | None]
     final_performance: Mapped[float | None] = mapped_column(Float)
+    final_metrics: Mapped[dict[str, Any] | None] = mapped_column(
+        JSON, doc="the run's final value of each per-episode metric and of the greedy evaluation (learners/finals.py)"
+    )
     error: Mapped[str | None] = mapped_column(Text)
     started_at: Mapped[datetime | None] = mapped_column(doc="when the current attempt started")
     finished_at: Mapped[datetime | None]
@@ -118,6 +157,7 @@ class CurveBlock(Base):
     path_length_m: Mapped[bytes] = mapped_column(LargeBinary)
     collision_time_s: Mapped[bytes] = mapped_column(LargeBinary)
     noise_level: Mapped[bytes] = mapped_column(LargeBinary)
+    spl: Mapped[bytes | None] = mapped_column(LargeBinary, doc="NULL in blocks stored before SPL was recorded")
 
 
 class EvaluationRecord(Base):

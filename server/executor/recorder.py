@@ -7,16 +7,17 @@ event is checked against the run's current row (a run that was cancelled or dele
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import delete, select, update
+from sqlalchemy import case, delete, func, select, update
 from sqlalchemy.orm import Session
 
-from learners.metrics import final_performance
+from learners.finals import EPISODE_FINALS, final_metrics
 from learners.network_file import Provenance
 from learners.training import EpisodePoint, EpisodeReplay
 from server.db import curve_store
@@ -68,13 +69,65 @@ class Recorder:
     # -- scheduling -----------------------------------------------------------------------------------------
 
     def queued(self, limit: int) -> list[int]:
-        """The next runs to start, oldest first (run r of every learner before run r + 1)."""
+        """The next `limit` runs to start, shared fairly between the work waiting.
+
+        Work is owned by a study (all its points together) or by an experiment of its own. Each next run goes to
+        the owner with the fewest runs running (counting those picked here), ties to the owner served least
+        recently (whose latest run started longest ago; one that never started a run first), then to the oldest;
+        within an owner, oldest first (run r of every point and learner before run r + 1). So a small experiment
+        posted behind a 600-run study starts as soon as a worker is free, and from then on the two take turns,
+        instead of the experiment waiting for the whole study.
+        """
         with self.db.read() as s:
-            return list(
-                s.scalars(
-                    select(RunRecord.id).where(RunRecord.status == Status.queued).order_by(RunRecord.id).limit(limit)
-                )
+            owner = case(
+                (ExperimentRecord.study_id.is_not(None), -ExperimentRecord.study_id), else_=RunRecord.experiment_id
             )
+            rank = func.row_number().over(partition_by=owner, order_by=RunRecord.id)
+            waiting = (
+                select(RunRecord.id.label("id"), owner.label("owner"), rank.label("rank"))
+                .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+                .where(RunRecord.status == Status.queued)
+                .subquery()
+            )
+            rows = s.execute(
+                select(waiting.c.owner, waiting.c.id).where(waiting.c.rank <= limit).order_by(waiting.c.id)
+            ).all()
+            lines: dict[int, list[int]] = {}
+            for key, run_id in rows:
+                lines.setdefault(key, []).append(run_id)
+            if not lines:
+                return []
+            served = {
+                key: (running, last)
+                for key, running, last in s.execute(
+                    select(
+                        owner,
+                        func.count(RunRecord.id).filter(RunRecord.status == Status.running),
+                        func.max(RunRecord.started_at),
+                    )
+                    .select_from(RunRecord)
+                    .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+                    .where(owner.in_(list(lines)))
+                    .group_by(owner)
+                )
+            }
+        # (runs running, when last served, oldest queued run, owner): the smallest goes next. "When" is
+        # (0, never), (1, the latest start in the database) or (2, the order of the picks made here).
+        heap = []
+        for key, ids in lines.items():
+            running, last = served.get(key, (0, None))
+            heap.append((running, (0, 0.0) if last is None else (1, last.timestamp()), ids[0], key))
+        heapq.heapify(heap)
+        picked: list[int] = []
+        taken: dict[int, int] = {}
+        while heap and len(picked) < limit:
+            busy, _, _, key = heapq.heappop(heap)
+            i = taken.get(key, 0)
+            picked.append(lines[key][i])
+            taken[key] = i + 1
+            if i + 1 < len(lines[key]):
+                heapq.heappush(heap, (busy + 1, (2, float(len(picked))), lines[key][i + 1], key))
+        return picked
 
     def claim(self, run_id: int) -> Assignment | None:
         """Mark a queued run running and build its assignment, resuming from its checkpoint (None if gone)."""
@@ -203,7 +256,16 @@ class Recorder:
 
     def _finish(self, s: Session, run: RunRecord, done: Done, now: datetime) -> None:
         run.episodes_done = done.episodes
-        run.final_performance = final_performance(curve_store.read_run(s, run.id))
+        curves = curve_store.read_run_metrics(s, run.id, set(EPISODE_FINALS.values()))
+        last = s.execute(
+            select(EvaluationRecord.objective_mean, EvaluationRecord.reached_fraction)
+            .where(EvaluationRecord.run_id == run.id)
+            .order_by(EvaluationRecord.episode.desc())
+            .limit(1)
+        ).first()
+        # Every final metric by the final-performance rule (learners/finals.py), kept for the studies' results.
+        run.final_metrics = final_metrics(curves, None if last is None else (last[0], last[1]))
+        run.final_performance = run.final_metrics["final_performance"]
         if done.network is not None:
             exp = run.experiment
             provenance = Provenance.of_run(

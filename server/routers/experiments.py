@@ -7,6 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Query, Response, status
 from fastapi.params import Depends
 
+from learners.study import Axis, point_at
 from server.db.models import ExperimentRecord
 from server.deps import DatabaseDep, SessionDep, SettingsDep, SupervisorDep
 from server.schemas.common import INVALID, NOT_FOUND, Page, error
@@ -17,6 +18,7 @@ from server.schemas.experiments import (
     LearnerConfig,
     Progress,
     RunOut,
+    StudyRef,
     limited,
 )
 from server.services import experiments as service
@@ -28,6 +30,14 @@ WRITE_ERRORS: dict[int | str, dict[str, Any]] = {
     400: error("the body is not readable JSON"),
     413: error("the request body is larger than this server accepts"),
 }
+
+
+def _study(exp: ExperimentRecord) -> StudyRef | None:
+    study = exp.study
+    if study is None or exp.study_point is None:
+        return None
+    values = point_at([Axis(a["path"], a["values"]) for a in study.axes], exp.study_point)
+    return StudyRef(id=study.id, name=study.name, point=exp.study_point, values=values)
 
 
 def _summary(exp: ExperimentRecord, progress: Progress) -> dict[str, Any]:
@@ -43,6 +53,7 @@ def _summary(exp: ExperimentRecord, progress: Progress) -> dict[str, Any]:
         "updated_at": exp.updated_at,
         "finished_at": exp.finished_at,
         "progress": progress,
+        "study": _study(exp),
     }
 
 
@@ -99,11 +110,15 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
     def list_experiments(
         session: SessionDep,
         status_: Annotated[Status | None, Query(alias="status", description="only experiments in this status")] = None,
+        study: Annotated[int | None, Query(ge=1, le=2**62, description="only the points of this study")] = None,
+        standalone: Annotated[
+            bool | None, Query(description="true: only experiments of no study; false: only points")
+        ] = None,
         limit: Annotated[int, Query(ge=1, le=200)] = 50,
         offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
     ) -> Page[ExperimentSummary]:
-        """Newest first, with each experiment's status and progress."""
-        items, total = service.page(session, status_, limit, offset)
+        """Newest first, with each experiment's status and progress (and the study it is a point of, if any)."""
+        items, total = service.page(session, status_, limit, offset, study=study, standalone=standalone)
         progress = service.progress(session, items)
         return Page[ExperimentSummary](
             items=[ExperimentSummary(**_summary(e, progress[e.id])) for e in items],

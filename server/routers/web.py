@@ -23,7 +23,15 @@ from server.assets import web_dir
 
 WEB_DIR = web_dir()
 PLOTLY_JS = Path(str(resources.files("plotly").joinpath("package_data", "plotly.min.js")))
-PAGES = ("/", "/new", "/compare", "/experiments/{experiment_id:int}")
+PAGES = (
+    "/",
+    "/new",
+    "/compare",
+    "/experiments/{experiment_id:int}",
+    "/studies",
+    "/studies/new",
+    "/studies/{study_id:int}",
+)
 NO_CACHE = {"Cache-Control": "no-cache"}
 
 

@@ -16,6 +16,8 @@ class FinalPerformance(BaseModel):
     std: float | None = Field(description="population standard deviation over runs")
     min: float | None
     max: float | None
+    ci95_low: float | None = Field(description="95% confidence interval of the mean (Student's t; null below 2 runs)")
+    ci95_high: float | None
 
 
 class ComparedExperiment(BaseModel):

@@ -9,7 +9,8 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-Metric = Literal["objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level"]
+Metric = Literal["objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level", "spl"]
+CI95 = "half-width of the 95% confidence interval of the mean over runs (Student's t, n - 1; null below 2 runs)"
 
 
 class RunValues(BaseModel):
@@ -26,6 +27,7 @@ class LearnerCurve(BaseModel):
     episode_last: list[int] = Field(description="last episode of each bucket (= episode without downsampling)")
     mean: list[float] = Field(description="mean over runs and the bucket's episodes")
     std: list[float] = Field(description="between-run standard deviation (root mean of per-episode variances)")
+    ci95: list[float | None] = Field(description=CI95)
     min: list[float] = Field(description="smallest value of any run in the bucket")
     max: list[float] = Field(description="largest value of any run in the bucket")
     mean_min: list[float] = Field(description="lowest per-episode mean in the bucket (keeps dips visible)")
@@ -39,6 +41,7 @@ class CurvesOut(BaseModel):
     metric: Metric
     episodes: int = Field(description="episodes per run in the experiment")
     points: int | None = Field(description="requested points per learner (null: every episode)")
+    smooth: int = Field(description="the moving-average window each run's curve was smoothed with (1: none)")
     learners: list[LearnerCurve]
 
 
@@ -49,6 +52,7 @@ class LearnerEvaluation(BaseModel):
     episode: list[int] = Field(description="episodes trained when the evaluation ran")
     mean: list[float] = Field(description="mean over runs of the greedy evaluation's mean objective")
     std: list[float] = Field(description="standard deviation over runs")
+    ci95: list[float | None] = Field(description=CI95)
     min: list[float]
     max: list[float]
     reached_fraction: list[float] = Field(description="mean over runs of the fraction of starts that reached")

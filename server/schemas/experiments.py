@@ -126,6 +126,15 @@ class Progress(BaseModel):
     eta_s: float | None = Field(description="seconds to go at the current rate (none while nothing runs)")
 
 
+class StudyRef(BaseModel):
+    """The study an experiment is a point of."""
+
+    id: int
+    name: str
+    point: int = Field(description="the point's index in the study")
+    values: dict[str, Any] = Field(description="the study's axis values at this point")
+
+
 class ExperimentSummary(BaseModel):
     id: int
     name: str
@@ -138,6 +147,7 @@ class ExperimentSummary(BaseModel):
     updated_at: datetime = Field(description="when its status, or the status of one of its runs, last changed")
     finished_at: datetime | None
     progress: Progress
+    study: StudyRef | None = Field(None, description="the study this experiment is a point of, if any")
 
 
 class ExperimentDetail(ExperimentSummary):

@@ -14,6 +14,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from learners.metrics import FINAL_PERFORMANCE
+from learners.statistics import summarise
 from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments
 
@@ -58,6 +59,8 @@ def _final(s: Session, exp: ExperimentRecord) -> list[dict[str, Any]]:
             if v.size
             else {"mean": None, "std": None, "min": None, "max": None}
         )
+        ci = summarise(values[label])
+        stats |= {"ci95_low": ci.ci95_low, "ci95_high": ci.ci95_high}
         out.append({"learner": label, "kind": learner["kind"], "runs": runs[label], "n": int(v.size), **stats})
     return out
 

@@ -10,12 +10,13 @@ import orjson
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from learners import statistics
 from server.db import curve_store
 from server.db.models import EvaluationRecord, ExperimentRecord, RunRecord
 from server.services import aggregate
 
-CURVE_COLUMNS = ("episode", "episode_last", "mean", "std", "min", "max", "mean_min", "mean_max", "n")
-EVALUATION_COLUMNS = ("episode", "mean", "std", "min", "max", "reached_fraction", "n")
+CURVE_COLUMNS = ("episode", "episode_last", "mean", "std", "ci95", "min", "max", "mean_min", "mean_max", "n")
+EVALUATION_COLUMNS = ("episode", "mean", "std", "ci95", "min", "max", "reached_fraction", "n")
 
 
 class _Run(NamedTuple):
@@ -41,27 +42,81 @@ def _run_values(runs: list[_Run], values: np.ndarray) -> list[dict[str, Any]]:
     return [{"run_id": r.id, "index": r.index, "values": np.ascontiguousarray(values[i])} for i, r in enumerate(runs)]
 
 
+def ci95(std: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """The half-width of the 95% confidence interval of a mean over n runs whose population standard deviation
+    is `std`: t(0.975, n - 1) * sd / sqrt(n) with the sample sd = std * sqrt(n / (n - 1)). NaN below 2 runs."""
+    n = np.asarray(n, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return statistics.t_critical_many(n - 1) * np.asarray(std) / np.sqrt(n - 1)
+
+
 def learning_curves(
-    s: Session, exp: ExperimentRecord, metric: str, points: int | None, per_run: bool
+    s: Session, exp: ExperimentRecord, metric: str, points: int | None, per_run: bool, smooth: int = 1
 ) -> dict[str, Any]:
-    """Per learner, the statistics over runs of `metric` by episode, downsampled to `points` buckets.
+    """Per learner, the statistics over runs of `metric` by episode, downsampled to `points` buckets; with
+    `smooth` > 1 each run's curve is first a trailing moving average over that many episodes (the paper's
+    figures), so the band and the confidence interval are those of the smoothed curves.
 
     Values are numpy arrays (NaN where a run has no value), for orjson to write as they are.
     """
     data = curve_store.read_experiment(s, exp.id, metric)
-    length = min(exp.episodes, max((v.size for v in data.values()), default=0))
+    return {
+        "experiment_id": exp.id,
+        "metric": metric,
+        "episodes": exp.episodes,
+        "points": points,
+        "smooth": smooth,
+        "learners": _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth),
+    }
+
+
+def _learner_curves(
+    exp: ExperimentRecord,
+    data: dict[int, np.ndarray],
+    runs_of: dict[str, list[_Run]],
+    points: int | None,
+    per_run: bool,
+    smooth: int,
+) -> list[dict[str, Any]]:
+    length = min(exp.episodes, max((data[r.id].size for rs in runs_of.values() for r in rs if r.id in data), default=0))
     starts = aggregate.bucket_starts(exp.episodes, points)
-    runs_of = _runs_by_learner(s, exp)
     learners = []
     for learner in exp.learners:
         runs = runs_of.get(learner["label"], [])
         m = aggregate.matrix([data.get(r.id, np.empty(0)) for r in runs], length)
-        stats = aggregate.summarise(m, starts, per_run=per_run)
+        stats = aggregate.summarise(statistics.moving_average(m, smooth), starts, per_run=per_run)
+        stats["ci95"] = ci95(stats["std"], stats["n"])
         curve: dict[str, Any] = {"learner": learner["label"], "kind": learner["kind"], "runs": len(runs)}
         curve |= {k: stats[k] for k in CURVE_COLUMNS}
         curve["run_values"] = _run_values(runs, stats["run_values"]) if per_run else None
         learners.append(curve)
-    return {"experiment_id": exp.id, "metric": metric, "episodes": exp.episodes, "points": points, "learners": learners}
+    return learners
+
+
+def study_curves(
+    s: Session, study_id: int, exps: list[ExperimentRecord], metric: str, points: int, smooth: int
+) -> list[dict[str, Any]]:
+    """Every point's learning curves (mean over runs per learner, `points` buckets): the study page's small
+    multiples, from one read of the whole study's curves."""
+    data = curve_store.read_study(s, study_id, metric)
+    rows = s.execute(
+        select(RunRecord.experiment_id, RunRecord.learner, RunRecord.id, RunRecord.run_index, RunRecord.kind)
+        .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+        .where(ExperimentRecord.study_id == study_id)
+        .order_by(RunRecord.run_index)
+    )
+    runs_of: dict[int, dict[str, list[_Run]]] = defaultdict(lambda: defaultdict(list))
+    for exp_id, learner, run_id, index, kind in rows:
+        runs_of[exp_id][learner].append(_Run(run_id, index, kind))
+    out = []
+    for exp in exps:
+        curves = _learner_curves(exp, data, runs_of[exp.id], points, False, smooth)
+        keep = ("learner", "kind", "runs", "episode", "episode_last", "mean", "ci95", "n")
+        out.append(
+            {"point": exp.study_point, "experiment_id": exp.id, "episodes": exp.episodes,
+             "learners": [{k: c[k] for k in keep} for c in curves]}
+        )  # fmt: skip
+    return out
 
 
 def evaluation_curves(s: Session, exp: ExperimentRecord, per_run: bool) -> dict[str, Any]:
@@ -96,6 +151,7 @@ def evaluation_curves(s: Session, exp: ExperimentRecord, per_run: bool) -> dict[
             "episode": episodes[keep],
         }
         curve |= {k: stats[k] for k in ("mean", "std", "min", "max", "n")}
+        curve["ci95"] = ci95(stats["std"], stats["n"])
         r = reached.get(label, np.empty((0, episodes.size)))[:, keep]
         curve["reached_fraction"] = aggregate.across_runs(r)["mean"] if r.size else np.empty(0)
         curve["run_values"] = _run_values(runs, m[:, keep]) if per_run else None

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import re
 from collections import defaultdict
+from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
 from pydantic import ValidationError
 from sqlalchemy import func, select, update
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, selectinload
 
 from learners.experiment import run_seed
 from learners.network_file import Network
@@ -38,7 +39,8 @@ def _located(problems: list[dict[str, Any]]) -> list[dict[str, Any]]:
         match = _FIELD_PREFIX.match(p["msg"])
         if match:
             path = [int(part) if part.isdigit() else part for part in match["path"].split(".")]
-            p["loc"] = [*p["loc"], *path]
+            if p["loc"][-len(path) :] != path:  # a model's own check is located at the model already
+                p["loc"] = [*p["loc"], *path]
             p["msg"] = f"{match['path']}: {match['msg']}"
     return problems
 
@@ -94,8 +96,22 @@ def _learners(request: ExperimentCreate) -> tuple[list[dict[str, Any]], list[dic
     return learners, problems
 
 
-def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
-    """Validate against the presets, the learners and this server's limits; store the experiment and its runs."""
+@dataclass(frozen=True)
+class Prepared:
+    """An experiment that passed every check, ready to store: the request with its full scenario and learners."""
+
+    request: ExperimentCreate
+    scenario: dict[str, Any]
+    learners: list[dict[str, Any]]
+
+    @property
+    def runs(self) -> int:
+        return len(self.learners) * self.request.runs
+
+
+def prepare(settings: Settings, request: ExperimentCreate) -> tuple[Prepared | None, list[dict[str, Any]]]:
+    """Check a request against the presets, the learners and this server's limits: what to store, or the
+    problems (each located under `body`)."""
     problems: list[dict[str, Any]] = []
     if request.episodes > settings.max_episodes:
         problems += InvalidInput.at(
@@ -109,40 +125,67 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
     learners, bad_learners = _learners(request)
     problems += bad + bad_learners
     if problems:
-        raise InvalidInput(problems)
+        return None, problems
+    return Prepared(request, scenario, learners), []
 
-    new_runs = len(learners) * request.runs
-    with db.write.begin() as s:
-        queued = s.scalar(select(func.count()).select_from(RunRecord).where(RunRecord.status == Status.queued)) or 0
-        if queued + new_runs > settings.max_queued_runs:
-            raise LimitExceeded(
-                f"the queue is full: {queued} runs are waiting and this experiment adds {new_runs}; this server "
-                f"queues at most {settings.max_queued_runs}. Try again when runs have finished."
-            )
-        now = utcnow()
-        exp = ExperimentRecord(
-            name=request.name,
-            status=Status.queued,
-            cancel_requested=False,
-            scenario_request=request.scenario.model_dump(mode="json"),
-            scenario=scenario,
-            learners=learners,
-            episodes=request.episodes,
-            runs_per_learner=request.runs,
-            seed=request.seed,
-            eval_every=request.eval_every,
-            eval_starts=request.eval_starts,
-            checkpoint_every=settings.checkpoint_every,
-            created_at=now,
-            updated_at=now,
+
+def check_queue(s: Session, settings: Settings, new_runs: int, what: str = "this experiment") -> None:
+    """429 when `new_runs` more would take the server's queue beyond its limit."""
+    queued = s.scalar(select(func.count()).select_from(RunRecord).where(RunRecord.status == Status.queued)) or 0
+    if queued + new_runs > settings.max_queued_runs:
+        raise LimitExceeded(
+            f"the queue is full: {queued} runs are waiting and {what} adds {new_runs}; this server "
+            f"queues at most {settings.max_queued_runs}. Try again when runs have finished."
         )
+
+
+def new_experiment(
+    settings: Settings, p: Prepared, *, name: str | None = None, with_runs: bool = True
+) -> ExperimentRecord:
+    """The rows of a prepared experiment (not yet added to a session). Without `with_runs` the caller adds the
+    runs (new_runs), in the order it wants them queued."""
+    request = p.request
+    now = utcnow()
+    exp = ExperimentRecord(
+        name=name or request.name,
+        status=Status.queued,
+        cancel_requested=False,
+        scenario_request=request.scenario.model_dump(mode="json"),
+        scenario=p.scenario,
+        learners=p.learners,
+        episodes=request.episodes,
+        runs_per_learner=request.runs,
+        seed=request.seed,
+        eval_every=request.eval_every,
+        eval_starts=request.eval_starts,
+        checkpoint_every=settings.checkpoint_every,
+        created_at=now,
+        updated_at=now,
+    )
+    if with_runs:
+        for r in range(request.runs):
+            new_runs(exp, r)  # each joins exp.runs
+    return exp
+
+
+def new_runs(exp: ExperimentRecord, r: int) -> list[RunRecord]:
+    """Run r of every learner of `exp` (run r of every learner shares its seed), added to `exp.runs`."""
+    return [
+        RunRecord(experiment=exp, run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(exp.seed, r),
+            episodes=exp.episodes, status=Status.queued)
+        for le in exp.learners
+    ]  # fmt: skip
+
+
+def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
+    """Validate against the presets, the learners and this server's limits; store the experiment and its runs."""
+    prepared, problems = prepare(settings, request)
+    if prepared is None:
+        raise InvalidInput(problems)
+    with db.write.begin() as s:
+        check_queue(s, settings, prepared.runs)
         # Run r of every learner before run r + 1: partial results soon cover every learner.
-        exp.runs = [
-            RunRecord(run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(request.seed, r),
-                episodes=request.episodes, status=Status.queued)
-            for r in range(request.runs)
-            for le in learners
-        ]  # fmt: skip
+        exp = new_experiment(settings, prepared)
         s.add(exp)
         s.flush()
         return exp.id
@@ -155,48 +198,70 @@ def get(s: Session, experiment_id: int) -> ExperimentRecord:
     return exp
 
 
-def page(s: Session, status: Status | None, limit: int, offset: int) -> tuple[list[ExperimentRecord], int]:
-    """Newest first."""
-    query = select(ExperimentRecord)
+def page(
+    s: Session,
+    status: Status | None,
+    limit: int,
+    offset: int,
+    *,
+    study: int | None = None,
+    standalone: bool | None = None,
+) -> tuple[list[ExperimentRecord], int]:
+    """Newest first; only those in `status`, only the points of `study`, only those of no study (standalone) or
+    of one (not standalone)."""
+    query = select(ExperimentRecord).options(selectinload(ExperimentRecord.study))
     count = select(func.count()).select_from(ExperimentRecord)
+    conditions = []
     if status is not None:
-        query = query.where(ExperimentRecord.status == status)
-        count = count.where(ExperimentRecord.status == status)
+        conditions.append(ExperimentRecord.status == status)
+    if study is not None:
+        conditions.append(ExperimentRecord.study_id == study)
+    if standalone is not None:
+        conditions.append(ExperimentRecord.study_id.is_(None) if standalone else ExperimentRecord.study_id.is_not(None))
+    if conditions:
+        query = query.where(*conditions)
+        count = count.where(*conditions)
     items = s.scalars(query.order_by(ExperimentRecord.id.desc()).limit(limit).offset(offset)).all()
     return list(items), s.scalar(count) or 0
 
 
 def progress(s: Session, experiments: list[ExperimentRecord]) -> dict[int, Progress]:
     """Runs and episodes done of total, the current rate and an ETA, for each experiment (two queries)."""
-    ids = [e.id for e in experiments]
+    return progress_by(s, RunRecord.experiment_id, [e.id for e in experiments])
+
+
+def progress_by(s: Session, key: Any, ids: list[int]) -> dict[int, Progress]:
+    """Progress of the runs grouped by `key` (RunRecord.experiment_id; ExperimentRecord.study_id for studies)."""
     counts: dict[int, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     episodes_done: dict[int, int] = defaultdict(int)
-    for exp_id, status, n, done in s.execute(
-        select(RunRecord.experiment_id, RunRecord.status, func.count(), func.sum(RunRecord.episodes_done))
-        .where(RunRecord.experiment_id.in_(ids))
-        .group_by(RunRecord.experiment_id, RunRecord.status)
+    episodes_total: dict[int, int] = defaultdict(int)
+    for group, status, n, done, total in s.execute(
+        select(key, RunRecord.status, func.count(), func.sum(RunRecord.episodes_done), func.sum(RunRecord.episodes))
+        .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+        .where(key.in_(ids))
+        .group_by(key, RunRecord.status)
     ):
-        counts[exp_id][status] = n
-        episodes_done[exp_id] += int(done or 0)
+        counts[group][status] = n
+        episodes_done[group] += int(done or 0)
+        episodes_total[group] += int(total or 0)
     now = utcnow()
     rate: dict[int, float] = defaultdict(float)
-    for exp_id, done, resumed, started in s.execute(
-        select(RunRecord.experiment_id, RunRecord.episodes_done, RunRecord.resumed_from, RunRecord.started_at).where(
-            RunRecord.experiment_id.in_(ids), RunRecord.status == Status.running
-        )
+    for group, done, resumed, started in s.execute(
+        select(key, RunRecord.episodes_done, RunRecord.resumed_from, RunRecord.started_at)
+        .join(ExperimentRecord, ExperimentRecord.id == RunRecord.experiment_id)
+        .where(key.in_(ids), RunRecord.status == Status.running)
     ):
         elapsed = _seconds(now, started)
         if elapsed > 0:
-            rate[exp_id] += max(0, done - resumed) / elapsed
+            rate[group] += max(0, done - resumed) / elapsed
     out = {}
-    for e in experiments:
-        c = counts[e.id]
-        total_runs = sum(c.values())
-        total = total_runs * e.episodes
-        done = episodes_done[e.id]
-        r = rate.get(e.id) or None
-        out[e.id] = Progress(
-            runs_total=total_runs,
+    for group in ids:
+        c = counts[group]
+        total = episodes_total[group]
+        done = episodes_done[group]
+        r = rate.get(group) or None
+        out[group] = Progress(
+            runs_total=sum(c.values()),
             runs_done=c[Status.done],
             runs_running=c[Status.running],
             runs_queued=c[Status.queued],
@@ -259,29 +324,45 @@ def cancel(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
     """Queued runs are cancelled at once; running ones are asked to stop and keep what they produced."""
     with db.write.begin() as s:
         exp = get(s, experiment_id)
+        _not_a_point(exp, "cancel")
         if exp.status in (Status.done, Status.failed):
             raise Conflict(
                 f"experiment {experiment_id} has already finished ({exp.status}); there is nothing to cancel"
             )
-        now = utcnow()
-        exp.cancel_requested = True
-        s.execute(
-            update(RunRecord)
-            .where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.queued)
-            .values(status=Status.cancelled, finished_at=now)
-        )
-        running = s.scalars(
-            select(RunRecord.id).where(RunRecord.experiment_id == experiment_id, RunRecord.status == Status.running)
-        )
-        running_ids = list(running)
-        refresh_status(s, exp, now)
+        running_ids = cancel_in(s, exp, utcnow())
     supervisor.cancel(running_ids)
+
+
+def cancel_in(s: Session, exp: ExperimentRecord, now: datetime, *, study: bool = True) -> list[int]:
+    """Mark `exp` cancelled within a write transaction: queued runs end now; returns the running runs to stop.
+    (`study`: refresh its study's status too; a study's cancel does that once, after all its points.)"""
+    exp.cancel_requested = True
+    s.execute(
+        update(RunRecord)
+        .where(RunRecord.experiment_id == exp.id, RunRecord.status == Status.queued)
+        .values(status=Status.cancelled, finished_at=now)
+    )
+    running_ids = list(
+        s.scalars(select(RunRecord.id).where(RunRecord.experiment_id == exp.id, RunRecord.status == Status.running))
+    )
+    refresh_status(s, exp, now, study=study)
+    return running_ids
+
+
+def _not_a_point(exp: ExperimentRecord, action: str) -> None:
+    # A study is one unit: a point cancelled or deleted alone would leave a hole in its results.
+    if exp.study_id is not None:
+        raise Conflict(
+            f"experiment {exp.id} is point {exp.study_point} of study {exp.study_id}; {action} the study "
+            f"(/api/studies/{exp.study_id}) instead: a study's points are cancelled and deleted together"
+        )
 
 
 def delete(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
     """Delete the experiment and all it produced; its workers, if any, are killed."""
     with db.write.begin() as s:
         exp = get(s, experiment_id)
+        _not_a_point(exp, "delete")
         run_ids = list(s.scalars(select(RunRecord.id).where(RunRecord.experiment_id == experiment_id)))
         s.delete(exp)
     supervisor.forget(run_ids)

@@ -11,7 +11,16 @@ from alembic.script import ScriptDirectory
 from server.db import migrate
 from server.db.models import Base
 
-TABLES = {"experiments", "runs", "curve_blocks", "evaluation_points", "checkpoints", "networks", "episode_replays"}
+TABLES = {
+    "studies",
+    "experiments",
+    "runs",
+    "curve_blocks",
+    "evaluation_points",
+    "checkpoints",
+    "networks",
+    "episode_replays",
+}
 
 
 def tables(path: Path) -> set[str]:

@@ -35,9 +35,21 @@ def test_compare_draws_two_experiments(server: LiveServer, page) -> None:  # noq
     assert set(curves) == {f"{i}:{learner}" for i in ids for learner in ("random", "rule-based")}
     assert page.get_by_label("parameter (differs between the experiments)").input_value() == "obstacles.count"
     final = page.evaluate("() => document.getElementById('compare-final').data.map(t => [t.name, t.x, t.y.length])")
-    assert sorted(final) == [["random", [0, 5], 2], ["rule-based", [0, 5], 2]]
+    assert sorted(final) == [["random (n=2)", [0, 5], 2], ["rule-based (n=2)", [0, 5], 2]]  # runs in the legend
+    # error bars: the 95% confidence interval of the mean by default, the API's numbers
+    bars = page.evaluate("() => document.getElementById('compare-final').data.map(t => t.error_y.arrayminus)")
+    assert all(len(b) == 2 for b in bars)
     xaxis = page.evaluate("() => document.getElementById('compare-final').layout.xaxis.title.text")
     assert xaxis == "obstacles.count"
+    # the curves show any per-episode metric, smoothed, with the run count in the legend
+    page.get_by_label("show", exact=True).select_option("reached")
+    page.wait_for_function(
+        "() => document.getElementById('compare-curves').layout.yaxis.title.text.startsWith('success')"
+    )
+    names = page.evaluate(
+        "() => document.getElementById('compare-curves').data.filter(t => t.meta.role === 'mean').map(t => t.name)"
+    )
+    assert all(n.endswith("(2 runs)") for n in names) and len(names) == 4
     # The same numbers as the API's, in the table under the chart.
     api = server.get("/api/compare", params={"experiments": ids}).json()
     rule_based_0 = next(f for f in api["experiments"][1]["final"] if f["learner"] == "rule-based")

@@ -55,15 +55,34 @@ export const api = {
   learners: () => api.get("/api/learners"),
   scenarioSchema: () => api.get("/api/scenario-schema"),
   previewScenario: (choice) => api.post("/api/scenario-preview", choice),
-  experiments: (limit = 200, offset = 0, opts) => api.get(`/api/experiments?limit=${limit}&offset=${offset}`, opts),
+  experiments: (limit = 200, offset = 0, opts, { standalone = null } = {}) =>
+    api.get(`/api/experiments?limit=${limit}&offset=${offset}${standalone === null ? "" : `&standalone=${standalone}`}`, opts),
   experiment: (id, opts) => api.get(`/api/experiments/${id}`, opts),
   runs: (id, opts) => api.get(`/api/experiments/${id}/runs`, opts),
-  curves: (id, { points, runs = false } = {}, opts) =>
-    api.get(`/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}`, { ...opts, plain: true }),
+  curves: (id, { points, runs = false, metric = "objective", smooth = 1 } = {}, opts) =>
+    api.get(
+      `/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}&metric=${metric}&smooth=${smooth}`,
+      { ...opts, plain: true },
+    ),
   evaluations: (id, { runs = false } = {}, opts) =>
     api.get(`/api/experiments/${id}/evaluations?runs=${runs}`, { ...opts, plain: true }),
   compare: (ids, opts) => api.get(`/api/compare?${ids.map((i) => `experiments=${i}`).join("&")}`, opts),
   create: (body) => api.post("/api/experiments", body),
+  studies: (limit = 100, offset = 0, opts) => api.get(`/api/studies?limit=${limit}&offset=${offset}`, opts),
+  study: (id, opts) => api.get(`/api/studies/${id}`, opts),
+  createStudy: (body) => api.post("/api/studies", body),
+  estimateStudy: (body, opts) => api.post("/api/studies/estimate", body, opts),
+  cancelStudy: (id) => api.post(`/api/studies/${id}/cancel`),
+  removeStudy: (id) => api.delete(`/api/studies/${id}`),
+  studyResults: (id, metric = "final_performance", opts) =>
+    api.get(`/api/studies/${id}/results?metric=${metric}`, { ...opts, plain: true }),
+  studyCompare: (id, a, b, metric = "final_performance", opts) =>
+    api.get(`/api/studies/${id}/compare?a=${encodeURIComponent(a)}&b=${encodeURIComponent(b)}&metric=${metric}`, {
+      ...opts,
+      plain: true,
+    }),
+  studyCurves: (id, { points = 60, metric = "objective", smooth = 1 } = {}, opts) =>
+    api.get(`/api/studies/${id}/curves?points=${points}&metric=${metric}&smooth=${smooth}`, { ...opts, plain: true }),
   cancel: (id) => api.post(`/api/experiments/${id}/cancel`),
   remove: (id) => api.delete(`/api/experiments/${id}`),
 };

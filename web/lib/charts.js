@@ -6,6 +6,21 @@
 export const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
 export const DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"];
 export const PERFORMANCE = "performance (equation 1)";
+// The per-episode values a learning curve can show (GET /api/experiments/{id}/curves?metric=).
+export const CURVE_METRICS = [
+  ["objective", PERFORMANCE],
+  ["reached", "success (1: reached the destination)"],
+  ["collision_time_s", "collision time (s)"],
+  ["path_length_m", "path length (m)"],
+  ["time_s", "episode time (s)"],
+  ["spl", "SPL (success weighted by path length)"],
+];
+export const BANDS = [
+  ["sd", "± 1 standard deviation"],
+  ["ci", "95% confidence interval"],
+  ["both", "both"],
+  ["none", "none"],
+];
 
 const PLOTLY = "/vendor/plotly.min.js";
 let plotly = null;
@@ -40,15 +55,16 @@ function xs(curve) {
   return curve.episode.map((e, i) => (e + last[i]) / 2);
 }
 
-// One learner's trace group. Points without a value yet (runs still training) are left out.
-export function learnerTraces(curve, { name, group, color, dash = "solid", perRun = false }) {
+// One learner's trace group: its mean, a band (+- 1 standard deviation between runs, the 95% confidence interval
+// of the mean, or both) and, on demand, every run's line. The legend says how many runs the mean is over. Points
+// without a value yet (runs still training) are left out.
+export function learnerTraces(curve, { name, group, color, dash = "solid", perRun = false, band = "sd" }) {
   const x = xs(curve);
   const keep = curve.mean.map((m, i) => m !== null && curve.n[i] > 0);
   const kx = x.filter((_, i) => keep[i]);
   const mean = curve.mean.filter((_, i) => keep[i]);
   const std = curve.std.filter((_, i) => keep[i]).map((s) => s ?? 0);
-  const upper = mean.map((m, i) => m + std[i]);
-  const lower = mean.map((m, i) => m - std[i]);
+  const ci = (curve.ci95 ?? curve.std.map(() => null)).filter((_, i) => keep[i]).map((c) => c ?? 0);
   const traces = [];
   if (perRun && curve.run_values) {
     // Every run in one trace, separated by gaps: a handful of WebGL traces draw much faster than 160.
@@ -76,31 +92,34 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
       meta: { group, role: "runs" },
     });
   }
-  traces.push({
+  const bandTrace = (half, label, role, alpha) => ({
     type: "scatter",
     mode: "lines",
     x: [...kx, ...kx.slice().reverse()],
-    y: [...upper, ...lower.reverse()],
+    y: [...mean.map((m, i) => m + half[i]), ...mean.map((m, i) => m - half[i]).reverse()],
     fill: "toself",
-    fillcolor: rgba(color, 0.18),
+    fillcolor: rgba(color, alpha),
     line: { width: 0, color: rgba(color, 0) },
-    name: `${name} ± std`,
+    name: `${name} ${label}`,
     legendgroup: group,
     showlegend: false,
     hoverinfo: "skip",
-    meta: { group, role: "band" },
+    meta: { group, role },
   });
+  if (band === "sd" || band === "both") traces.push(bandTrace(std, "± std", "band", 0.14));
+  if (band === "ci" || band === "both") traces.push(bandTrace(ci, "95% CI", "ci", 0.3));
+  const runs = curve.runs ?? Math.max(0, ...curve.n);
   traces.push({
     type: traceType(kx.length),
     mode: curve.mean.length < 30 ? "lines+markers" : "lines",
     x: kx,
     y: mean,
-    customdata: std,
-    name,
+    customdata: std.map((s, i) => [s, ci[i]]),
+    name: `${name} (${runs} run${runs === 1 ? "" : "s"})`,
     legendgroup: group,
     line: { color, width: 2, dash },
-    hovertemplate: `${name}<br>episode %{x}<br>mean %{y:.2f} ± %{customdata:.2f}<extra></extra>`,
-    meta: { group, role: "mean" },
+    hovertemplate: `${name}<br>episode %{x}<br>mean %{y:.2f} ± %{customdata[0]:.2f} (sd), ± %{customdata[1]:.2f} (95% CI)<extra></extra>`,
+    meta: { group, role: "mean", runs },
   });
   return traces;
 }

@@ -89,6 +89,7 @@ export class SchemaForm {
       check: () => "",
       showError: (msg) => show(el, error, msg),
       child: (key) => children[key],
+      entries: () => Object.entries(children),
       walk(fn) {
         fn(this);
         for (const c of Object.values(children)) c.walk(fn);
@@ -288,6 +289,8 @@ function leaf(s, name, kind) {
   return {
     el,
     input,
+    kind,
+    schema: s,
     get,
     set,
     check,

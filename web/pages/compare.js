@@ -4,6 +4,7 @@
 import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
 import { COLORS, DASHES, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { POINTS } from "../panels/curves.js";
@@ -53,15 +54,28 @@ export async function mount(root, { query, signal }) {
   const curvesChart = h("div", { class: "chart", id: "compare-curves", role: "img", "aria-label": "Learning curves of the chosen experiments" });
   const finalChart = h("div", { class: "chart", id: "compare-final", role: "img", "aria-label": "Final performance against the chosen parameter" });
   const paramSelect = h("select", { id: "parameter" });
+  const errorBars = h("select", { id: "error-bars" }, h("option", { value: "ci" }, "95% confidence interval"), h("option", { value: "sd" }, "± 1 standard deviation"));
+  const controls = curveControls(() => drawCurves().catch(report));
   const finalNote = h("p", { class: "muted", "aria-live": "polite" });
   const table = h("div", { class: "table-wrap" });
   root.append(
-    h("section", { class: "panel", "aria-labelledby": "cmp-curves-h" }, h("h2", { id: "cmp-curves-h" }, "Learning curves"), curvesChart),
+    h(
+      "section",
+      { class: "panel", "aria-labelledby": "cmp-curves-h" },
+      h("h2", { id: "cmp-curves-h" }, "Learning curves"),
+      h("div", { class: "chart-controls" }, controls.el),
+      curvesChart,
+    ),
     h(
       "section",
       { class: "panel", "aria-labelledby": "cmp-final-h" },
       h("h2", { id: "cmp-final-h" }, "Final performance against a parameter"),
-      h("div", { class: "field" }, h("label", { for: "parameter" }, "parameter (differs between the experiments)"), paramSelect),
+      h(
+        "div",
+        { class: "chart-controls" },
+        h("div", { class: "field" }, h("label", { for: "parameter" }, "parameter (differs between the experiments)"), paramSelect),
+        h("div", { class: "field" }, h("label", { for: "error-bars" }, "error bars"), errorBars),
+      ),
       finalChart,
       finalNote,
       table,
@@ -70,23 +84,28 @@ export async function mount(root, { query, signal }) {
 
   let comparison = null;
   paramSelect.addEventListener("change", () => drawFinal().catch(report));
+  errorBars.addEventListener("change", () => drawFinal().catch(report));
 
   async function drawCurves() {
+    const c = controls.state;
     const curves = await Promise.all(
-      comparison.experiments.map((e) => api.curves(e.id, { points: Math.min(POINTS, e.episodes) }, { signal })),
+      comparison.experiments.map((e) =>
+        api.curves(e.id, { points: Math.min(POINTS, e.episodes), metric: c.metric, smooth: c.smooth }, { signal }),
+      ),
     );
     const labels = [...new Set(comparison.experiments.flatMap((e) => e.final.map((f) => f.learner)))];
     const traces = comparison.experiments.flatMap((e, i) =>
-      curves[i].learners.flatMap((c) =>
-        learnerTraces(c, {
-          name: `${e.name} · ${c.learner}`,
-          group: `${e.id}:${c.learner}`,
+      curves[i].learners.flatMap((cv) =>
+        learnerTraces(cv, {
+          name: `${e.name} · ${cv.learner}`,
+          group: `${e.id}:${cv.learner}`,
           color: COLORS[i % COLORS.length],
-          dash: DASHES[labels.indexOf(c.learner) % DASHES.length],
+          dash: DASHES[labels.indexOf(cv.learner) % DASHES.length],
+          band: c.band,
         }),
       ),
     );
-    await draw(curvesChart, traces, layout({ yTitle: PERFORMANCE }));
+    await draw(curvesChart, traces, layout({ yTitle: controls.label() }));
   }
 
   async function drawFinal() {
@@ -98,6 +117,7 @@ export async function mount(root, { query, signal }) {
       return;
     }
     const numeric = comparison.numeric.includes(key);
+    const ci = errorBars.value === "ci";
     const labels = [...new Set(exps.flatMap((e) => e.final.map((f) => f.learner)))];
     const order = [...exps].sort((a, b) => (numeric ? Number(a.parameters[key]) - Number(b.parameters[key]) : 0));
     const traces = labels.map((label, i) => {
@@ -105,11 +125,19 @@ export async function mount(root, { query, signal }) {
       return {
         type: "scatter",
         mode: "lines+markers",
-        name: label,
+        name: `${label} (n=${Math.max(0, ...rows.map((r) => r.f.n))})`,
         legendgroup: label,
         x: rows.map((r) => (numeric ? Number(r.e.parameters[key]) : String(r.e.parameters[key]))),
         y: rows.map((r) => r.f.mean),
-        error_y: { type: "data", array: rows.map((r) => r.f.std), visible: true },
+        error_y: ci
+          ? {
+              type: "data",
+              symmetric: false,
+              array: rows.map((r) => (r.f.ci95_high === null ? 0 : r.f.ci95_high - r.f.mean)),
+              arrayminus: rows.map((r) => (r.f.ci95_low === null ? 0 : r.f.mean - r.f.ci95_low)),
+              visible: true,
+            }
+          : { type: "data", array: rows.map((r) => r.f.std), visible: true },
         customdata: rows.map((r) => [r.e.name, r.f.n, r.f.runs]),
         hovertemplate: `${label}<br>%{customdata[0]}<br>${key} %{x}<br>%{y:.2f} (%{customdata[1]} of %{customdata[2]} runs)<extra></extra>`,
         line: { color: COLORS[i % COLORS.length] },
@@ -120,7 +148,7 @@ export async function mount(root, { query, signal }) {
     await draw(finalChart, traces, chartLayout);
     const finished = traces.some((t) => t.y.length);
     finalNote.textContent = finished
-      ? `Mean ± standard deviation over runs; ${comparison.final_performance}. Runs not finished yet are left out.`
+      ? `Mean over runs with ${ci ? "its 95% confidence interval (Student's t)" : "± 1 standard deviation"}; ${comparison.final_performance}. Runs not finished yet are left out.`
       : "No run of these experiments has finished yet: a run's final performance appears when it finishes.";
     clear(
       table,

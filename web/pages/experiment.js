@@ -22,6 +22,7 @@ export async function mount(root, { params, signal }) {
   const cancel = h("button", { type: "button", onclick: onCancel }, "Cancel");
   const remove = h("button", { type: "button", class: "danger", onclick: onDelete }, "Delete");
   const title = h("h1", {}, experiment.name, " ", h("span", { class: "muted" }, `#${id}`));
+  const study = experiment.study; // a point of a study is cancelled and deleted with its study
   root.append(
     h(
       "div",
@@ -32,10 +33,19 @@ export async function mount(root, { params, signal }) {
         { class: "actions" },
         h("a", { class: "button", href: `/new?from=${id}` }, "Re-run with changes"),
         h("a", { class: "button", href: `/compare?ids=${id}` }, "Compare"),
-        cancel,
-        remove,
+        study ? null : cancel,
+        study ? null : remove,
       ),
     ),
+    study
+      ? h(
+          "p",
+          { class: "study-link" },
+          `Point ${study.point} of the study `,
+          h("a", { href: `/studies/${study.id}` }, study.name),
+          ` (${Object.entries(study.values).map(([p, v]) => `${p} = ${typeof v === "string" ? v : JSON.stringify(v)}`).join(", ")}); it is cancelled and deleted with its study.`,
+        )
+      : null,
   );
   const panels = PANELS.map((panel) => panel.create({ id, signal }));
   for (const p of panels) root.append(p.el);

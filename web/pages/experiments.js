@@ -42,6 +42,9 @@ export async function mount(root, { query, signal }) {
     h("p", {}, h("a", { class: "button primary", href: "/new" }, "New experiment")),
   );
   const count = h("p", { class: "muted", "aria-live": "polite" });
+  // A study's points are experiments too, but a 500-point study would bury everything else: shown on request.
+  const showPoints = h("input", { type: "checkbox", id: "show-points", checked: query.get("points") === "1" });
+  showPoints.addEventListener("change", () => refresh().catch(report));
   const pager = h("nav", { class: "actions pager", "aria-label": "Pages of experiments" });
   root.append(
     h(
@@ -50,7 +53,7 @@ export async function mount(root, { query, signal }) {
       h("h1", {}, "Experiments"),
       h("div", { class: "actions" }, compareButton, h("a", { class: "button primary", href: "/new" }, "New experiment")),
     ),
-    count,
+    h("div", { class: "actions" }, count, h("label", { for: "show-points" }, showPoints, " Show the points of studies")),
     empty,
     h("div", { class: "table-wrap" }, table),
     pager,
@@ -77,7 +80,13 @@ export async function mount(root, { query, signal }) {
       "tr",
       { "data-id": exp.id },
       h("td", {}, pick),
-      h("td", {}, h("a", { href: `/experiments/${exp.id}` }, exp.name), h("span", { class: "muted" }, ` #${exp.id}`)),
+      h(
+        "td",
+        {},
+        h("a", { href: `/experiments/${exp.id}` }, exp.name),
+        h("span", { class: "muted" }, ` #${exp.id}`),
+        exp.study ? h("span", { class: "muted" }, " · point of ", h("a", { href: `/studies/${exp.study.id}` }, exp.study.name)) : null,
+      ),
       status,
       h("td", {}, progress.el),
       h("td", {}, exp.learners.join(", ")),
@@ -94,7 +103,7 @@ export async function mount(root, { query, signal }) {
   }
 
   async function refresh() {
-    const page = await api.experiments(PAGE, offset, { signal });
+    const page = await api.experiments(PAGE, offset, { signal }, { standalone: showPoints.checked ? null : true });
     const seen = new Set();
     let before = null; // newest first: each row goes after the one before it
     for (const exp of page.items) {
@@ -136,7 +145,8 @@ export async function mount(root, { query, signal }) {
     table.hidden = page.total === 0;
     const active = page.items.filter((e) => ACTIVE.has(e.status)).length;
     count.textContent = page.total
-      ? `${page.total} experiment${page.total === 1 ? "" : "s"}${active ? `, ${active} queued or running` : ""}`
+      ? `${page.total} experiment${page.total === 1 ? "" : "s"}${active ? `, ${active} queued or running` : ""}` +
+        (showPoints.checked ? "" : " (not counting the points of studies)")
       : "";
     compareButton.disabled = selected().length < 1;
     return true;

@@ -1,307 +1,55 @@
-// New experiment: a form generated from the API's own schemas. A preset fills every default; every field can be
-// changed; values are checked here and by the API, whose 422 messages appear beside the field they concern.
-// /new?from=<id> fills the form from an existing experiment ("Re-run with changes").
+// New experiment: the form generated from the API's own schemas (web/lib/experiment-form.js); the API's 422
+// messages appear beside the field they concern. /new?from=<id> fills it from an experiment ("Re-run with
+// changes"); /new?preset=dense starts from a preset.
 
 import { navigate, report } from "../app.js";
 import { ApiError, api } from "../lib/api.js";
 import { clear, h } from "../lib/dom.js";
-import { diff, merge, SchemaForm } from "../lib/form.js";
-
-const DEFAULTS = { episodes: 2000, runs: 10, learners: ["neuroevolution", "rule-based"] }; // the paper's 2000 episodes
-const SCENARIO_HIDDEN = ["name", "description"]; // the preset's own, not a parameter
+import { experimentForm } from "../lib/experiment-form.js";
 
 export async function mount(root, { query, signal }) {
-  const [presets, learnerKinds, scenarioSchema, openapi] = await Promise.all([
-    api.presets(),
-    api.learners(),
-    api.scenarioSchema(),
-    api.get("/openapi.json"),
-  ]);
-  const from = query.get("from") ? await api.experiment(Number(query.get("from")), { signal }) : null;
-  const createSchema = openapi.components.schemas.ExperimentCreate;
-  const kinds = Object.fromEntries(learnerKinds.map((l) => [l.kind, l]));
-  const form = new SchemaForm(scenarioSchema.$defs);
-
-  // -- the experiment's own fields, from the OpenAPI document (it carries this server's limits) ----------------
-  const top = {};
-  for (const key of ["name", "episodes", "runs", "seed", "eval_every", "eval_starts"]) {
-    top[key] = form.add(key, form.node(createSchema.properties[key], key));
-  }
-
-  // -- preset, its parameters and the scenario --------------------------------------------------------------
-  const presetSelect = h("select", { id: "preset" }, presets.map((p) => h("option", { value: p.name }, p.name)));
-  const presetHint = h("span", { class: "hint", id: "preset-hint" });
-  presetSelect.setAttribute("aria-describedby", "preset-hint");
-  const paramsBox = h("div", { class: "preset-parameters" });
-  let paramsNode = null;
-  const scenarioNode = form.node(scenarioSchema, "scenario", { hidden: SCENARIO_HIDDEN });
-  let base = {}; // the scenario of the preset and its parameters, before any change in the form
-  const presetOf = (name) => presets.find((p) => p.name === name);
-
-  function showParameters(preset, values) {
-    paramsNode = Object.keys(preset.parameter_schema.properties).length
-      ? form.node(preset.parameter_schema, "preset parameters")
-      : null;
-    clear(paramsBox, paramsNode?.el);
-    paramsNode?.set(values ?? {});
-    paramsNode?.el.addEventListener("change", () => rebase().catch(report));
-  }
-
-  // A new preset or parameter means a new base; what the user changed stays changed on top of it.
-  async function rebase(keepChanges = true) {
-    const changes = keepChanges ? diff(scenarioNode.get(), base) : undefined;
-    const preset = presetOf(presetSelect.value);
-    presetHint.textContent = preset.summary;
-    const parameters = paramsNode?.get() ?? {};
-    if (paramsNode && !validParameters()) return;
-    try {
-      base = Object.keys(parameters).length
-        ? await api.previewScenario({ preset: preset.name, parameters })
-        : preset.scenario;
-    } catch (error) {
-      if (error instanceof ApiError && error.status === 422) return showProblems(error.detail, ["scenario"]);
-      throw error;
-    }
-    scenarioNode.set(merge(base, changes));
-    autoName();
-  }
-
-  function validParameters() {
-    let ok = true;
-    paramsNode.walk((n) => {
-      const msg = n.check();
-      n.showError(msg);
-      ok &&= !msg;
-    });
-    return ok;
-  }
-
-  form.add("scenario", {
-    ...scenarioNode,
-    child: (key) => (key === "parameters" ? paramsNode : key === "preset" ? presetNode : scenarioNode.child(key)),
-    walk(fn) {
-      paramsNode?.walk(fn);
-      scenarioNode.walk(fn);
-    },
-  });
-  const presetError = h("span", { class: "field-error", "aria-live": "polite" });
-  const presetNode = {
-    showError: (msg) => (presetError.textContent = msg),
-    check: () => "",
-    walk(fn) {
-      fn(this);
-    },
-    focus: () => presetSelect.focus(),
-  };
-
-  // -- learners: each with its kind's own parameters, from GET /api/learners ----------------------------------
-  const learnerList = h("div", { class: "learner-list" });
-  let entries = [];
-  const addKind = h("select", { id: "add-kind" }, learnerKinds.map((l) => h("option", { value: l.kind }, l.kind)));
-  const learnersError = h("p", { class: "field-error", "aria-live": "polite" });
-  form.add("learners", {
-    showError: (msg) => (learnersError.textContent = msg),
-    check: () => (entries.length ? "" : "choose at least one learner"),
-    child: (i) => entries[i],
-    walk(fn) {
-      fn(this);
-      for (const e of entries) e.walk(fn);
-    },
-    focus: () => addKind.focus(),
-  });
-
-  function addLearner(kind, label, params) {
-    const info = kinds[kind];
-    if (!info) return;
-    const paramsGroup = form.node(info.parameters, "parameters");
-    paramsGroup.set(params ?? {});
-    const labelNode = form.node(
-      { type: "string", pattern: "^[a-z0-9][a-z0-9._-]{0,39}$", nullable: true, description: "optional; default: the kind (labels must differ)" },
-      "label",
-    );
-    labelNode.set(label && label !== kind ? label : null);
-    const legend = h("legend");
-    const remove = h("button", { type: "button", class: "small" }, "Remove learner");
-    const el = h(
-      "fieldset",
-      { class: "group learner", "data-kind": kind },
-      legend,
-      h("p", { class: "hint" }, info.summary),
-      labelNode.el,
-      Object.keys(info.parameters.properties).length ? paramsGroup.el : h("p", { class: "hint" }, "no parameters"),
-      remove,
-    );
-    const error = h("p", { class: "field-error", "aria-live": "polite" });
-    legend.after(error);
-    const entry = {
-      el,
-      kind,
-      defaults: defaultsOf(info.parameters),
-      get: () => ({ kind, label: labelNode.get(), params: paramsGroup.get() }),
-      child: (key) => ({ label: labelNode, params: paramsGroup, kind: entry })[key],
-      showError: (msg) => (error.textContent = msg),
-      check: () => "",
-      walk(fn) {
-        fn(this);
-        labelNode.walk(fn);
-        paramsGroup.walk(fn);
-      },
-    };
-    remove.addEventListener("click", () => {
-      entries = entries.filter((e) => e !== entry);
-      el.remove();
-      renumber();
-      addKind.focus();
-    });
-    entries.push(entry);
-    learnerList.append(el);
-    renumber();
-  }
-
-  function renumber() {
-    entries.forEach((e, i) => (e.el.querySelector("legend").textContent = `Learner ${i + 1}: ${e.kind}`));
-    autoName();
-  }
-
-  // -- the name follows the choices until the user writes one ------------------------------------------------
-  top.name.el.classList.add("wide");
-  let nameTouched = Boolean(from);
-  top.name.input.addEventListener("input", () => (nameTouched = true));
-  function autoName() {
-    if (nameTouched) return;
-    const params = paramsNode ? Object.entries(paramsNode.get()).map(([k, v]) => ` ${v} ${k}`).join("") : "";
-    top.name.set(`${presetSelect.value}${params}: ${entries.map((e) => e.get().label ?? e.kind).join(", ")}`);
-  }
-
-  // -- the page ---------------------------------------------------------------------------------------------
-  const summary = h("div", { class: "error-summary", tabindex: "-1", hidden: true, role: "alert" });
+  const f = await experimentForm({ query, signal });
   const submit = h("button", { type: "submit", class: "primary" }, "Launch experiment");
+  const { experimentGroup, learnersGroup, scenarioDetails, resetButton } = f.parts;
   const formEl = h(
     "form",
     { class: "experiment-form", novalidate: true, onsubmit: onSubmit },
-    summary,
-    h(
-      "fieldset",
-      { class: "group" },
-      h("legend", {}, "Experiment"),
-      h("div", { class: "field" }, h("label", { for: "preset" }, "preset"), presetSelect, presetHint, presetError),
-      paramsBox,
-      top.name.el,
-      top.episodes.el,
-      top.runs.el,
-      top.seed.el,
-      top.eval_every.el,
-      top.eval_starts.el,
-    ),
-    h(
-      "fieldset",
-      { class: "group" },
-      h("legend", {}, "Learners"),
-      learnersError,
-      learnerList,
-      h(
-        "div",
-        { class: "add-learner" },
-        h("label", { for: "add-kind" }, "learner kind "),
-        addKind,
-        h("button", { type: "button", class: "small", onclick: () => addLearner(addKind.value) }, "Add learner"),
-      ),
-    ),
-    h(
-      "details",
-      { class: "scenario", open: true },
-      h("summary", {}, "Scenario: every field of the preset's world"),
-      scenarioNode.el,
-    ),
-    h(
-      "div",
-      { class: "actions" },
-      submit,
-      h("button", { type: "button", onclick: () => rebase(false) }, "Reset the scenario to the preset"),
-    ),
+    f.summary,
+    experimentGroup,
+    learnersGroup,
+    scenarioDetails,
+    h("div", { class: "actions" }, submit, resetButton),
   );
   root.append(
-    h("h1", {}, from ? `Re-run “${from.name}” with changes` : "New experiment"),
-    h("p", { class: "muted" }, "A preset fills every default; change anything. Values are checked here and by the server."),
+    h("h1", {}, f.from ? `Re-run “${f.from.name}” with changes` : "New experiment"),
+    h(
+      "p",
+      { class: "muted" },
+      "A preset fills every default; change anything. Values are checked here and by the server. To sweep a setting over several values, start a ",
+      h("a", { href: "/studies/new" }, "new study"),
+      ".",
+    ),
     formEl,
   );
-  presetSelect.addEventListener("change", () => {
-    showParameters(presetOf(presetSelect.value));
-    rebase().catch(report);
-  });
-
-  // -- fill: from an experiment, or the first preset's defaults ----------------------------------------------
-  if (from) {
-    const c = from.config;
-    presetSelect.value = c.scenario_request.preset;
-    showParameters(presetOf(presetSelect.value), c.scenario_request.parameters);
-    await rebase(false);
-    const { name: _n, description: _d, ...scenario } = c.scenario;
-    scenarioNode.set(scenario);
-    for (const l of c.learners) addLearner(l.kind, l.label, l.params);
-    top.name.set(`${from.name} (re-run)`);
-    for (const key of ["episodes", "runs", "seed", "eval_every", "eval_starts"]) top[key].set(c[key]);
-  } else {
-    presetSelect.value = query.get("preset") ?? presets[0].name;
-    showParameters(presetOf(presetSelect.value));
-    await rebase(false);
-    for (const k of DEFAULTS.learners) addLearner(k);
-    top.episodes.set(DEFAULTS.episodes);
-    top.runs.set(DEFAULTS.runs);
-  }
-
-  function body() {
-    const preset = presetSelect.value;
-    const scenario = { preset, ...(diff(scenarioNode.get(), base) ?? {}) };
-    const parameters = paramsNode?.get();
-    if (parameters && Object.keys(parameters).length) scenario.parameters = parameters;
-    const learners = entries.map((e) => {
-      const { kind, label, params } = e.get();
-      const choice = { kind, params: diff(params, e.defaults) ?? {} };
-      if (label) choice.label = label;
-      return choice;
-    });
-    const out = { scenario, learners };
-    for (const [k, node] of Object.entries(top)) out[k] = node.get();
-    return out;
-  }
-
-  function showProblems(problems, prefix = []) {
-    const items = [];
-    for (const p of problems) {
-      const loc = p.loc[0] === "body" ? [...prefix, ...p.loc.slice(1)] : [...prefix, ...p.loc];
-      const node = form.nodeAt(loc) ?? null;
-      const where = loc.join(".");
-      if (node) node.showError(p.msg);
-      items.push(h("li", {}, h("code", {}, where || "request"), `: ${p.msg}`));
-    }
-    clear(summary, h("p", {}, problems.length === 1 ? "The server found a problem:" : `The server found ${problems.length} problems:`), h("ul", {}, items));
-    summary.hidden = false;
-    summary.focus();
-  }
 
   async function onSubmit(event) {
     event.preventDefault();
-    summary.hidden = true;
-    form.clearErrors();
-    if (!form.validate()) {
-      clear(summary, h("p", {}, "Some values are not allowed; each is marked beside its field."));
-      summary.hidden = false;
+    f.summary.hidden = true;
+    f.form.clearErrors();
+    if (!f.form.validate()) {
+      clear(f.summary, h("p", {}, "Some values are not allowed; each is marked beside its field."));
+      f.summary.hidden = false;
       return;
     }
     submit.disabled = true;
     try {
-      const created = await api.create(body());
+      const created = await api.create(f.body());
       navigate(`/experiments/${created.id}`);
     } catch (error) {
-      if (error instanceof ApiError && error.status === 422 && Array.isArray(error.detail)) showProblems(error.detail);
+      if (error instanceof ApiError && error.status === 422 && Array.isArray(error.detail)) f.showProblems(error.detail);
       else report(error);
     } finally {
       submit.disabled = false;
     }
   }
-}
-
-function defaultsOf(schema) {
-  return Object.fromEntries(Object.entries(schema.properties ?? {}).map(([k, s]) => [k, s.default ?? null]));
 }

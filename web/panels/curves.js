@@ -1,8 +1,10 @@
-// Learning curves (mean +- std per learner against episodes, per-run lines on demand) and the greedy
-// evaluation curve as a second view; redrawn with Plotly.react as new points arrive.
+// Learning curves (mean with a band of +- std or the 95% CI per learner against episodes, per-run lines on
+// demand, any per-episode metric, smoothing) and the greedy evaluation curve as a second view; redrawn with
+// Plotly.react as new points arrive.
 
 import { api } from "../lib/api.js";
 import { COLORS, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, h } from "../lib/dom.js";
 
 // Buckets per learner: a 2000-episode curve as 400 points keeps the page light while every dip stays visible
@@ -13,11 +15,18 @@ export function create({ id, signal }) {
   const chart = h("div", { class: "chart", id: "curves-chart", role: "img", "aria-label": "Learning curves" });
   const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
   const view = { name: "learning", perRun: false };
+  const controls = curveControls(() => redraw());
   const radio = (value, label, checked) =>
     h(
       "label",
       {},
-      h("input", { type: "radio", name: "curve-view", value, checked, onchange: () => ((view.name = value), redraw()) }),
+      h("input", {
+        type: "radio",
+        name: "curve-view",
+        value,
+        checked,
+        onchange: () => ((view.name = value), controls.setCurveOnly(value === "learning"), redraw()),
+      }),
       ` ${label}`,
     );
   const perRun = h("input", {
@@ -40,6 +49,7 @@ export function create({ id, signal }) {
         radio("evaluation", "Greedy evaluation", false),
       ),
       h("label", { for: "per-run" }, perRun, " Show each run"),
+      controls.el,
       h(
         "span",
         { class: "downloads" },
@@ -71,7 +81,8 @@ export function create({ id, signal }) {
       return;
     }
     const p = experiment.progress;
-    const key = `${view.name}|${view.perRun}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
+    const c = controls.state;
+    const key = `${view.name}|${view.perRun}|${c.metric}|${c.smooth}|${c.band}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
     if (!force && key === drawnKey) return;
     // New points while training: a heavy chart (every run's line) is redrawn at most every 5x what a redraw
     // costs, so the page stays responsive; the final state is always drawn.
@@ -86,24 +97,25 @@ export function create({ id, signal }) {
       let chartLayout;
       if (view.name === "learning") {
         const points = Math.min(POINTS, experiment.episodes);
-        const data = await api.curves(id, { points, runs: view.perRun }, { signal });
-        traces = data.learners.flatMap((c) =>
-          learnerTraces(c, { name: c.learner, group: c.learner, color: colour(c.learner), perRun: view.perRun }),
+        const data = await api.curves(id, { points, runs: view.perRun, metric: c.metric, smooth: c.smooth }, { signal });
+        traces = data.learners.flatMap((curve) =>
+          learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
         );
-        chartLayout = layout({ yTitle: PERFORMANCE });
+        chartLayout = layout({ yTitle: controls.label() });
         const bucket = Math.ceil(experiment.episodes / points);
         note.textContent =
-          `Mean over runs with a ± 1 standard deviation band; ` +
+          `Mean over runs${bandText(c.band)}; ` +
+          (c.smooth > 1 ? `each run smoothed over ${c.smooth} episodes (trailing moving average); ` : "") +
           (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.");
       } else {
         const data = await api.evaluations(id, { runs: view.perRun }, { signal });
-        traces = data.learners.flatMap((c) =>
-          learnerTraces(c, { name: c.learner, group: c.learner, color: colour(c.learner), perRun: view.perRun }),
+        traces = data.learners.flatMap((curve) =>
+          learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
         );
         chartLayout = layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}` });
         note.textContent =
           data.eval_every > 0
-            ? `Every ${data.eval_every} episodes each run's best policy drives ${data.eval_starts} fixed starts greedily; mean ± std over runs.`
+            ? `Every ${data.eval_every} episodes each run's best policy drives ${data.eval_starts} fixed starts greedily; mean over runs${bandText(c.band)}.`
             : "This experiment has no greedy evaluation (eval_every is 0).";
       }
       await draw(chart, traces, chartLayout);
@@ -127,4 +139,13 @@ export function create({ id, signal }) {
       await redraw(false);
     },
   };
+}
+
+function bandText(band) {
+  return {
+    sd: " with a ± 1 standard deviation band",
+    ci: " with its 95% confidence interval (Student's t over runs)",
+    both: " with ± 1 standard deviation (light) and its 95% confidence interval (dark)",
+    none: "",
+  }[band];
 }

@@ -1,0 +1,314 @@
+// The experiment form, generated from the API's own schemas: a preset fills every default; every field can be
+// changed; values are checked here and by the API, whose 422 messages appear beside the field they concern.
+// Used by New experiment (web/pages/new.js) and, with a sweep control beside every field, by New study
+// (web/pages/new-study.js). `decorate(leaf, path)` is called for every numeric, choice and boolean field as it
+// is made, with a function that gives the field's path in the experiment's body (`scenario.noise.level`,
+// `learners.<label>.params.epsilon`, `episodes`); a learner's path follows its label.
+
+import { report } from "../app.js";
+import { ApiError, api } from "./api.js";
+import { clear, h } from "./dom.js";
+import { diff, merge, SchemaForm } from "./form.js";
+
+const DEFAULTS = { episodes: 2000, runs: 10, learners: ["neuroevolution", "rule-based"] }; // the paper's 2000 episodes
+const SCENARIO_HIDDEN = ["name", "description"]; // the preset's own, not a parameter
+const TOP = ["name", "episodes", "runs", "seed", "eval_every", "eval_starts"];
+const SWEEPABLE = new Set(["number", "select", "checkbox"]);
+
+// Every leaf under a group node, with its dotted path below the group.
+function leaves(node, prefix, fn) {
+  if (node.entries) for (const [key, child] of node.entries()) leaves(child, [...prefix, key], fn);
+  else if (node.kind) fn(node, prefix);
+}
+
+export async function experimentForm({ query, signal, decorate = null, onChange = null }) {
+  const [presets, learnerKinds, scenarioSchema, openapi] = await Promise.all([
+    api.presets(),
+    api.learners(),
+    api.scenarioSchema(),
+    api.get("/openapi.json"),
+  ]);
+  const from = query.get("from") ? await api.experiment(Number(query.get("from")), { signal }) : null;
+  const createSchema = openapi.components.schemas.ExperimentCreate;
+  const kinds = Object.fromEntries(learnerKinds.map((l) => [l.kind, l]));
+  const form = new SchemaForm(scenarioSchema.$defs);
+  const sweep = (leaf, path) => decorate && SWEEPABLE.has(leaf.kind) && decorate(leaf, path);
+  const changed = () => onChange?.();
+
+  // -- the experiment's own fields, from the OpenAPI document (it carries this server's limits) ----------------
+  const top = {};
+  for (const key of TOP) {
+    top[key] = form.add(key, form.node(createSchema.properties[key], key));
+    if (key !== "name") sweep(top[key], () => key);
+  }
+
+  // -- preset, its parameters and the scenario --------------------------------------------------------------
+  const presetSelect = h("select", { id: "preset" }, presets.map((p) => h("option", { value: p.name }, p.name)));
+  const presetHint = h("span", { class: "hint", id: "preset-hint" });
+  presetSelect.setAttribute("aria-describedby", "preset-hint");
+  const presetField = h("div", { class: "field" }, h("label", { for: "preset" }, "preset"), presetSelect, presetHint);
+  const paramsBox = h("div", { class: "preset-parameters" });
+  let paramsNode = null;
+  const scenarioNode = form.node(scenarioSchema, "scenario", { hidden: SCENARIO_HIDDEN });
+  leaves(scenarioNode, [], (leaf, path) => sweep(leaf, () => `scenario.${path.join(".")}`));
+  let base = {}; // the scenario of the preset and its parameters, before any change in the form
+  const presetOf = (name) => presets.find((p) => p.name === name);
+  if (decorate) {
+    // The preset itself is a choice too (a sweep over presets).
+    const presetLeaf = { kind: "select", el: presetField, input: presetSelect, schema: { enum: presets.map((p) => p.name) } };
+    presetLeaf.get = () => presetSelect.value;
+    decorate(presetLeaf, () => "scenario.preset");
+  }
+
+  function showParameters(preset, values) {
+    paramsNode = Object.keys(preset.parameter_schema.properties).length
+      ? form.node(preset.parameter_schema, "preset parameters")
+      : null;
+    clear(paramsBox, paramsNode?.el);
+    paramsNode?.set(values ?? {});
+    paramsNode?.el.addEventListener("change", () => rebase().catch(report));
+    if (paramsNode) leaves(paramsNode, [], (leaf, path) => sweep(leaf, () => `scenario.parameters.${path.join(".")}`));
+  }
+
+  // A new preset or parameter means a new base; what the user changed stays changed on top of it.
+  async function rebase(keepChanges = true) {
+    const changes = keepChanges ? diff(scenarioNode.get(), base) : undefined;
+    const preset = presetOf(presetSelect.value);
+    presetHint.textContent = preset.summary;
+    const parameters = paramsNode?.get() ?? {};
+    if (paramsNode && !validParameters()) return;
+    try {
+      base = Object.keys(parameters).length
+        ? await api.previewScenario({ preset: preset.name, parameters })
+        : preset.scenario;
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 422) return showProblems(error.detail, ["scenario"]);
+      throw error;
+    }
+    scenarioNode.set(merge(base, changes));
+    autoName();
+    changed();
+  }
+
+  function validParameters() {
+    let ok = true;
+    paramsNode.walk((n) => {
+      const msg = n.check();
+      n.showError(msg);
+      ok &&= !msg;
+    });
+    return ok;
+  }
+
+  form.add("scenario", {
+    ...scenarioNode,
+    child: (key) => (key === "parameters" ? paramsNode : key === "preset" ? presetNode : scenarioNode.child(key)),
+    walk(fn) {
+      paramsNode?.walk(fn);
+      scenarioNode.walk(fn);
+    },
+  });
+  const presetError = h("span", { class: "field-error", "aria-live": "polite" });
+  presetField.append(presetError);
+  const presetNode = {
+    showError: (msg) => (presetError.textContent = msg),
+    check: () => "",
+    walk(fn) {
+      fn(this);
+    },
+    focus: () => presetSelect.focus(),
+  };
+
+  // -- learners: each with its kind's own parameters, from GET /api/learners ----------------------------------
+  const learnerList = h("div", { class: "learner-list" });
+  let entries = [];
+  const addKind = h("select", { id: "add-kind" }, learnerKinds.map((l) => h("option", { value: l.kind }, l.kind)));
+  const learnersError = h("p", { class: "field-error", "aria-live": "polite" });
+  form.add("learners", {
+    showError: (msg) => (learnersError.textContent = msg),
+    check: () => (entries.length ? "" : "choose at least one learner"),
+    child: (i) => entries[i],
+    walk(fn) {
+      fn(this);
+      for (const e of entries) e.walk(fn);
+    },
+    focus: () => addKind.focus(),
+  });
+
+  function addLearner(kind, label, params) {
+    const info = kinds[kind];
+    if (!info) return;
+    const paramsGroup = form.node(info.parameters, "parameters");
+    paramsGroup.set(params ?? {});
+    const labelNode = form.node(
+      { type: "string", pattern: "^[a-z0-9][a-z0-9._-]{0,39}$", nullable: true, description: "optional; default: the kind (labels must differ)" },
+      "label",
+    );
+    labelNode.set(label && label !== kind ? label : null);
+    const legend = h("legend");
+    const remove = h("button", { type: "button", class: "small" }, "Remove learner");
+    const el = h(
+      "fieldset",
+      { class: "group learner", "data-kind": kind },
+      legend,
+      h("p", { class: "hint" }, info.summary),
+      labelNode.el,
+      Object.keys(info.parameters.properties).length ? paramsGroup.el : h("p", { class: "hint" }, "no parameters"),
+      remove,
+    );
+    const error = h("p", { class: "field-error", "aria-live": "polite" });
+    legend.after(error);
+    const entry = {
+      el,
+      kind,
+      defaults: defaultsOf(info.parameters),
+      get: () => ({ kind, label: labelNode.get(), params: paramsGroup.get() }),
+      child: (key) => ({ label: labelNode, params: paramsGroup, kind: entry })[key],
+      showError: (msg) => (error.textContent = msg),
+      check: () => "",
+      walk(fn) {
+        fn(this);
+        labelNode.walk(fn);
+        paramsGroup.walk(fn);
+      },
+    };
+    leaves(paramsGroup, [], (leaf, path) =>
+      sweep(leaf, () => `learners.${labelNode.get() || kind}.params.${path.join(".")}`),
+    );
+    labelNode.input.addEventListener("input", () => (autoName(), changed()));
+    remove.addEventListener("click", () => {
+      entries = entries.filter((e) => e !== entry);
+      el.remove();
+      renumber();
+      addKind.focus();
+      changed();
+    });
+    entries.push(entry);
+    learnerList.append(el);
+    renumber();
+    changed();
+  }
+
+  function renumber() {
+    entries.forEach((e, i) => (e.el.querySelector("legend").textContent = `Learner ${i + 1}: ${e.kind}`));
+    autoName();
+  }
+
+  // -- the name follows the choices until the user writes one ------------------------------------------------
+  top.name.el.classList.add("wide");
+  let nameTouched = Boolean(from);
+  top.name.input.addEventListener("input", () => (nameTouched = true));
+  function autoName() {
+    if (nameTouched) return;
+    const params = paramsNode ? Object.entries(paramsNode.get()).map(([k, v]) => ` ${v} ${k}`).join("") : "";
+    top.name.set(`${presetSelect.value}${params}: ${entries.map((e) => e.get().label ?? e.kind).join(", ")}`);
+  }
+
+  // -- the page's parts ---------------------------------------------------------------------------------------
+  const summary = h("div", { class: "error-summary", tabindex: "-1", hidden: true, role: "alert" });
+  const experimentGroup = h(
+    "fieldset",
+    { class: "group" },
+    h("legend", {}, "Experiment"),
+    presetField,
+    paramsBox,
+    top.name.el,
+    top.episodes.el,
+    top.runs.el,
+    top.seed.el,
+    top.eval_every.el,
+    top.eval_starts.el,
+  );
+  const learnersGroup = h(
+    "fieldset",
+    { class: "group" },
+    h("legend", {}, "Learners"),
+    learnersError,
+    learnerList,
+    h(
+      "div",
+      { class: "add-learner" },
+      h("label", { for: "add-kind" }, "learner kind "),
+      addKind,
+      h("button", { type: "button", class: "small", onclick: () => addLearner(addKind.value) }, "Add learner"),
+    ),
+  );
+  const scenarioDetails = h(
+    "details",
+    { class: "scenario", open: true },
+    h("summary", {}, "Scenario: every field of the preset's world"),
+    scenarioNode.el,
+  );
+  const resetButton = h("button", { type: "button", onclick: () => rebase(false) }, "Reset the scenario to the preset");
+  presetSelect.addEventListener("change", () => {
+    showParameters(presetOf(presetSelect.value));
+    rebase().catch(report);
+  });
+
+  // -- fill: from an experiment, or the first preset's defaults ----------------------------------------------
+  if (from) {
+    const c = from.config;
+    presetSelect.value = c.scenario_request.preset;
+    showParameters(presetOf(presetSelect.value), c.scenario_request.parameters);
+    await rebase(false);
+    const { name: _n, description: _d, ...scenario } = c.scenario;
+    scenarioNode.set(scenario);
+    for (const l of c.learners) addLearner(l.kind, l.label, l.params);
+    top.name.set(`${from.name} (re-run)`);
+    for (const key of ["episodes", "runs", "seed", "eval_every", "eval_starts"]) top[key].set(c[key]);
+  } else {
+    presetSelect.value = query.get("preset") ?? presets[0].name;
+    showParameters(presetOf(presetSelect.value));
+    await rebase(false);
+    for (const k of DEFAULTS.learners) addLearner(k);
+    top.episodes.set(DEFAULTS.episodes);
+    top.runs.set(DEFAULTS.runs);
+  }
+
+  // The experiment as POST /api/experiments takes it: the preset plus only what was changed.
+  function body() {
+    const preset = presetSelect.value;
+    const scenario = { preset, ...(diff(scenarioNode.get(), base) ?? {}) };
+    const parameters = paramsNode?.get();
+    if (parameters && Object.keys(parameters).length) scenario.parameters = parameters;
+    const learners = entries.map((e) => {
+      const { kind, label, params } = e.get();
+      const choice = { kind, params: diff(params, e.defaults) ?? {} };
+      if (label) choice.label = label;
+      return choice;
+    });
+    const out = { scenario, learners };
+    for (const [k, node] of Object.entries(top)) out[k] = node.get();
+    return out;
+  }
+
+  // Each problem beside the field its loc names (under `prefix` in the form), and all of them in the summary.
+  function showProblems(problems, prefix = [], { locate = null } = {}) {
+    const items = [];
+    for (const p of problems) {
+      const placed = locate?.(p);
+      const loc = placed ? [] : p.loc[0] === "body" ? [...prefix, ...p.loc.slice(1)] : [...prefix, ...p.loc];
+      const node = placed ?? form.nodeAt(loc) ?? null;
+      const where = placed ? p.loc.slice(1).join(".") : loc.join(".");
+      if (node) node.showError(p.msg);
+      items.push(h("li", {}, h("code", {}, where || "request"), `: ${p.msg}`));
+    }
+    clear(summary, h("p", {}, problems.length === 1 ? "The server found a problem:" : `The server found ${problems.length} problems:`), h("ul", {}, items));
+    summary.hidden = false;
+    summary.focus();
+  }
+
+  return {
+    form,
+    from,
+    top,
+    summary,
+    parts: { experimentGroup, learnersGroup, scenarioDetails, resetButton },
+    body,
+    showProblems,
+  };
+}
+
+function defaultsOf(schema) {
+  return Object.fromEntries(Object.entries(schema.properties ?? {}).map(([k, s]) => [k, s.default ?? null]));
+}
