@@ -76,12 +76,14 @@ def _detail(s: Any, study: StudyRecord) -> StudyDetail:
 
 
 def build(guard: list[Depends], settings: Settings) -> APIRouter:
-    router = APIRouter(prefix="/studies", tags=["studies"], responses=INVALID)
+    # No prefix: the estimate is a resource of its own (/study-estimate), so that no path under /studies/{id}
+    # can be mistaken for it.
+    router = APIRouter(tags=["studies"], responses=INVALID)
     auth = {401: error("this server has a token: send 'Authorization: Bearer <token>'")} if guard else {}
     StudyCreate = limited(settings.max_episodes, settings.max_runs, settings.max_study_points)  # noqa: N806
 
     @router.post(
-        "",
+        "/studies",
         status_code=status.HTTP_201_CREATED,
         summary="Create a study",
         dependencies=guard,
@@ -111,13 +113,13 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         with db.read() as s:
             return _detail(s, service.get(s, study_id))
 
-    @router.post("/estimate", summary="Check and estimate a study", responses={**WRITE_ERRORS})
+    @router.post("/study-estimate", summary="Check and estimate a study", responses={**WRITE_ERRORS})
     def estimate(body: StudyCreate, session: SessionDep, settings: SettingsDep) -> StudyEstimate:
         """Everything POST /api/studies checks (the same 422s), without creating anything: the number of points,
         runs and episodes, and the time they would take from this server's measured episode rates."""
         return StudyEstimate(**service.estimate(session, settings, service.resolve(settings, body)))
 
-    @router.get("", summary="List studies")
+    @router.get("/studies", summary="List studies")
     def list_studies(
         session: SessionDep,
         status_: Annotated[Status | None, Query(alias="status", description="only studies in this status")] = None,
@@ -134,14 +136,14 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
             offset=offset,
         )
 
-    @router.get("/{study_id}", summary="One study", responses=NOT_FOUND)
+    @router.get("/studies/{study_id}", summary="One study", responses=NOT_FOUND)
     def get_study(study_id: StudyId, session: SessionDep) -> StudyDetail:
         """The base experiment, the axes, every point (its axis values, experiment, status and progress), and the
         progress over all points: runs and episodes done of total, the current rate and the estimated time to go."""
         return _detail(session, service.get(session, study_id))
 
     @router.post(
-        "/{study_id}/cancel",
+        "/studies/{study_id}/cancel",
         summary="Cancel a study",
         dependencies=guard,
         responses={**NOT_FOUND, **auth, 409: error("the study has already finished")},
@@ -154,7 +156,7 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
             return _detail(s, service.get(s, study_id))
 
     @router.delete(
-        "/{study_id}",
+        "/studies/{study_id}",
         status_code=status.HTTP_204_NO_CONTENT,
         summary="Delete a study",
         dependencies=guard,
@@ -166,7 +168,7 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         return Response(status_code=status.HTTP_204_NO_CONTENT)
 
     @router.get(
-        "/{study_id}/results",
+        "/studies/{study_id}/results",
         summary="A study's results with confidence intervals",
         response_model=ResultsOut,
         responses={**NOT_FOUND, 200: {"content": CSV, "description": "a row per point and learner"}},
@@ -198,7 +200,7 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         )
         return Response(out.model_dump_json(), media_type="application/json")
 
-    @router.get("/{study_id}/curves", summary="Every point's learning curves", response_model=StudyCurvesOut,
+    @router.get("/studies/{study_id}/curves", summary="Every point's learning curves", response_model=StudyCurvesOut,
                 responses=NOT_FOUND)  # fmt: skip
     def curves(
         study_id: StudyId,
@@ -215,7 +217,7 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         body = {"study_id": study.id, "metric": metric, "points": points, "smooth": smooth, "items": items}
         return Response(orjson.dumps(body, option=orjson.OPT_SERIALIZE_NUMPY), media_type="application/json")
 
-    @router.get("/{study_id}/compare", summary="Learner against learner, per point", responses=NOT_FOUND)
+    @router.get("/studies/{study_id}/compare", summary="Learner against learner, per point", responses=NOT_FOUND)
     def compare(
         study_id: StudyId,
         session: SessionDep,

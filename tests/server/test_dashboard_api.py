@@ -54,6 +54,9 @@ def test_compare_names_what_differs_and_each_learners_final_performance(server: 
         assert f["runs"] == f["n"] == 2
         assert f["mean"] == pytest.approx(np.mean(mine)) and f["std"] == pytest.approx(np.std(mine))
         assert f["min"] == min(mine) and f["max"] == max(mine)
+        # and the 95% confidence interval of the mean over the runs (Student's t, 1 degree of freedom here)
+        half = 12.7062 * np.std(mine, ddof=1) / np.sqrt(2)
+        assert (f["ci95_low"], f["ci95_high"]) == pytest.approx((np.mean(mine) - half, np.mean(mine) + half), rel=1e-4)
     assert "last 10%" in out["final_performance"]
 
 
@@ -63,7 +66,7 @@ def test_compare_while_runs_train_and_bad_requests(server: LiveServer) -> None:
     out = server.get("/api/compare", params={"experiments": [busy]}).json()
     assert out["differing"] == [] and out["experiments"][0]["final"][0] | {"runs": 1} == {
         "learner": "policy-gradient", "kind": "policy-gradient", "runs": 1, "n": 0,
-        "mean": None, "std": None, "min": None, "max": None,
+        "mean": None, "std": None, "min": None, "max": None, "ci95_low": None, "ci95_high": None,
     }  # fmt: skip
     server.delete(f"/api/experiments/{busy}")
     missing = server.get("/api/compare", params={"experiments": [busy]})

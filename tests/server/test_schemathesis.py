@@ -20,7 +20,8 @@ from server_harness import LiveServer
 from server.app import create_app
 from server.settings import Settings
 
-LIMITS = {"workers": 1, "max_episodes": 3, "max_runs": 2, "max_queued_runs": 50, "max_request_bytes": 65_536}
+LIMITS = {"workers": 1, "max_episodes": 3, "max_runs": 2, "max_queued_runs": 50, "max_request_bytes": 65_536,
+          "max_study_points": 4}  # fmt: skip
 OPENAPI = create_app(Settings(**LIMITS)).openapi()
 schema = schemathesis.openapi.from_dict(OPENAPI)
 
@@ -41,10 +42,16 @@ def test_the_live_server_serves_this_document(api: LiveServer) -> None:
 @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
 def test_no_input_breaks_the_api(case: schemathesis.Case, api: LiveServer) -> None:
     excluded = []
-    if (case.method, case.path) in (("POST", "/api/experiments"), ("POST", "/api/scenario-preview")):
+    if (case.method, case.path) in (
+        ("POST", "/api/experiments"),
+        ("POST", "/api/scenario-preview"),
+        ("POST", "/api/studies"),
+        ("POST", "/api/study-estimate"),
+    ):
         # A scenario's cross-field rules (the destination inside the arena, room for the robot at the starts) and
-        # a learner's (a warm-start network that fits) are beyond JSON schema: a schema-valid body may rightly be
-        # a 422. Its body is still checked against the documented 422 schema, like every other response.
+        # a learner's (a warm-start network that fits) are beyond JSON schema, and so is a study's axis (its path
+        # must lead into the base, its values fit the field there): a schema-valid body may rightly be a 422. Its
+        # body is still checked against the documented 422 schema, like every other response.
         excluded.append(positive_data_acceptance)
     if (case.method, case.path) == ("GET", "/api/networks/{network_id}/replay"):
         # Likewise: `obstacles` belongs to the density preset only, and a platform may not fit a preset's starts.

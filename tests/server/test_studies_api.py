@@ -146,12 +146,12 @@ def test_a_bad_base_is_located_under_base(server: LiveServer) -> None:
 
 
 def test_the_estimate_checks_like_create_and_counts_the_work(server: LiveServer) -> None:
-    r = server.post("/api/studies/estimate", json=study_body([obstacles(0, 5, 10)]))
+    r = server.post("/api/study-estimate", json=study_body([obstacles(0, 5, 10)]))
     assert r.status_code == 200, r.text
     e = r.json()
     assert (e["points"], e["runs"], e["episodes"], e["workers"]) == (3, 12, 240, 2)
     assert {x["kind"] for x in e["rates"]} == {"rule-based", "neuroevolution"}
-    assert list(problems(server.post("/api/studies/estimate", json=study_body([obstacles(30)])))) == [
+    assert list(problems(server.post("/api/study-estimate", json=study_body([obstacles(30)])))) == [
         ("body", "axes", 0, "values", 0)
     ]
     nothing_created(server)

@@ -71,7 +71,7 @@ export const api = {
   studies: (limit = 100, offset = 0, opts) => api.get(`/api/studies?limit=${limit}&offset=${offset}`, opts),
   study: (id, opts) => api.get(`/api/studies/${id}`, opts),
   createStudy: (body) => api.post("/api/studies", body),
-  estimateStudy: (body, opts) => api.post("/api/studies/estimate", body, opts),
+  estimateStudy: (body, opts) => api.post("/api/study-estimate", body, opts),
   cancelStudy: (id) => api.post(`/api/studies/${id}/cancel`),
   removeStudy: (id) => api.delete(`/api/studies/${id}`),
   studyResults: (id, metric = "final_performance", opts) =>

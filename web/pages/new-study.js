@@ -1,7 +1,7 @@
 // New study: the experiment form with a sweep control beside every numeric, choice and boolean field. Each swept
 // field is an axis; the points are the axes' product, each one experiment. Before launching, the page shows the
 // number of points and of runs in all and an estimate of the time from the server's measured episode rates
-// (POST /api/studies/estimate, which also checks every point as the launch would).
+// (POST /api/study-estimate, which also checks every point as the launch would).
 
 import { navigate, report } from "../app.js";
 import { ApiError, api } from "../lib/api.js";
