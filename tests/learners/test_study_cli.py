@@ -1,0 +1,121 @@
+"""`evonav study`: a sweep without the service, through real worker processes: results.csv, summary.json and the
+figures; resumable after a kill, to exactly the runs an uninterrupted study makes; bad studies refused."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from server.cli.study import parse_values
+
+STUDY = ["study", "--scenario", "density", "--learners", "rule-based,ne=neuroevolution", "--seed", "1",
+         "--eval-every", "10", "--workers", "2", "--quiet"]  # fmt: skip
+
+
+def _evonav(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    args = [*STUDY, "--axis", "scenario.parameters.obstacles=0,5", "--runs", "2", "--episodes", "20", "--out", str(out)]
+    p = _evonav(*args)
+    assert p.returncode == 0, p.stderr
+    assert "2 points, 8 runs" in p.stdout and "95% CI" in p.stdout
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [(r["scenario.parameters.obstacles"], r["learner"]) for r in rows] == [
+        ("0", "rule-based"), ("0", "ne"), ("5", "rule-based"), ("5", "ne")
+    ]  # fmt: skip
+    for r in rows:
+        assert r["n"] == r["runs"] == "2" and r["experiment_id"] == ""
+        assert float(r["ci95_low"]) <= float(r["mean"]) <= float(r["ci95_high"])
+        assert r["mean"] == r["final_performance_mean"] and r["greedy_success_rate_n"] == "2"
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 8 and summary["episodes"] == 160
+    assert [p["values"] for p in summary["points"]] == [
+        {"scenario.parameters.obstacles": 0},
+        {"scenario.parameters.obstacles": 5},
+    ]
+    (comparison,) = summary["comparisons"]
+    assert (comparison["a"], comparison["b"]) == ("rule-based", "ne") and sum(comparison["counts"].values()) == 2
+    for stem in ("final_performance", "success_rate", "collision_time_s", "spl", "curves"):
+        for ext in (".png", ".svg"):
+            assert (out / f"{stem}{ext}").stat().st_size > 1000, stem + ext
+    # every run kept whole, with its final metrics computed by the same rule as the service's
+    records = sorted((out / "runs").glob("*.json"))
+    assert len(records) == 8 and not list((out / "runs").glob("*.partial.json"))
+    record = json.loads(records[0].read_text())
+    assert len(record["points"]) == 20 and "spl" in record["points"][0]
+    objectives = [pt["objective"] for pt in record["points"]]
+    assert record["finals"]["final_performance"] == pytest.approx(sum(objectives[-2:]) / 2)
+
+    # Run again: nothing is trained again, and the results are the same.
+    again = _evonav(*args)
+    assert again.returncode == 0, again.stderr
+    assert list(csv.DictReader((out / "results.csv").open())) == rows
+
+
+def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
+    args = [*STUDY, "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "260"]
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "server.cli", *args, "--out", str(killed)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while not list((killed / "runs").glob("*.partial.json")) and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the command and its workers, mid-run
+    proc.wait(30)
+    partials = list((killed / "runs").glob("*.partial.json"))
+    assert partials, "no run was in progress when the study was killed"
+    assert len(list((killed / "runs").glob("p*-r000.json"))) < 4
+
+    resumed = _evonav(*args, "--out", str(killed))
+    assert resumed.returncode == 0, resumed.stderr
+    straight = _evonav(*args, "--out", str(tmp_path / "straight"))
+    assert straight.returncode == 0, straight.stderr
+    for record in sorted((tmp_path / "straight" / "runs").glob("*.json")):
+        mine = json.loads((killed / "runs" / record.name).read_text())
+        theirs = json.loads(record.read_text())
+        assert [p["episode"] for p in mine["points"]] == list(range(260)), record.name  # every episode once
+        assert mine["points"] == theirs["points"] and mine["evaluations"] == theirs["evaluations"], record.name
+        assert mine["finals"] == theirs["finals"]
+    assert (killed / "results.csv").read_text() == (tmp_path / "straight" / "results.csv").read_text()
+
+
+def test_bad_studies_are_refused_in_command_line_words(tmp_path: Path) -> None:
+    out = tmp_path / "bad"
+    p = _evonav(*STUDY, "--axis", "scenario.parameters.obstacles=0,25", "--axis", "learners.nope.params.epsilon=0.1",
+                "--runs", "1", "--episodes", "5", "--out", str(out))  # fmt: skip
+    assert p.returncode == 2
+    assert "--axis scenario.parameters.obstacles value 25: obstacles: 25 is out of range; allowed: 0 to 20" in p.stderr
+    assert "--axis learners.nope.params.epsilon: " in p.stderr and "allowed: learners.rule-based, learners.ne" in p.stderr
+    assert not out.exists()  # nothing is made
+    p = _evonav(*STUDY, "--axis", "seed", "--out", str(out))
+    assert p.returncode == 2 and "expected PATH=VALUES" in p.stderr
+
+    first = _evonav(*STUDY, "--axis", "seed=1,2", "--runs", "1", "--episodes", "3", "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    other = _evonav(*STUDY, "--axis", "seed=1,2,3", "--runs", "1", "--episodes", "3", "--out", str(out))
+    assert other.returncode == 2 and "holds another study" in other.stderr
+
+
+def test_axis_values_from_lists_and_ranges() -> None:
+    assert parse_values("0,5,10") == [0, 5, 10]
+    assert parse_values("0:20:5") == [0, 5, 10, 15, 20]
+    assert parse_values("0:0.3:0.05") == [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3]  # no float noise
+    assert parse_values("compact, pioneer-3dx") == ["compact", "pioneer-3dx"]
+    assert parse_values('[{"level": 0.1}, null]') == [{"level": 0.1}, None]
+    assert parse_values("true,false") == [True, False]
+    with pytest.raises(ValueError, match="positive step"):
+        parse_values("0:10:0")
