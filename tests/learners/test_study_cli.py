@@ -99,7 +99,9 @@ def test_bad_studies_are_refused_in_command_line_words(tmp_path: Path) -> None:
                 "--runs", "1", "--episodes", "5", "--out", str(out))  # fmt: skip
     assert p.returncode == 2
     assert "--axis scenario.parameters.obstacles value 25: obstacles: 25 is out of range; allowed: 0 to 20" in p.stderr
-    assert "--axis learners.nope.params.epsilon: " in p.stderr and "allowed: learners.rule-based, learners.ne" in p.stderr
+    assert (
+        "--axis learners.nope.params.epsilon: " in p.stderr and "allowed: learners.rule-based, learners.ne" in p.stderr
+    )
     assert not out.exists()  # nothing is made
     p = _evonav(*STUDY, "--axis", "seed", "--out", str(out))
     assert p.returncode == 2 and "expected PATH=VALUES" in p.stderr

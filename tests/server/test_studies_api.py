@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 import signal
 from collections.abc import Callable
 from typing import Any
@@ -321,17 +322,25 @@ def test_a_study_that_would_overfill_the_queue_is_a_429(live_server: Callable[..
 
 
 @pytest.mark.parametrize("server_database", KINDS, indirect=True)
-def test_a_study_survives_a_killed_server_and_every_episode_is_recorded_once(
+def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_is_recorded_once(
     live_server: Callable[..., LiveServer],
 ) -> None:
     server = live_server()
     episodes = 200
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
+    first = created["points"][0]["experiment_id"]
+
+    def a_worker() -> int | None:
+        pids = [r["worker_pid"] for r in server.runs(first) if r["worker_pid"] and r["checkpoint_episode"]]
+        return pids[0] if pids else None
+
+    os.kill(wait_until(a_worker, 120, "a worker past a checkpoint"), signal.SIGKILL)  # a worker dies: resumed
+    wait_until(lambda: any(r["deaths"] == 1 for r in server.runs(first)), 60, "the death to be noticed")
     wait_until(
         lambda: server.get(f"/api/studies/{study_id}").json()["progress"]["episodes_done"] > 150, 120, "progress"
     )
-    server.stop(signal.SIGKILL)  # no goodbye: its workers notice and exit by themselves
+    server.stop(signal.SIGKILL)  # the server dies with no goodbye: its workers notice and exit by themselves
     server.start()
     done = wait_study(server, study_id, {"done"}, timeout=240)
     assert done["progress"]["episodes_done"] == done["progress"]["episodes_total"] == 8 * episodes

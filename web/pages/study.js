@@ -36,7 +36,14 @@ function select(id, label, options, value) {
 
 export async function mount(root, { params, signal }) {
   const id = Number(params.id);
+  // Everything the first drawing needs is asked for at once: the results and the small multiples do not wait
+  // for the study's detail (nor for plotly.js, which starts while they are in flight).
+  const early = { results: api.studyResults(id, "final_performance", { signal }), curves: null };
+  early.results.catch(() => {}); // a failure shows when it is used
   let study = await api.study(id, { signal });
+  // The small multiples' curves are the heaviest request: asked for once the detail is in, so it is not held up.
+  early.curves = api.studyCurves(id, { points: 60, metric: "objective", smooth: 1 }, { signal });
+  early.curves.catch(() => {});
   const paths = study.axes.map((a) => a.path);
   const learners = study.learners;
   document.title = `${study.name} · evonav`;
@@ -160,7 +167,9 @@ export async function mount(root, { params, signal }) {
   }
 
   async function refreshResults() {
-    results = await api.studyResults(id, metric.el.value, { signal });
+    const first = early.results;
+    early.results = null;
+    results = await (first && metric.el.value === "final_performance" ? first : api.studyResults(id, metric.el.value, { signal }));
     if (metric.el.options.length === 1) {
       const keep = metric.el.value;
       clear(metric.el, results.metrics.map((m) => h("option", { value: m.name, selected: m.name === keep }, m.label)));
@@ -296,13 +305,19 @@ export async function mount(root, { params, signal }) {
     curvesAt = performance.now();
     curvesKey = stamp;
     const w = Math.max(1, Math.min(100000, Number.parseInt(smooth.value, 10) || 1));
-    const data = await api.studyCurves(id, { points: 60, metric: curveMetric.el.value, smooth: w }, { signal });
+    const first = early.curves;
+    early.curves = null;
+    const data = await (first && curveMetric.el.value === "objective" && w === 1
+      ? first
+      : api.studyCurves(id, { points: 60, metric: curveMetric.el.value, smooth: w }, { signal }));
     multiples.update(data, study, learners);
   }
 
   let finalRound = true;
+  let fresh = study; // the first round uses what mount fetched: one round trip less before the chart
   async function refresh() {
-    study = await api.study(id, { signal });
+    study = fresh ?? (await api.study(id, { signal }));
+    fresh = null;
     clear(status, statusBadge(study.status));
     cancel.disabled = !ACTIVE.has(study.status);
     progress.update(study.progress, study.status);
