@@ -71,7 +71,8 @@ def populate(data_dir: Path, seed: int = 0) -> float:
     with db.write.begin() as s:
         now = utcnow()
         study = StudyRecord(name=body["name"], status=Status.done, cancel_requested=False, base=body["base"],
-                            axes=body["axes"], points=len(OBSTACLES), created_at=now, updated_at=now, finished_at=now)  # fmt: skip
+                            axes=body["axes"], points=len(OBSTACLES), created_at=now, updated_at=now,
+                            finished_at=now)  # fmt: skip
         s.add(study)
         for k, values in enumerate(point_values(axes)):
             scenario = load_preset("density", obstacles=values["scenario.parameters.obstacles"])
@@ -178,8 +179,9 @@ def main() -> None:
                 t0 = time.perf_counter()
                 r = c.post("/api/studies", json=study_body("figure 10, training"))
                 created = time.perf_counter() - t0
+                queued = r.json().get("progress", {}).get("runs_total")
                 print(f"POST /api/studies, 5 points x 3 learners x 40 runs x 2000 episodes: {r.status_code} in "
-                      f"{created * 1000:.0f} ms ({r.json().get('progress', {}).get('runs_total')} runs queued)")  # fmt: skip
+                      f"{created * 1000:.0f} ms ({queued} runs queued)")  # fmt: skip
                 live = r.json()["id"]
                 while c.get("/api/health").json()["runs_running"] < 2:
                     time.sleep(0.2)
