@@ -60,7 +60,7 @@ def test_summary_of_runs() -> None:
 
 
 def test_the_interval_covers_the_true_mean_95_percent_of_the_time() -> None:
-    # With 5 runs a normal-quantile interval would cover about 88%: this checks that t is used, and used right.
+    # With 5 runs a normal-quantile interval would cover about 87%: this checks that t is used, and used right.
     rng = np.random.default_rng(12)
     covered = 0
     trials = 4000
