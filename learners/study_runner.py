@@ -27,10 +27,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from learners.events import Checkpoint, CurvePoints, Done, TrainingEvent
 from learners.experiment import run_seed
 from learners.finals import FINAL_METRICS, final_metrics_of_points
 from learners.study_results import LearnerRuns, PointRuns, compare_rows, results_csv, results_rows, verdict_counts
-from learners.training import RunSpec, execute
+from learners.training import EvaluationPoint, RunSpec, execute
 
 PLAN_FILE = "study.json"
 CHECKPOINT_EVERY = 100
@@ -123,19 +124,18 @@ def _train(spec_json: str, runs_dir: str, key: str, progress: Any) -> str:
     checkpoint = saved["checkpoint"] if saved else None
     network: dict | None = None
 
-    def emit(event: dict) -> None:
+    def emit(event: TrainingEvent) -> None:
         nonlocal network
-        kind = event["type"]
-        if kind == "curve":
-            points.extend(event["points"])
-            progress.put(len(event["points"]))
-        elif kind == "evaluation":
-            evaluations.append({k: v for k, v in event.items() if k != "type"})
-        elif kind == "checkpoint":
+        if isinstance(event, CurvePoints):
+            points.extend(asdict(p) for p in event.points)
+            progress.put(len(event.points))
+        elif isinstance(event, EvaluationPoint):
+            evaluations.append(asdict(event))
+        elif isinstance(event, Checkpoint):
             # The state is {"episode", "learner"}: what execute resumes from, sending only the episodes after it.
-            _write_json(partial, {"checkpoint": event["state"], "points": points, "evaluations": evaluations})
-        elif kind == "done":
-            network = event["network"]
+            _write_json(partial, {"checkpoint": event.state, "points": points, "evaluations": evaluations})
+        elif isinstance(event, Done):
+            network = None if event.network is None else asdict(event.network)
 
     execute(spec, emit, checkpoint=checkpoint)
     record = {

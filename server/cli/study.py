@@ -22,12 +22,13 @@ from pydantic import ValidationError
 from learners import study as model
 from learners.registry import LEARNERS
 from learners.study_runner import PlanLearner, PlanPoint, StudyPlan, run_study
-from server.cli.policies import add_scenario_arguments
+from server.cli.policies import PRESET_FLAG, add_scenario_arguments
 from server.cli.train import parse_learners
 from server.errors import InvalidInput
 from server.schemas.studies import limited
 from server.services.studies import Resolved, resolve
 from server.settings import Settings
+from sim.presets import get_preset
 
 # No server here: the limits are the schema's own, not a service's.
 LIMITS = {"max_episodes": 1_000_000, "max_runs": 10_000, "max_study_points": 100_000}
@@ -110,8 +111,12 @@ def parse_axis(text: str) -> dict[str, Any]:
 def body_from(args: argparse.Namespace) -> dict[str, Any]:
     """The study as POST /api/studies takes it."""
     scenario: dict[str, Any] = {"preset": args.scenario}
-    if args.obstacles is not None:
-        scenario["parameters"] = {"obstacles": args.obstacles}
+    given = {
+        k.removeprefix(PRESET_FLAG): v for k, v in vars(args).items() if k.startswith(PRESET_FLAG) and v is not None
+    }
+    if given:  # flags are text: the preset's parameter model reads them, as `evonav train` does
+        parameters = get_preset(args.scenario).parameters(given, strict=False)
+        scenario["parameters"] = parameters.model_dump(mode="json", include=set(given))
     if args.platform:
         scenario["platform"] = args.platform
     if args.noise is not None:

@@ -226,10 +226,11 @@ def _scenario_path(base: dict[str, Any], rest: tuple, path: str) -> str | None:
         return f"{path}: the preset is a name; a path ends there" if len(rest) > 1 else None
     if rest[0] == "parameters":
         preset = PRESETS[base["scenario"]["preset"]]
+        names = list(preset.Parameters.model_fields)
         if len(rest) == 1:
             return None
-        if rest[1] not in preset.parameters or len(rest) > 2:
-            allowed = ", ".join(f"scenario.parameters.{n}" for n in preset.parameters) or "none"
+        if rest[1] not in names or len(rest) > 2:
+            allowed = ", ".join(f"scenario.parameters.{n}" for n in names) or "none"
             return f"{path}: preset {preset.name!r} takes no parameter {'.'.join(rest[1:])!r}; allowed: {allowed}"
         return None
     return _model_path(Scenario, rest, "scenario", hidden={"name", "description"})

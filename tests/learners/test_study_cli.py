@@ -98,7 +98,10 @@ def test_bad_studies_are_refused_in_command_line_words(tmp_path: Path) -> None:
     p = _evonav(*STUDY, "--axis", "scenario.parameters.obstacles=0,25", "--axis", "learners.nope.params.epsilon=0.1",
                 "--runs", "1", "--episodes", "5", "--out", str(out))  # fmt: skip
     assert p.returncode == 2
-    assert "--axis scenario.parameters.obstacles value 25: obstacles: 25 is out of range; allowed: 0 to 20" in p.stderr
+    assert (
+        "--axis scenario.parameters.obstacles value 25: obstacles: 25 is not an integer from 0 to 20; allowed: 0 to 20"
+        in p.stderr
+    )
     assert (
         "--axis learners.nope.params.epsilon: " in p.stderr and "allowed: learners.rule-based, learners.ne" in p.stderr
     )

@@ -70,8 +70,8 @@ def test_bad_values_are_422s_at_the_axis_value_and_nothing_is_created(server: Li
     ])  # fmt: skip
     found = problems(server.post("/api/studies", json=body))
     assert found == {
-        ("body", "axes", 0, "values", 2): "obstacles: 21 is out of range; allowed: 0 to 20",
-        ("body", "axes", 0, "values", 3): "Input should be a valid integer",  # strict: "10" is not 10
+        ("body", "axes", 0, "values", 2): "obstacles: 21 is not an integer from 0 to 20; allowed: 0 to 20",
+        ("body", "axes", 0, "values", 3): "obstacles: '10' is not an integer from 0 to 20; allowed: 0 to 20",  # strict
         ("body", "axes", 0, "values", 4): "5 is value 1 already",
         ("body", "axes", 1, "values", 1): "Input should be less than or equal to 1",
         ("body", "axes", 1, "values", 2): "Input should be a valid number",
