@@ -66,7 +66,8 @@ class EpisodePoint:
     path_length_m: float
     collision_time_s: float
     noise_level: float
-    spl: float  # success weighted by path length, with the straight line as the shortest path (sim/metrics.py)
+    # Success weighted by path length, the straight line as the shortest path (sim/metrics.py); NaN: not known.
+    spl: float = float("nan")
 
     @classmethod
     def of(cls, episode: int, r: EpisodeResult) -> EpisodePoint:

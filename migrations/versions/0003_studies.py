@@ -6,7 +6,8 @@ Create Date: 2026-12-15
 
 """
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 
 import sqlalchemy as sa
 from alembic import op
@@ -43,27 +44,48 @@ def upgrade() -> None:
     with op.batch_alter_table("studies", schema=None) as batch_op:
         batch_op.create_index("ix_studies_status_id", ["status", "id"], unique=False)
 
-    with op.batch_alter_table("experiments", schema=None) as batch_op:
+    # The foreign key of experiments.study_id needs SQLite's copy and move (batch mode); the copy keeps
+    # AUTOINCREMENT and the sequence, or the ids of deleted experiments would come back. The other columns are
+    # added in place.
+    with (
+        _keeping_sequence("experiments"),
+        op.batch_alter_table("experiments", table_kwargs={"sqlite_autoincrement": True}) as batch_op,
+    ):
         batch_op.add_column(sa.Column("study_id", ID, nullable=True))
         batch_op.add_column(sa.Column("study_point", sa.Integer(), nullable=True))
         batch_op.create_index(batch_op.f("ix_experiments_study_id"), ["study_id"], unique=False)
         batch_op.create_foreign_key(
             batch_op.f("fk_experiments_study_id_studies"), "studies", ["study_id"], ["id"], ondelete="CASCADE"
         )
+    op.add_column("runs", sa.Column("final_metrics", sa.JSON(), nullable=True))
+    op.add_column("curve_blocks", sa.Column("spl", sa.LargeBinary(), nullable=True))
 
-    with op.batch_alter_table("runs", schema=None) as batch_op:
-        batch_op.add_column(sa.Column("final_metrics", sa.JSON(), nullable=True))
 
-    with op.batch_alter_table("curve_blocks", schema=None) as batch_op:
-        batch_op.add_column(sa.Column("spl", sa.LargeBinary(), nullable=True))
+@contextmanager
+def _keeping_sequence(table: str) -> Iterator[None]:
+    """SQLite: the table's AUTOINCREMENT sequence as it was before a copy and move (which resets it to the
+    highest id copied, handing a deleted row's id out again)."""
+    bind = op.get_bind()
+    if bind.dialect.name != "sqlite":
+        yield
+        return
+    seq = bind.exec_driver_sql(f"SELECT seq FROM sqlite_sequence WHERE name = '{table}'").scalar()
+    yield
+    if seq is not None:
+        op.execute(f"UPDATE sqlite_sequence SET seq = max(seq, {int(seq)}) WHERE name = '{table}'")
 
 
 def downgrade() -> None:
-    with op.batch_alter_table("curve_blocks", schema=None) as batch_op:
-        batch_op.drop_column("spl")
-    with op.batch_alter_table("runs", schema=None) as batch_op:
-        batch_op.drop_column("final_metrics")
-    with op.batch_alter_table("experiments", schema=None) as batch_op:
+    if op.get_bind().dialect.name == "sqlite":  # in place (SQLite 3.35+): no copy, the sequences untouched
+        op.execute("ALTER TABLE curve_blocks DROP COLUMN spl")
+        op.execute("ALTER TABLE runs DROP COLUMN final_metrics")
+    else:
+        op.drop_column("curve_blocks", "spl")
+        op.drop_column("runs", "final_metrics")
+    with (
+        _keeping_sequence("experiments"),
+        op.batch_alter_table("experiments", table_kwargs={"sqlite_autoincrement": True}) as batch_op,
+    ):
         batch_op.drop_constraint(batch_op.f("fk_experiments_study_id_studies"), type_="foreignkey")
         batch_op.drop_index(batch_op.f("ix_experiments_study_id"))
         batch_op.drop_column("study_point")

@@ -32,6 +32,8 @@ def test_no_input_breaks_the_api_on_postgresql(case: schemathesis.Case, pg_api: 
     if (case.method, case.path) in (
         ("POST", "/api/experiments"),
         ("POST", "/api/scenario-preview"),
+        ("POST", "/api/studies"),
+        ("POST", "/api/study-estimate"),
         ("GET", "/api/networks/{network_id}/replay"),
     ):
         excluded.append(positive_data_acceptance)  # cross-field rules beyond JSON schema: see test_schemathesis.py

@@ -70,3 +70,40 @@ def test_the_database_has_foreign_keys_wal_and_a_busy_timeout(tmp_path: Path) ->
         assert s.execute(text("PRAGMA journal_mode")).scalar() == "wal"
         assert s.execute(text("PRAGMA busy_timeout")).scalar() >= 1000
     db.dispose()
+
+
+def test_upgrading_to_studies_keeps_every_row_and_never_reuses_an_id(tmp_path: Path) -> None:
+    # 0003 rebuilds SQLite's experiments table (copy and move): its rows, their runs and the AUTOINCREMENT
+    # sequence must survive, or a deleted experiment's id (and URL) would be handed out again.
+    db = tmp_path / "evonav.db"
+    url = f"sqlite:///{db}"
+    migrate.upgrade(url, "0002")
+    experiment = (
+        "INSERT INTO experiments (name, status, cancel_requested, scenario_request, scenario, learners, episodes, "
+        "runs_per_learner, seed, eval_every, eval_starts, checkpoint_every, created_at, updated_at) VALUES "
+        "(?, 'done', 0, '{}', '{}', '[]', 1, 1, 0, 0, 1, 1, '2026-01-01', '2026-01-01')"
+    )
+    with sqlite3.connect(db) as c:
+        for name in ("a", "b", "c"):
+            c.execute(experiment, (name,))
+        c.execute(
+            "INSERT INTO runs (experiment_id, run_index, learner, kind, seed, episodes, status, attempts, deaths, "
+            "episodes_done, resumed_from) VALUES (2, 0, 'x', 'random', 1, 1, 'done', 1, 0, 1, 0)"
+        )
+        c.execute("DELETE FROM experiments WHERE id = 3")
+    migrate.upgrade(url)
+    with sqlite3.connect(db) as c:
+        assert c.execute("SELECT id, name, study_id FROM experiments ORDER BY id").fetchall() == [
+            (1, "a", None),
+            (2, "b", None),
+        ]
+        assert c.execute("SELECT experiment_id FROM runs").fetchall() == [(2,)]
+        c.execute(experiment, ("d",))
+        assert c.execute("SELECT id FROM experiments WHERE name = 'd'").fetchone() == (4,)  # not 3 again
+        schema = c.execute("SELECT sql FROM sqlite_master WHERE name = 'experiments'").fetchone()[0]
+        assert "AUTOINCREMENT" in schema
+    migrate.downgrade(url, "0002")
+    with sqlite3.connect(db) as c:
+        c.execute("DELETE FROM experiments WHERE name = 'd'")
+        c.execute(experiment, ("e",))
+        assert c.execute("SELECT id FROM experiments WHERE name = 'e'").fetchone() == (5,)
