@@ -66,7 +66,10 @@ def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
 
 
 def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
-    args = [*STUDY, "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "260"]
+    # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes.
+    args = ["study", "--scenario", "no-obstacles", "--learners", "ne=neuroevolution", "--seed", "1",
+            "--eval-every", "40", "--eval-starts", "2", "--workers", "2", "--quiet",
+            "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "160"]  # fmt: skip
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "server.cli", *args, "--out", str(killed)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
@@ -78,7 +81,7 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
     proc.wait(30)
     partials = list((killed / "runs").glob("*.partial.json"))
     assert partials, "no run was in progress when the study was killed"
-    assert len(list((killed / "runs").glob("p*-r000.json"))) < 4
+    assert len(list((killed / "runs").glob("p*-r000.json"))) < 2
 
     resumed = _evonav(*args, "--out", str(killed))
     assert resumed.returncode == 0, resumed.stderr
@@ -87,7 +90,7 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
     for record in sorted((tmp_path / "straight" / "runs").glob("*.json")):
         mine = json.loads((killed / "runs" / record.name).read_text())
         theirs = json.loads(record.read_text())
-        assert [p["episode"] for p in mine["points"]] == list(range(260)), record.name  # every episode once
+        assert [p["episode"] for p in mine["points"]] == list(range(160)), record.name  # every episode once
         assert mine["points"] == theirs["points"] and mine["evaluations"] == theirs["evaluations"], record.name
         assert mine["finals"] == theirs["finals"]
     assert (killed / "results.csv").read_text() == (tmp_path / "straight" / "results.csv").read_text()
