@@ -13,7 +13,7 @@ Paths name what an experiment can set, the way the API's body spells it:
   `learners.neuroevolution.params.epsilon`; a label may itself contain dots.
 
 This module only sets values; what a value may be is checked by whoever validates experiments (the service and
-the command line share that: server/services/studies.py).
+the command line share that: server/services/study_checks.py).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ When every run has finished it writes `results.csv` (the rows of GET /api/studie
 (the plan, the results, every learner-against-learner comparison) and the figures of the study page as PNG and
 SVG (learners/study_plots.py).
 
-The plan is already checked (server/services/studies.py does that for the command line and the service alike);
+The plan is already checked (server/services/study_checks.py does that for the command line and the service alike);
 this module only runs it. Issue 13's reproduction of the paper's figures runs named studies through here.
 """
 

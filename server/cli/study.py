@@ -3,7 +3,7 @@
     evonav study --scenario density --learners rule-based,neuroevolution \
         --axis scenario.parameters.obstacles=0,5,10,15,20 --runs 40 --episodes 2000 --workers 2 --seed 0 --out DIR
 
-The study is checked exactly as POST /api/studies checks it (server/services/studies.py), then run by
+The study is checked exactly as POST /api/studies checks it (server/services/study_checks.py), then run by
 learners/study_runner.py. `run_study_body` is the same for a study given as the REST body (issue 13 runs the
 paper's figures as named studies through it).
 """
@@ -26,7 +26,7 @@ from server.cli.policies import PRESET_FLAG, add_scenario_arguments
 from server.cli.train import parse_learners
 from server.errors import InvalidInput
 from server.schemas.studies import limited
-from server.services.studies import Resolved, resolve
+from server.services.study_checks import Resolved, resolve
 from server.settings import Settings
 from sim.presets import get_preset
 

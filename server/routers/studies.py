@@ -31,7 +31,7 @@ from server.schemas.studies import (
 from server.services import curves as curve_service
 from server.services import experiments as experiment_service
 from server.services import studies as service
-from server.services import study_results
+from server.services import study_checks, study_results
 from server.settings import Settings
 from server.status import Status
 
@@ -117,7 +117,7 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
     def estimate(body: StudyCreate, session: SessionDep, settings: SettingsDep) -> StudyEstimate:
         """Everything POST /api/studies checks (the same 422s), without creating anything: the number of points,
         runs and episodes, and the time they would take from this server's measured episode rates."""
-        return StudyEstimate(**service.estimate(session, settings, service.resolve(settings, body)))
+        return StudyEstimate(**service.estimate(session, settings, study_checks.resolve(settings, body)))
 
     @router.get("/studies", summary="List studies")
     def list_studies(
