@@ -32,6 +32,7 @@ from service_common import Server, stats_ms
 from learners.experiment import run_seed
 from learners.finals import final_metrics
 from learners.study import Axis, point_name, point_values
+from learners.training import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -99,7 +100,7 @@ def populate(data_dir: Path, seed: int = 0) -> float:
                   "path_length_m": np.full(EPISODES, 5.0), "collision_time_s": rng.exponential(0.5, EPISODES),
                   "noise_level": np.zeros(EPISODES), "spl": reached * 0.8}  # fmt: skip
         for start in range(0, EPISODES, 500):
-            points = [{"episode": j, **{m: float(v[j]) for m, v in curves.items()}}
+            points = [EpisodePoint(j, **{m: float(v[j]) for m, v in curves.items()})
                       for j in range(start, min(EPISODES, start + 500))]  # fmt: skip
             with db.write.begin() as s:
                 curve_store.write_points(s, run_id, points)
@@ -140,7 +141,12 @@ def page_times(url: str, study_id: int, repeats: int) -> list[float] | None:
     drawn = ("() => document.getElementById('study-chart')?.dataset.draws >= 1 && "
              "document.querySelectorAll('#small-multiples figure').length === 5")  # fmt: skip
     times = []
-    parts: dict[str, list[float]] = {"API responses in": [], "plotly.js loaded": []}
+    parts: dict[str, list[float]] = {
+        "plotly.js loaded": [],
+        "API responses in": [],
+        "results chart drawn": [],
+        "small multiples drawn": [],
+    }
     with sync_playwright() as p:
         browser = launch(p)
         page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -149,10 +155,19 @@ def page_times(url: str, study_id: int, repeats: int) -> list[float] | None:
         for _ in range(repeats):
             page.goto(f"{url}/studies/{study_id}")
             page.wait_for_function(drawn, timeout=60_000)
-            times.append(page.evaluate("() => Number(document.getElementById('study-chart').dataset.drawnAt)") / 1000)
-            entries = page.evaluate("() => performance.getEntriesByType('resource').map(e => [e.name, e.responseEnd])")
-            parts["API responses in"].append(max(end for name, end in entries if "/api/" in name) / 1000)
-            parts["plotly.js loaded"].append(max(end for name, end in entries if "plotly" in name) / 1000)
+            chart, multiples = page.evaluate(
+                "() => ['study-chart', 'small-multiples'].map(i => Number(document.getElementById(i).dataset.drawnAt))"
+            )
+            parts["results chart drawn"].append(chart / 1000)
+            parts["small multiples drawn"].append(multiples / 1000)
+            times.append(max(chart, multiples) / 1000)
+            entries = page.evaluate(
+                "() => performance.getEntriesByType('resource').map(e => [e.name, e.startTime, e.responseEnd])"
+            )
+            # the requests the first drawing waited for (not the polls after it)
+            first = [end for name, start, end in entries if "/api/" in name and start < max(chart, multiples)]
+            parts["API responses in"].append(max(first) / 1000)
+            parts["plotly.js loaded"].append(max(end for name, _, end in entries if "plotly" in name) / 1000)
         browser.close()
     for name, values in parts.items():
         print(f"  page: {name:<20} {stats_ms(values)} (from navigation start)")
@@ -168,8 +183,11 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         template = args.data or Path(tmp) / "template"
-        if not (template / "evonav.db").exists():
-            print(f"storing a finished 5 x 3 x 40 x 2000 study: {populate(template):.1f} s")
+        if not (template / "evonav.db").exists():  # made aside and moved in whole: a failed run leaves none
+            making = Path(tmp) / "making"
+            print(f"storing a finished 5 x 3 x 40 x 2000 study: {populate(making):.1f} s")
+            template.mkdir(parents=True, exist_ok=True)
+            shutil.move(making / "evonav.db", template / "evonav.db")
         data = Path(tmp) / "server"  # a copy, so every run starts from the finished study alone
         data.mkdir()
         shutil.copy(template / "evonav.db", data / "evonav.db")

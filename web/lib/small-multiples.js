@@ -78,6 +78,7 @@ export function smallMultiples() {
     });
     clear(grid, cards);
     grid.dataset.points = String(cards.length);
+    grid.dataset.drawnAt = performance.now().toFixed(1); // for benchmarks/study_scale.py
   }
 
   return { el, update };

@@ -218,13 +218,13 @@ export async function mount(root, { params, signal }) {
     });
     const chartLayout = layout({ xTitle: x, yTitle: described.label + (described.unit ? ` (${described.unit})` : "") });
     if (!numeric) chartLayout.xaxis.type = "category";
+    drawTable(); // plain HTML: the numbers show before plotly has drawn the chart
     await draw(chart, traces, chartLayout);
     chart.dataset.metric = results.metric;
     const finished = results.rows.reduce((s, r) => s + r.n, 0);
     note.textContent = finished
       ? `Mean over finished runs with its 95% confidence interval (Student's t over runs); n = runs finished. ${results.definition}`
       : "No run has finished yet: a point's result appears as its runs finish.";
-    drawTable();
   }
 
   function drawTable() {
