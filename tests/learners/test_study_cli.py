@@ -66,10 +66,11 @@ def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
 
 
 def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
-    # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes.
+    # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes, and
+    # runs long enough on the native engine (about 500 episodes/s) for the kill to land mid-run.
     args = ["study", "--scenario", "no-obstacles", "--learners", "ne=neuroevolution", "--seed", "1",
             "--eval-every", "40", "--eval-starts", "2", "--workers", "2", "--quiet",
-            "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "160"]  # fmt: skip
+            "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "1500"]  # fmt: skip
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "server.cli", *args, "--out", str(killed)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
@@ -90,7 +91,7 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
     for record in sorted((tmp_path / "straight" / "runs").glob("*.json")):
         mine = json.loads((killed / "runs" / record.name).read_text())
         theirs = json.loads(record.read_text())
-        assert [p["episode"] for p in mine["points"]] == list(range(160)), record.name  # every episode once
+        assert [p["episode"] for p in mine["points"]] == list(range(1500)), record.name  # every episode once
         assert mine["points"] == theirs["points"] and mine["evaluations"] == theirs["evaluations"], record.name
         assert mine["finals"] == theirs["finals"]
     assert (killed / "results.csv").read_text() == (tmp_path / "straight" / "results.csv").read_text()

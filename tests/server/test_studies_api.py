@@ -326,7 +326,7 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     live_server: Callable[..., LiveServer],
 ) -> None:
     server = live_server()
-    episodes = 120
+    episodes = 600  # long enough on the native engine (about 500 episodes/s) for the kills to land mid-run
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
     first = created["points"][0]["experiment_id"]
@@ -338,7 +338,9 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     os.kill(wait_until(a_worker, 120, "a worker past a checkpoint"), signal.SIGKILL)  # a worker dies: resumed
     wait_until(lambda: any(r["deaths"] == 1 for r in server.runs(first)), 60, "the death to be noticed")
     wait_until(
-        lambda: server.get(f"/api/studies/{study_id}").json()["progress"]["episodes_done"] > 100, 120, "progress"
+        lambda: server.get(f"/api/studies/{study_id}").json()["progress"]["episodes_done"] > 3 * episodes,
+        120,
+        "progress",
     )
     server.stop(signal.SIGKILL)  # the server dies with no goodbye: its workers notice and exit by themselves
     server.start()
