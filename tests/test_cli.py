@@ -12,6 +12,7 @@ import pytest
 from server.cli import main
 from sim import PRESETS
 
+# The paper's experiments come first, in the paper's order; a preset added later follows them.
 PRESET_NAMES = ["no-obstacles", "fence", "dense", "dense-noise", "density", "lab"]
 
 
@@ -89,14 +90,15 @@ def test_scenarios_json_lists_every_preset() -> None:
     assert out.returncode == 0, out.stderr
     rows = json.loads(out.stdout)
     assert isinstance(rows, list)
-    assert [r["name"] for r in rows] == PRESET_NAMES == list(PRESETS)
+    names = [r["name"] for r in rows]
+    assert names == list(PRESETS) and names[: len(PRESET_NAMES)] == PRESET_NAMES
     assert all(isinstance(r["summary"], str) and r["summary"] for r in rows)
 
 
 def test_scenarios_text_lists_every_preset(capsys) -> None:
     assert main(["scenarios"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert [line.split()[0] for line in lines] == PRESET_NAMES
+    assert [line.split()[0] for line in lines] == list(PRESETS)
 
 
 def assert_clean_error(out: subprocess.CompletedProcess[str], *needles: str) -> None:

@@ -17,14 +17,15 @@ from sim.presets import PresetParameterError, preset_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 
-ALL_PRESETS = ["no-obstacles", "fence", "dense", "dense-noise", "density", "lab"]
+# The paper's experiments; a preset added later is listed after them (and needs no line here).
+PAPER_PRESETS = ["no-obstacles", "fence", "dense", "dense-noise", "density", "lab"]
 
 
-def test_the_preset_list_is_the_papers_experiments() -> None:
-    assert list(PRESETS) == ALL_PRESETS
+def test_the_preset_list_begins_with_the_papers_experiments_in_order() -> None:
+    assert list(PRESETS)[: len(PAPER_PRESETS)] == PAPER_PRESETS
 
 
-@pytest.mark.parametrize("name", ALL_PRESETS)
+@pytest.mark.parametrize("name", list(PRESETS))
 def test_every_preset_loads_and_round_trips_through_json(name: str) -> None:
     s = load_preset(name)
     assert isinstance(s, Scenario)
@@ -60,7 +61,7 @@ def test_unknown_preset_names_the_allowed_ones() -> None:
         load_preset("maze")
     text = str(err.value)
     assert "maze" in text
-    for name in ALL_PRESETS:
+    for name in PRESETS:
         assert name in text
 
 
