@@ -97,6 +97,18 @@ def test_the_image_runs_as_a_user_without_privileges_with_its_data_on_a_volume()
     assert [k for k, _ in instructions(DOCKERFILE)].count("FROM") == 2  # build, then run without the build's tools
 
 
+def test_everything_the_image_copies_is_in_its_build_context() -> None:
+    # The context is the repository minus what Dockerfile.dockerignore leaves out (everything but a list): a file
+    # the Dockerfile copies and that list forgets fails the build, which no test here would otherwise see.
+    ignore = (ROOT / "docker" / "Dockerfile.dockerignore").read_text().splitlines()
+    kept = [line[1:].removesuffix("/**") for line in ignore if line.startswith("!")]
+    sources = []
+    for rest in (r for k, r in instructions(DOCKERFILE) if k == "COPY" and "--from=" not in r):
+        sources += rest.split()[:-1]
+    assert sources and all(s in kept for s in sources), {s for s in sources if s not in kept}
+    assert all((ROOT / s).exists() for s in sources), [s for s in sources if not (ROOT / s).exists()]
+
+
 def healthcheck_command() -> list[str]:
     check = only("HEALTHCHECK")
     return json.loads(check[check.index("CMD") + 3 :].strip())
