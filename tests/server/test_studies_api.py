@@ -329,23 +329,37 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     episodes = 600  # long enough on the native engine (about 500 episodes/s) for the kills to land mid-run
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
-    first = created["points"][0]["experiment_id"]
+    points = [p["experiment_id"] for p in created["points"]]
 
-    def a_worker() -> int | None:
-        pids = [r["worker_pid"] for r in server.runs(first) if r["worker_pid"] and r["checkpoint_episode"]]
-        return pids[0] if pids else None
+    def runs() -> list[dict[str, Any]]:
+        return [r for e in points for r in server.runs(e)]
 
-    os.kill(wait_until(a_worker, 120, "a worker past a checkpoint"), signal.SIGKILL)  # a worker dies: resumed
-    wait_until(lambda: any(r["deaths"] == 1 for r in server.runs(first)), 60, "the death to be noticed")
-    wait_until(
-        lambda: server.get(f"/api/studies/{study_id}").json()["progress"]["episodes_done"] > 3 * episodes,
-        120,
-        "progress",
-    )
+    def early_worker() -> int | None:
+        # A run past its first checkpoint and well before its end: progress is written up to half a second
+        # late, and a run near its end could finish before the signal lands (its warm worker idle, or training
+        # the next run). Early, the signal lands mid-run; if a warm worker has moved on to another run of the
+        # study even so, that run dies instead, which is what the test asks for, so deaths count study-wide.
+        for r in runs():
+            if r["worker_pid"] and r["checkpoint_episode"] and r["episodes_done"] < episodes // 4:
+                return r["worker_pid"]
+        return None
+
+    os.kill(wait_until(early_worker, 120, "a worker past a checkpoint"), signal.SIGKILL)  # a worker dies: resumed
+    wait_until(lambda: sum(r["deaths"] for r in runs()) == 1, 60, "the death to be noticed")
+
+    def under_way() -> dict[str, Any] | None:
+        study = server.get(f"/api/studies/{study_id}").json()
+        return study if study["progress"]["episodes_done"] > 3 * episodes else None
+
+    assert wait_until(under_way, 120, "progress")["status"] == "running"  # so the server dies mid-study
     server.stop(signal.SIGKILL)  # the server dies with no goodbye: its workers notice and exit by themselves
     server.start()
     done = wait_study(server, study_id, {"done"}, timeout=240)
     assert done["progress"]["episodes_done"] == done["progress"]["episodes_total"] == 8 * episodes
+    finished = runs()
+    assert sum(r["deaths"] for r in finished) == 1
+    # 8 runs, one started again after the kill, and at least one after the server's death (it did not count).
+    assert sum(r["attempts"] for r in finished) >= 8 + 1 + 1, finished
     for point in done["points"]:
         curves = server.get(f"/api/experiments/{point['experiment_id']}/curves").json()
         for curve in curves["learners"]:
