@@ -159,7 +159,7 @@ def prepare_directory(plan: StudyPlan, out: Path) -> Path:
     (out / "runs").mkdir(exist_ok=True)
     existing = _read_json(out / PLAN_FILE)
     mine = plan.as_json()
-    if existing is not None and existing != json.loads(json.dumps(mine)):
+    if existing is not None and _normalised(existing) != _normalised(json.loads(json.dumps(mine))):
         raise ValueError(
             f"{out} holds another study ({existing.get('name')!r}, {len(existing.get('points', []))} points); "
             "give another --out, or delete it to start again"
@@ -169,11 +169,37 @@ def prepare_directory(plan: StudyPlan, out: Path) -> Path:
     return out / "runs"
 
 
+def _normalised(plan: dict[str, Any]) -> dict[str, Any]:
+    """A plan as this version reads it: each point's scenario and learner parameters validated and written out
+    again, so a study begun by an earlier version resumes when a field added since has the default that means
+    what the earlier version did (and is refused when it does not)."""
+    from learners.registry import learner_params
+    from sim.scenario import Scenario
+
+    out = json.loads(json.dumps(plan))
+    for point in out.get("points", []):
+        try:
+            point["scenario"] = Scenario.model_validate(point["scenario"]).model_dump(mode="json")
+            for le in point["learners"]:
+                le["params"] = learner_params(le["kind"], le["params"]).model_dump(mode="json")
+        except (KeyError, TypeError, ValueError):
+            pass  # a plan this version cannot read compares as written (and differs)
+    return out
+
+
 def _episodes_done(runs_dir: Path, key: str, episodes: int) -> int:
     if (runs_dir / f"{key}.json").exists():
         return episodes
     saved = _read_json(runs_dir / f"{key}.partial.json")
     return int(saved["checkpoint"]["episode"]) if saved else 0
+
+
+def progress_of(plan: StudyPlan, out: Path) -> tuple[int, int]:
+    """(episodes trained, episodes in all) of this plan in `out` (finished runs and checkpoints of the others)."""
+    runs_dir = out / "runs"
+    units = plan.units()
+    total = sum(p.episodes for p, _, _ in units)
+    return sum(_episodes_done(runs_dir, run_key(p, le, r), p.episodes) for p, le, r in units), total
 
 
 def run_study(plan: StudyPlan, out: Path, *, workers: int = 1, show_progress: bool = True) -> dict[str, Any]:
