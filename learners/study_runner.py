@@ -158,13 +158,15 @@ def prepare_directory(plan: StudyPlan, out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
     existing = _read_json(out / PLAN_FILE)
-    mine = plan.as_json()
-    if existing is not None and _normalised(existing) != _normalised(json.loads(json.dumps(mine))):
+    mine = json.loads(json.dumps(plan.as_json()))
+    if existing is not None and _without_runs(_normalised(existing)) != _without_runs(_normalised(mine)):
         raise ValueError(
             f"{out} holds another study ({existing.get('name')!r}, {len(existing.get('points', []))} points); "
             "give another --out, or delete it to start again"
         )
-    if existing is None:
+    # The same study with another number of runs is the same study: run r is seeded by r alone, so more runs
+    # add to the finished ones and fewer read the first of them.
+    if existing != mine:
         _write_json(out / PLAN_FILE, mine)
     return out / "runs"
 
@@ -184,6 +186,14 @@ def _normalised(plan: dict[str, Any]) -> dict[str, Any]:
                 le["params"] = learner_params(le["kind"], le["params"]).model_dump(mode="json")
         except (KeyError, TypeError, ValueError):
             pass  # a plan this version cannot read compares as written (and differs)
+    return out
+
+
+def _without_runs(plan: dict[str, Any]) -> dict[str, Any]:
+    out = json.loads(json.dumps(plan))
+    out.get("base", {}).pop("runs", None)
+    for point in out.get("points", []):
+        point.pop("runs", None)
     return out
 
 

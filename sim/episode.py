@@ -118,6 +118,12 @@ class Simulator:
         self.recovery = CollisionRecovery(self.platform, self.dt)
         self.odometry = Odometry()
         self.engine = engine
+        self._max_speed = self.platform.max_speed_mps
+        speed_map = scenario.speed_map or self.platform.speed_map
+        self._full_quality = speed_map.full_speed_quality
+        self._map_speed = self._max_speed * speed_map.top_speed_fraction  # F's full speed
+        gains = scenario.noise  # each signal's noise as a multiple of the level (sim/noise.py)
+        self._sonar_gain, self._actuator_gain, self._odometry_gain = gains.sonar, gains.actuators, gains.odometry
         self._native = native.NativeEngine(self) if engine == "native" else None
         self._sonar_kind = sonar
         self._reference: _ReferenceParts | None = None
@@ -125,12 +131,10 @@ class Simulator:
         self.starts = StartSampler(scenario, self.obstacles, self.world.reach, clearance)
         self._n_sonar = len(self.platform.sonar.sonars)
         self._range = self.platform.sonar.range_m
-        self._max_speed = self.platform.max_speed_mps
         self._reach = self.world.reach
         self._true = np.zeros(self._n_sonar)
         self._measured = np.zeros(self._n_sonar)
         self._factor = np.zeros(self._n_sonar)
-        self._full_quality = scenario.speed_map.full_speed_quality
         self._rng: np.random.Generator | None = None
 
     def _reference_parts(self) -> _ReferenceParts:
@@ -187,7 +191,7 @@ class Simulator:
             # m = true * (1 + noise * N(0, 1)), in place: the draws land in a buffer (the same stream
             # as standard_normal(n)), so nothing is allocated per step.
             factor = self._rng.standard_normal(out=self._factor)
-            factor *= self.noise
+            factor *= self.noise * self._sonar_gain
             factor += 1.0
             np.multiply(self._true, factor, out=m)
             np.clip(m, 0.0, self._range, out=m)
@@ -198,7 +202,7 @@ class Simulator:
     def step(self, path: int, quality: float, qualities: np.ndarray | None = None) -> PathState:
         """Drive along `path` (index of the chosen path, degrees CCW from the nose) for one control step."""
         path_rad = math.radians((path + 180) % 360 - 180)
-        speed = speed_from_quality(quality, self._max_speed, self._full_quality)
+        speed = speed_from_quality(quality, self._map_speed, self._full_quality)
         target, omega = self.drive.plan(path_rad, speed)
         turn = self.recovery.override(self._measured, target, self.drive.v, self._contact)
         recovering = turn is not None
@@ -210,9 +214,10 @@ class Simulator:
         if self.noise > 0.0:
             # Python floats, not numpy scalars: the same values, cheaper arithmetic downstream.
             e = (self.noise * self._rng.standard_normal(5)).tolist()
-            v *= 1.0 + e[0]
-            omega *= 1.0 + e[1]
-            odo_noise = (e[2], e[3], e[4])
+            a, g = self._actuator_gain, self._odometry_gain
+            v *= 1.0 + e[0] * a
+            omega *= 1.0 + e[1] * a
+            odo_noise = (e[2] * g, e[3] * g, e[4] * g)
 
         before = self.pose
         after = self.world.advance(v, omega, self.dt, self._free)

@@ -2,7 +2,10 @@
 
 The paper (section 4.6) injects random noise into the sonar, the inertial (odometry) data and the commands to
 the actuators: 5% from the start, phased up to 10% over the 200 episodes around the 1000th. Here a noise level
-L means zero-mean Gaussian noise with standard deviation L x the value it disturbs.
+L means zero-mean Gaussian noise with standard deviation L x the value it disturbs. How the paper applied its
+noise it does not say; which signals carry it, and how much, are settings (`sonar`, `actuators`, `odometry`:
+each a multiple of the level, 0 for none), so a finding that hangs on the choice can be tested. The draws are
+the same whatever the multiples, so two noise models meet the same random numbers.
 """
 
 from __future__ import annotations
@@ -26,6 +29,13 @@ class NoiseSchedule(BaseModel):
     ramp_to: float = Field(0.0, ge=0, le=1, description="ramp: the level after the ramp")
     ramp_start: int = Field(0, ge=0, description="ramp: first episode of the ramp")
     ramp_end: int = Field(0, ge=0, description="ramp: episode at which ramp_to is reached")
+    sonar: float = Field(1.0, ge=0, le=10, description="the sonar readings' noise, as a multiple of the level")
+    actuators: float = Field(
+        1.0, ge=0, le=10, description="the noise on the speed and turn commands, as a multiple of the level"
+    )
+    odometry: float = Field(
+        1.0, ge=0, le=10, description="the noise on each odometry increment, as a multiple of the level"
+    )
 
     @model_validator(mode="after")
     def _ramp_ordered(self) -> NoiseSchedule:

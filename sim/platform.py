@@ -33,6 +33,20 @@ class SonarRing(BaseModel):
     cone_deg: Positive = Field(le=180, description="full opening angle of each sonar's cone")
 
 
+class SpeedMap(BaseModel):
+    """F: the chosen path's quality to a speed, v = top_speed_fraction x v_max x min(1, X / full_speed_quality).
+
+    The paper: 90% quality or more is full speed. Section 5 tuned this "speed control function" for the Pioneer
+    and kept it for the network (5.2: "The tuned speed controller was left in place"), so it belongs to the
+    platform; a scenario may set its own.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    full_speed_quality: float = Field(0.9, gt=0, le=1, description="the path quality from which the speed is full")
+    top_speed_fraction: float = Field(1.0, gt=0, le=1, description="full speed as a fraction of the platform's top")
+
+
 class Platform(BaseModel):
     """A differential-drive robot: footprint, limits and sensors."""
 
@@ -57,6 +71,7 @@ class Platform(BaseModel):
     release_distance_m: Positive = Field(
         0.30, le=5, description="collision recovery hands back once the front sonars read more"
     )
+    speed_map: SpeedMap = Field(default_factory=SpeedMap, description="F, unless a scenario sets its own")
 
     @model_validator(mode="after")
     def _box_has_dimensions(self) -> Platform:
@@ -151,6 +166,11 @@ PIONEER_3DX = Platform(
     mass_kg=9.0,
     stop_distance_m=0.15,
     release_distance_m=0.40,
+    # Tuned with the rule-based navigator in the lab, as section 5.1 tuned "the speed control function", and kept
+    # for the network (5.2): full speed from 90% quality, but 80% of the Pioneer's top speed (it needs 0.47 m to
+    # brake from 0.75 m/s). `python scripts/tune_rule_based.py --scenario lab --trials 4 --speed-map`: -8.56
+    # against -30.74 with the compact robot's map and the default distributions (docs/results.md, table 1).
+    speed_map=SpeedMap(full_speed_quality=0.9, top_speed_fraction=0.8),
     sonar=SonarRing(
         sonars=[Sonar(x=x / 1000, y=y / 1000, angle_deg=a) for x, y, a in _P3DX_SONARS_MM],
         range_m=5.0,

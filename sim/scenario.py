@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from sim.noise import NoiseSchedule
 from sim.objective import ObjectiveWeights
-from sim.platform import PLATFORMS
+from sim.platform import PLATFORMS, SpeedMap
 
 # A start leaves this much free space around the body, so that the first step is not already a collision.
 START_MARGIN_M = 0.05
@@ -127,12 +127,6 @@ class Episode(_Model):
     duration_s: float = Field(60.0, gt=0, le=600, description="t_epi: the episode's time limit")
 
 
-class SpeedMap(_Model):
-    """F: the chosen path's quality to a speed. The paper: 90% quality or more is full speed."""
-
-    full_speed_quality: float = Field(0.9, gt=0, le=1)
-
-
 class Scenario(_Model):
     name: str = Field("custom", min_length=1, max_length=64)
     description: str = Field("", max_length=500)
@@ -144,7 +138,9 @@ class Scenario(_Model):
     platform: str = "compact"
     episode: Episode = Field(default_factory=Episode)
     objective: ObjectiveWeights = Field(default_factory=ObjectiveWeights)
-    speed_map: SpeedMap = Field(default_factory=SpeedMap)
+    speed_map: SpeedMap | None = Field(
+        None, description="F: path quality to speed; left out, the platform's (a tuned Pioneer has its own)"
+    )
     noise: NoiseSchedule = Field(default_factory=NoiseSchedule)
 
     @model_validator(mode="after")
@@ -153,6 +149,8 @@ class Scenario(_Model):
 
         if self.platform not in PLATFORMS:
             raise ValueError(f"platform: unknown platform {self.platform!r}; allowed: {', '.join(sorted(PLATFORMS))}")
+        if self.speed_map is None:  # written out, so a stored scenario says which map it drove with
+            self.speed_map = get_platform(self.platform).speed_map
         w, h = self.arena.width_m, self.arena.height_m
         for i, ob in enumerate(self.obstacles):
             if not (0 <= ob.x <= w and 0 <= ob.y <= h):

@@ -36,6 +36,13 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--episodes", type=int, default=PAPER_EPISODES, help=f"episodes per run (the paper: {PAPER_EPISODES})"
     )
+    p.add_argument(
+        "--item-runs",
+        metavar="ITEM=N,...",
+        default="",
+        help="another number of runs for some items "
+        "(fig10=20,fig14=10: the sweeps cost the most); run again with more to add runs to those done",
+    )
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, metavar="DIR", help="where items, results and figures go; again to resume")
@@ -43,15 +50,30 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def study_bodies(names: list[str], runs: int, episodes: int, seed: int) -> dict[str, dict[str, Any]]:
+def parse_item_runs(text: str) -> dict[str, int]:
+    """`fig10=20,fig14=10` -> {"fig10": 20, "fig14": 10}; ValueError naming what is wrong."""
+    out: dict[str, int] = {}
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        name, eq, n = part.partition("=")
+        if not eq or name not in ITEMS or ITEMS[name].body is None or not n.isdigit():
+            trained = ", ".join(k for k, v in ITEMS.items() if v.body is not None)
+            raise ValueError(f"--item-runs {part!r}: expected ITEM=N with a trained item ({trained}) and a number")
+        out[name] = int(n)
+    return out
+
+
+def study_bodies(
+    names: list[str], runs: int, episodes: int, seed: int, item_runs: dict[str, int] | None = None
+) -> dict[str, dict[str, Any]]:
     """The study of every item these names need trained, at this scale, each checked (ValueError if not valid)."""
-    if runs < 2:
-        raise ValueError(f"--runs {runs}: a confidence interval needs at least 2 runs; allowed: 2 to 10000")
+    for what, n in {"--runs": runs, **{f"--item-runs {k}": v for k, v in (item_runs or {}).items()}}.items():
+        if n < 2:
+            raise ValueError(f"{what} {n}: a confidence interval needs at least 2 runs; allowed: 2 to 10000")
     if not 1 <= episodes <= 1_000_000:
         raise ValueError(f"--episodes {episodes} is out of range; allowed: 1 to 1000000")
     bodies = {}
     for name in trained_items(names):
-        body = ITEMS[name].study(runs, episodes, seed)
+        body = ITEMS[name].study((item_runs or {}).get(name, runs), episodes, seed)
         assert body is not None
         check(body)
         bodies[name] = body
@@ -97,11 +119,13 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.workers <= 256:
         raise ValueError(f"--workers {args.workers} is out of range; allowed: 1 to 256")
     names = item_names(args.only)
-    bodies = study_bodies(names, args.runs, args.episodes, args.seed)
+    item_runs = parse_item_runs(args.item_runs)
+    bodies = study_bodies(names, args.runs, args.episodes, args.seed, item_runs)
     elapsed = train(bodies, args.out, workers=args.workers, quiet=args.quiet)
     from learners.reproduction.report import write_report  # matplotlib and the statistics: after training
 
-    meta = {"runs": args.runs, "episodes": args.episodes, "seed": args.seed, "workers": args.workers,
+    meta = {"runs": args.runs, "item_runs": item_runs, "episodes": args.episodes, "seed": args.seed,
+            "workers": args.workers,
             "training_s_this_call": round(elapsed, 1)}  # fmt: skip
     summary = write_report(args.out, names, meta)
     print(f"{args.out}/results.md: " + ", ".join(f"{v} {k}" for k, v in summary["verdicts"].items()))

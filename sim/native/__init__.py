@@ -100,7 +100,8 @@ class NativeEngine:
             d.decel_step,
             _drive.TURN_TIME_S,
             _drive.FORWARD_CONE_RAD,
-            sim.scenario.speed_map.full_speed_quality,
+            sim._full_quality,
+            sim._map_speed,
             rec.stop,
             rec.half_over_decel,
             rec.release,
@@ -115,6 +116,9 @@ class NativeEngine:
             sim.destination[1],
             sim.goal_radius,
             sim.max_steps,
+            sim._sonar_gain,
+            sim._actuator_gain,
+            sim._odometry_gain,
         )
         ob = sim.obstacles
         self._sim = sim

@@ -72,7 +72,7 @@ typedef struct {
 typedef struct {
     /* sim.drive.Drive */
     double dt, max_speed, max_turn, half_axle, accel_step, decel_step;
-    double turn_time_s, forward_cone_rad, full_speed_quality;
+    double turn_time_s, forward_cone_rad, full_speed_quality, map_speed; /* F: full at this quality, this speed */
     /* sim.recovery.CollisionRecovery */
     int n_front, n_left, n_right;
     int front[MAX_SONARS], left[MAX_SONARS], right[MAX_SONARS];
@@ -84,6 +84,7 @@ typedef struct {
     /* sim.episode.Simulator */
     double dest_x, dest_y, goal_radius;
     int64_t max_steps;
+    double sonar_gain, actuator_gain, odometry_gain; /* each signal's noise as a multiple of the level */
 } Robot;
 
 /* ---- the parts of one control step (geometry.c, navigation.c, physics.c) -------------------------- */

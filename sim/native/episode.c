@@ -28,7 +28,7 @@ static void observe(Observer *o, Pose pose, Pose estimate) {
         sonar_read(g, pose.x, pose.y, pose.heading, o->true_reading);
         for (int k = 0; k < g->n_sonars; k++) {
             double factor = random_standard_normal(o->noise_rng);
-            factor *= o->noise;
+            factor *= o->noise * o->r->sonar_gain;
             factor += 1.0;
             double v = o->true_reading[k] * factor;
             /* np.clip(m, 0.0, range): the NaN-propagating max, then min */
@@ -87,7 +87,7 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
 
         /* Simulator.step */
         double path_rad = py_radians((double)(((path + 180) % 360 + 360) % 360 - 180));
-        double speed = speed_from_quality(quality, r->max_speed, r->full_speed_quality);
+        double speed = speed_from_quality(quality, r->map_speed, r->full_speed_quality);
         double target, omega;
         drive_plan(r, path_rad, speed, &target, &omega);
         double turn;
@@ -102,8 +102,9 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         const double *odo_noise = NULL;
         if (noise > 0.0) {
             for (int k = 0; k < 5; k++) e[k] = noise * random_standard_normal(noise_rng);
-            v *= 1.0 + e[0];
-            omega *= 1.0 + e[1];
+            v *= 1.0 + e[0] * r->actuator_gain;
+            omega *= 1.0 + e[1] * r->actuator_gain;
+            for (int k = 2; k < 5; k++) e[k] *= r->odometry_gain;
             odo_noise = e + 2;
         }
 

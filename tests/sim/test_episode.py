@@ -175,7 +175,9 @@ def test_result_bookkeeping_matches_the_trajectory(episodes: list[Episode]) -> N
         assert np.all(chosen >= t.quality.max(axis=1) - 1e-6), label
         q = t.quality[np.arange(n), t.path].astype(np.float64)
         v_max = e.platform.max_speed_mps
-        np.testing.assert_allclose(t.speed, v_max * np.minimum(1.0, np.maximum(q, 0) / 0.9), atol=1e-6)
+        f = s.speed_map  # the platform's speed map unless the scenario sets one (the Pioneer's is tuned)
+        top = v_max * f.top_speed_fraction
+        np.testing.assert_allclose(t.speed, top * np.minimum(1.0, np.maximum(q, 0) / f.full_speed_quality), atol=1e-6)
         # equation 1 from its terms
         w, terms = s.objective, r.terms
         assert terms.t_collision == r.collision_time_s
