@@ -136,7 +136,7 @@ def f7b(ev: Evidence) -> Judgement:
 
 
 def _relative_gap(rb: np.ndarray, ne: np.ndarray) -> m.Interval:
-    """(RB - NE) / |RB| over the last 10% of the mean curves, bootstrap interval."""
+    """(RB - NE) / abs(RB) over the last 10% of the mean curves, bootstrap interval."""
 
     def gap(c: list[np.ndarray]) -> float:
         k = max(1, math.ceil(len(c[0]) / 10))
@@ -360,7 +360,7 @@ def a1(ev: Evidence) -> Judgement:
     verdict = "reproduced" if g.above(0) and g.value >= 0.4 else "partly" if g.above(0) else "not"
     return Judgement(
         verdict,
-        f"NE's largest advantage over RB, (NE - RB) / |RB| over the last 10%: {g.text(2)} in {best}; "
+        f"NE's largest advantage over RB, (NE - RB) / abs(RB) over the last 10%: {g.text(2)} in {best}; "
         + ", ".join(f"{k} {v.value:+.0%}" for k, v in gains.items()),
         {k: _iv(v) for k, v in gains.items()},
     )
@@ -474,7 +474,7 @@ FINDINGS: list[Finding] = [
         "abstract",
         'neuro-evolution "can produce up to 50% better performance than reactive algorithms '
         'in complex domains ... particularly when facing significant sensor and actuator signal noise"',
-        "the largest (NE - RB) / |RB| over the last 10% across dense, 10-20 obstacles, dense with noise and "
+        "the largest (NE - RB) / abs(RB) over the last 10% across dense, 10-20 obstacles, dense with noise and "
         "noise 5-30%, bootstrap 95% CI: reproduced when it lies above 0 and is at least 0.4; partly when above 0",
         ("fig8", "fig10", "fig12", "fig14"),
         a1,
@@ -535,7 +535,7 @@ FINDINGS: list[Finding] = [
         "F7c",
         "4.2, fig 7",
         'neuro-evolution "converges to a solution 50% lower than that of the rule-based navigator"',
-        "(RB - NE) / |RB| over the last 10%, bootstrap CI: reproduced when it contains 0.5 or "
+        "(RB - NE) / abs(RB) over the last 10%, bootstrap CI: reproduced when it contains 0.5 or "
         "lies in [0.35, 0.65]; partly when above 0",
         ("fig7",),
         f7c,

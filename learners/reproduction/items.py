@@ -131,3 +131,9 @@ def trained_items(names: list[str]) -> list[str]:
     """The studies that must be trained for these items (a derived item needs its source), in training order."""
     needed = {ITEMS[n].source or n for n in names}
     return [n for n in TRAINING_ORDER if n in needed]
+
+
+# The rule-based navigator tuned for the Pioneer in the lab, with the Pioneer's speed map (sim/platform.py):
+# `python scripts/tune_rule_based.py --scenario lab --trials 4 --speed-map` (-8.56 against -30.74 untuned;
+# direct_exponent and safe_full_m at the top of the tuner's grid).
+TUNED_RULE_BASED = {"direct_exponent": 4.0, "safe_min_m": 0.3, "safe_full_m": 2.5}

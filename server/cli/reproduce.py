@@ -91,9 +91,11 @@ def train(bodies: dict[str, dict[str, Any]], out: Path, *, workers: int, quiet: 
         done = sum(progress_of(plan, out / n)[0] for n, plan in plans.items())
         elapsed = time.perf_counter() - started
         rate = (done - before) / elapsed if elapsed > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else 0.0
+        eta = f"ETA {(total - done) / rate / 60:.1f} min" if rate > 0 and done < total else "ETA unknown"
+        if done >= total:
+            eta = "all trained"
         print(f"[{k}/{len(bodies)}] {name} trained; the reproduction: {done:,} of {total:,} episodes "
-              f"({done / total:.0%}), {elapsed / 60:.1f} min so far, ETA {eta / 60:.1f} min", flush=True)  # fmt: skip
+              f"({done / total:.0%}), {elapsed / 60:.1f} min so far, {eta}", flush=True)  # fmt: skip
     return time.perf_counter() - started
 
 
@@ -126,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
 
     meta = {"runs": args.runs, "item_runs": item_runs, "episodes": args.episodes, "seed": args.seed,
             "workers": args.workers,
-            "training_s_this_call": round(elapsed, 1)}  # fmt: skip
+            "training_s_this_call": round(elapsed, 1), "trained_this_call": elapsed > 5.0}  # fmt: skip
     summary = write_report(args.out, names, meta)
     print(f"{args.out}/results.md: " + ", ".join(f"{v} {k}" for k, v in summary["verdicts"].items()))
     return 0
