@@ -215,9 +215,9 @@ def write_report(out: Path, names: list[str], meta: dict[str, Any]) -> dict[str,
             md += [f"Rule-based and the best network (figure 8's run {ev.paths['best']}) from the same three "
                    "starts; F9 above compares every network with the rule-based navigator from 20 starts.",
                    ""]  # fmt: skip
-    sens = out / "sensitivity.md"
-    if sens.exists():
-        md += [sens.read_text()]
+    from learners.reproduction.sensitivity_report import sensitivity_markdown
+
+    md += sensitivity_markdown(out, ev, meta.get("seed", 0))
     (out / "results.md").write_text("\n".join(md) + "\n")
     results = {
         "command": command, "version": evonav_version(), "commit": _git_commit(), "meta": meta, "timing": timing,

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from learners.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS, item_names, trained_items
+from learners.reproduction.sensitivity import SENSITIVITIES
 from learners.study_runner import progress_of
 from server.cli.study import check, plan_of, run_study_body
 
@@ -42,6 +43,13 @@ def add_parser(sub) -> None:
         default="",
         help="another number of runs for some items "
         "(fig10=20,fig14=10: the sweeps cost the most); run again with more to add runs to those done",
+    )
+    p.add_argument(
+        "--sensitivity-runs",
+        type=int,
+        metavar="N",
+        help="runs of each sensitivity study (a choice the "
+        "paper does not make, varied); default 10 for the whole reproduction, 0 (none) with --only",
     )
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--seed", type=int, default=0)
@@ -77,6 +85,18 @@ def study_bodies(
         assert body is not None
         check(body)
         bodies[name] = body
+    return bodies
+
+
+def sensitivity_bodies(runs: int, episodes: int, seed: int) -> dict[str, dict[str, Any]]:
+    """The sensitivity studies, trained into DIR/sensitivity/<name>/ after the items."""
+    if runs < 2:
+        raise ValueError(f"--sensitivity-runs {runs}: at least 2 runs (or 0 for none)")
+    bodies = {}
+    for name, s in SENSITIVITIES.items():
+        body = s.study(runs, episodes, seed)
+        check(body)
+        bodies[f"sensitivity/{name}"] = body
     return bodies
 
 
@@ -123,12 +143,22 @@ def run(args: argparse.Namespace) -> int:
     names = item_names(args.only)
     item_runs = parse_item_runs(args.item_runs)
     bodies = study_bodies(names, args.runs, args.episodes, args.seed, item_runs)
+    sensitivity_runs = args.sensitivity_runs if args.sensitivity_runs is not None else 0 if args.only else 10
+    if sensitivity_runs:
+        bodies |= sensitivity_bodies(sensitivity_runs, args.episodes, args.seed)
     elapsed = train(bodies, args.out, workers=args.workers, quiet=args.quiet)
     from learners.reproduction.report import write_report  # matplotlib and the statistics: after training
 
-    meta = {"runs": args.runs, "item_runs": item_runs, "episodes": args.episodes, "seed": args.seed,
-            "workers": args.workers,
-            "training_s_this_call": round(elapsed, 1), "trained_this_call": elapsed > 5.0}  # fmt: skip
+    meta = {
+        "runs": args.runs,
+        "item_runs": item_runs,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "workers": args.workers,
+        "sensitivity_runs": sensitivity_runs,
+        "training_s_this_call": round(elapsed, 1),
+        "trained_this_call": elapsed > 5.0,
+    }
     summary = write_report(args.out, names, meta)
     print(f"{args.out}/results.md: " + ", ".join(f"{v} {k}" for k, v in summary["verdicts"].items()))
     return 0

@@ -1,0 +1,134 @@
+"""The sensitivity studies' section of results.md: each finding re-judged by its own rule under each value of
+the choice it may rest on (the finding's function run on the variant's runs in place of the item's)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from learners.reproduction import findings as fd
+from learners.reproduction import transfer
+from learners.reproduction.items import TUNED_RULE_BASED
+from learners.reproduction.runs import Curves, Point, StudyRuns, load
+from learners.rule_based import RuleBasedParams, RuleBasedPolicy
+
+BY_ID = {f.id: f for f in fd.FINDINGS}
+PIONEER_MAPS = [
+    {"full_speed_quality": 0.9, "top_speed_fraction": 1.0},
+    {"full_speed_quality": 0.9, "top_speed_fraction": 0.8},
+    {"full_speed_quality": 0.9, "top_speed_fraction": 0.6},
+    {"full_speed_quality": 0.75, "top_speed_fraction": 0.6},
+]
+
+
+def _study(item: str, curves: dict[str, Curves], like: Point | None = None) -> StudyRuns:
+    point = Point(0, {}, like.scenario if like else {}, curves)
+    return StudyRuns(item, item, [point])
+
+
+def _judge(finding: str, ev: fd.Evidence) -> str:
+    try:
+        j = BY_ID[finding].judge(ev)
+    except fd.NotRun as e:
+        return f"not run ({e})"
+    except (ValueError, ZeroDivisionError, KeyError) as e:
+        return f"not judged ({e})"
+    return f"**{j.verdict}**: {j.measured}"
+
+
+def _value(values: dict[str, Any]) -> str:
+    (v,) = values.values()
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={x}" for k, x in v.items() if k in ("sonar", "actuators", "odometry"))
+    return str(v)
+
+
+def _variants(out: Path, base: fd.Evidence) -> list[str]:
+    md: list[str] = []
+    d = out / "sensitivity"
+    noise = load(d, "noise-model")
+    if noise is not None:
+        md += ["### Noise model (F12b, F12c): which signals carry figure 12's noise", "",
+               "The default (every signal) is figure 12 above.", "", "| signals | F12b | F12c |",
+               "|---|---|---|"]  # fmt: skip
+        for p in noise.points:
+            ev = fd.Evidence({**base.studies, "fig12": _study("fig12", p.curves, p)})
+            md.append(f"| {_value(p.values)} | {_judge('F12b', ev)} | {_judge('F12c', ev)} |")
+        md.append("")
+    fence = load(d, "fence-gap")
+    if fence is not None:
+        md += ["### The fence's gap width (F7a, F7b, F7c)", "", "0.5 m (the default) is figure 7 above.", "",
+               "| gap m | F7a | F7b | F7c |", "|---|---|---|---|"]  # fmt: skip
+        for p in fence.points:
+            ev = fd.Evidence({**base.studies, "fig7": _study("fig7", p.curves, p)})
+            md.append(f"| {_value(p.values)} | {_judge('F7a', ev)} | {_judge('F7b', ev)} | {_judge('F7c', ev)} |")
+        md.append("")
+    ne = load(d, "neuroevolution-settings")
+    if ne is not None:
+        p = ne.only
+        rb = p.curves["rule-based"]
+        md += ["### Neuro-evolution's settings (F8b), on dense beside the default rule-based navigator", "",
+               "The default network (mutation scale 0.01, epsilon 0.1, 10 hidden units, parent credit) is figure 8.",
+               "", "| variant | F8b |", "|---|---|"]  # fmt: skip
+        for label, c in p.curves.items():
+            if label == "rule-based":
+                continue
+            ev = fd.Evidence({**base.studies, "fig8": _study("fig8", {"rule-based": rb, "neuroevolution": c}, p)})
+            md.append(f"| {label} | {_judge('F8b', ev)} |")
+        md.append("")
+    rb_study = load(d, "rule-based-settings")
+    fig8 = base.studies.get("fig8")
+    if rb_study is not None and fig8 is not None:
+        p = rb_study.only
+        ne_default = fig8.only.curves["neuroevolution"]
+        md += ["### The rule-based navigator's settings (F8b): figure 8's networks against other navigators", "",
+               "| navigator | F8b |", "|---|---|"]  # fmt: skip
+        for label, c in p.curves.items():
+            ev = fd.Evidence({**base.studies, "fig8": _study("fig8", {"rule-based": c, "neuroevolution": ne_default},
+                                                             p)})  # fmt: skip
+            md.append(f"| {label} | {_judge('F8b', ev)} |")
+        md.append("")
+    return md
+
+
+def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
+    """T1b and T1d under other Pioneer speed maps: figure 8's networks and the tuned navigator, no training."""
+    fig8 = base.studies.get("fig8")
+    ne = fig8.only.curves.get("neuroevolution") if fig8 else None
+    if ne is None or ne.n < 2 or base.table1 is None:
+        return []
+    from learners.reproduction.report import _cached  # one cache rule for every driven table
+
+    def compute() -> list[dict[str, Any]]:
+        rows = []
+        for speed_map in PIONEER_MAPS:
+            rb = transfer.trials(lambda: RuleBasedPolicy(RuleBasedParams(**TUNED_RULE_BASED)),
+                                 transfer.Condition("rule-based", "pioneer-3dx", speed_map), seed)  # fmt: skip
+            cond = transfer.Condition("neuroevolution", "pioneer-3dx", speed_map)
+            nets = [transfer.trials(lambda n=n: transfer.network_policy(n), cond, seed) for n in ne.networks]
+            rows.append({"speed_map": speed_map, "rule": rb, "networks": nets})
+        return rows
+
+    rows = _cached(out / "sensitivity" / "pioneer-speed-map.json", {"runs": ne.runs, "seed": seed}, compute)
+    md = ["### The Pioneer's speed map (T1b, T1d): figure 8's networks and the tuned navigator under four maps", "",
+          "| full speed from quality | top speed fraction | T1b | T1d |", "|---|---|---|---|"]  # fmt: skip
+    for row in rows:
+        t = dict(base.table1)
+        t["rule-based, tuned, pioneer-3dx"] = {"trials": row["rule"]}
+        t["neuro-evolution, every network, pioneer-3dx"] = {"networks": row["networks"]}
+        best = fd.Evidence(base.studies, table1=t)
+        sm = row["speed_map"]
+        md.append(f"| {sm['full_speed_quality']} | {sm['top_speed_fraction']} | {_judge('T1b', best)} | "
+                  f"{_judge('T1d', best)} |")  # fmt: skip
+    return md + [""]
+
+
+def sensitivity_markdown(out: Path, base: fd.Evidence, seed: int) -> list[str]:
+    body = _variants(out, base) + _speed_maps(base, out, seed)
+    if not body:
+        return []
+    head = ["## Sensitivity: the choices the findings may rest on", "",
+            "Each study varies one choice the paper does not make (learners/reproduction/sensitivity.py); each row "
+            "re-judges the finding by its own rule on that study's runs. T1b's best-network part uses the main "
+            "table's best network under every map.", ""]  # fmt: skip
+    return head + body
