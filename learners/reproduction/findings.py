@@ -412,7 +412,7 @@ def t1b(ev: Evidence) -> Judgement:
     best = m.paired(_trial_values(t["neuro-evolution, best network, pioneer-3dx"]["trials"]),
                     _trial_values(t["rule-based, tuned, pioneer-3dx"]["trials"]))  # fmt: skip
     shifted = m.Interval(nets.value - rb, nets.low - rb, nets.high - rb, nets.n)
-    verdict = "reproduced" if shifted.high >= 0 else "partly" if best.high >= 0 else "not"
+    verdict = "reproduced" if shifted.value >= -2.0 and shifted.high >= 0 else "partly" if best.high >= 0 else "not"
     return Judgement(
         verdict,
         f"on the Pioneer, untrained for it: NE's networks (mean over networks) - tuned RB {shifted.text()}; "
@@ -687,8 +687,8 @@ FINDINGS: list[Finding] = [
         'neuro-evolution "required no tuning"; the network trained in simulation '
         '"was used directly" with "the tuned speed controller left in place"',
         "figure 8's networks, "
-        "unchanged, on the Pioneer with its tuned speed map: their mean over networks not below tuned RB "
-        "(the CI reaches 0 or above): reproduced; partly when only the best network is not below",
+        "unchanged, on the Pioneer with its tuned speed map: their mean over networks within 2.0 of tuned RB "
+        "or above, with a CI reaching 0: reproduced; partly when only the best network's CI reaches 0",
         ("table1",),
         t1b,
     ),
