@@ -1,0 +1,150 @@
+"""The reproduction's measures and rules on curves whose answer is known, so a verdict can be trusted."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from learners.reproduction import measures as m
+from learners.reproduction.findings import FINDINGS, Evidence, judge_all
+from learners.reproduction.items import ITEMS, item_names, trained_items
+from learners.reproduction.runs import METRICS, Curves, Point, StudyRuns
+from learners.reproduction.sensitivity import SENSITIVITIES
+from server.cli.study import check
+
+EPISODES = 2000
+
+
+def curves(label: str, level, runs: int = 12, sd: float = 0.5, seed: int = 0, success: float = 0.9) -> Curves:
+    """Curves whose objective at episode e is level(e) plus Gaussian noise of `sd`, per run."""
+    rng = np.random.default_rng(seed)
+    e = np.arange(EPISODES)
+    objective = np.array([np.asarray(level(e), float) + rng.normal(0, sd, EPISODES) for _ in range(runs)])
+    arrays = {k: np.zeros_like(objective) for k in METRICS}
+    arrays["objective"] = objective
+    arrays["reached"] = np.full_like(objective, success)
+    k = math.ceil(EPISODES / 10)
+    finals = [{"final_performance": float(row[-k:].mean()), "success_rate": success, "collision_time_s": 1.0,
+               "greedy_performance": float(row[-k:].mean())} for row in objective]  # fmt: skip
+    return Curves(label, label, arrays, finals, [None] * runs, [[]] * runs, list(range(runs)), runs)
+
+
+def study(item: str, points: list[tuple[dict, dict[str, Curves]]]) -> StudyRuns:
+    return StudyRuns(item, item, [Point(i, values, {}, cs) for i, (values, cs) in enumerate(points)])
+
+
+def judged(ev: Evidence) -> dict[str, str]:
+    return {f.id: j.verdict for f, j in judge_all(ev)}
+
+
+def flat(v: float):
+    return lambda e: np.full(e.shape, v)
+
+
+def test_intervals_cover_what_they_should() -> None:
+    iv = m.interval([1.0, 2.0, 3.0])
+    assert iv.value == 2.0 and iv.low < 2.0 < iv.high and iv.n == 3
+    assert m.difference([5.0, 5.1, 4.9, 5.0], [1.0, 1.1, 0.9, 1.0]).above(0)
+    assert m.paired([2.0, 3.0, 4.0], [1.0, 2.0, 3.1]).value == pytest.approx(0.9666, abs=1e-3)
+    with pytest.raises(ValueError, match="at least 2"):
+        m.interval([1.0])
+
+
+def test_a_line_has_its_slope_and_r_squared_one() -> None:
+    groups = [[10 - 2 * x + d for d in (-0.1, 0.0, 0.1)] for x in (0, 5, 10, 15, 20)]
+    slope = m.linear_slope([0, 5, 10, 15, 20], groups)
+    assert slope.low < -2.0 < slope.high and slope.below(0)
+    assert m.r_squared([0, 5, 10], [0, -10, -20]) == pytest.approx(1.0)
+
+
+def test_convergence_parity_and_peaks_are_read_off_the_mean_curve() -> None:
+    rise = curves("ne", lambda e: -30 + 20 * np.minimum(1, e / 600), sd=0.2).arrays["objective"]
+    at = m.episodes_to_converge(rise.mean(axis=0))
+    assert 480 <= at <= 620  # 90% of the way from -30 to -10 at episode 540, smoothed over 100 episodes
+    rb = curves("rb", flat(-10), sd=0.2).arrays["objective"]
+    assert 500 <= m.parity_episode(rise.mean(axis=0), rb.mean(axis=0), 1.0) <= 650
+    assert m.peak(rise.mean(axis=0)) == pytest.approx(-10, abs=0.2)
+    never = curves("ne", flat(-20)).arrays["objective"].mean(axis=0)
+    assert math.isnan(m.parity_episode(never, rb.mean(axis=0), 1.0))
+
+
+def test_plateaus_separate_the_stages_of_learning() -> None:
+    def three(e):
+        return -40 + 10 * (e > 300) + 10 * (e > 900) + 10 * (e > 1500)
+
+    assert m.stages(curves("ne", three, sd=0.1).arrays["objective"].mean(axis=0)) == 3
+    assert m.stages(curves("ne", lambda e: -40 + 30 * np.minimum(1, e / 200), sd=0.1).arrays["objective"].mean(0)) == 1
+
+
+def test_a_window_longer_than_the_runs_says_what_it_needs() -> None:
+    with pytest.raises(ValueError, match="needs episodes 1100-2100; the runs have 2000"):
+        m.window(curves("x", flat(0)), 1100, 2100)
+
+
+def dense(ne_level: float, rb_level: float = -11.0) -> dict[str, StudyRuns]:
+    fig6 = study("fig6", [({}, {"random": curves("random", flat(-34)), "rule-based": curves("rule-based", flat(-0.6), sd=0.1),
+                                "neuroevolution": curves("neuroevolution", flat(-1.2), sd=0.3)})])  # fmt: skip
+    fig8 = study("fig8", [({}, {"rule-based": curves("rule-based", flat(rb_level), seed=1),
+                                "neuroevolution": curves("neuroevolution", flat(ne_level), seed=2)})])  # fmt: skip
+    return {"fig6": fig6, "fig8": fig8}
+
+
+def test_neuroevolution_exceeding_rule_based_is_reproduced_and_matching_it_is_not() -> None:
+    assert judged(Evidence(dense(-8.0)))["F8b"] == "reproduced"
+    assert judged(Evidence(dense(-11.0)))["F8b"] in ("not", "partly")
+    assert judged(Evidence(dense(-14.0)))["F8b"] == "not"
+
+
+def noisy(ne_drop: float, rb_drop: float) -> dict[str, StudyRuns]:
+    def ramp(level, drop):
+        return lambda e: level - drop * np.clip((e - 900) / 200, 0, 1)
+
+    fig12 = study("fig12", [({}, {"rule-based": curves("rule-based", ramp(-18, rb_drop), seed=3),
+                                  "neuroevolution": curves("neuroevolution", ramp(-15, ne_drop), seed=4)})])  # fmt: skip
+    return {"fig12": fig12}
+
+
+def test_the_ramp_leaving_neuroevolution_unaffected_is_judged_by_its_margin() -> None:
+    v = judged(Evidence(noisy(ne_drop=0.0, rb_drop=6.0)))
+    assert v["F12b"] == "reproduced" and v["F12c"] == "reproduced"
+    v = judged(Evidence(noisy(ne_drop=10.0, rb_drop=6.0)))  # NE falls as far as RB and below it
+    assert v["F12b"] == "not" and v["F12c"] == "partly"
+
+
+def test_a_finding_without_its_items_is_not_run_and_one_without_enough_episodes_is_not_judged() -> None:
+    verdicts = judged(Evidence({}))
+    assert set(verdicts.values()) == {"not run"} and len(verdicts) == len(FINDINGS)
+    short = {"fig12": study("fig12", [({}, {"rule-based": curves("rule-based", flat(-18)),
+                                            "neuroevolution": curves("neuroevolution", flat(-15))})])}  # fmt: skip
+    for c in short["fig12"].only.curves.values():
+        c.arrays = {k: v[:, :300] for k, v in c.arrays.items()}
+    (f12b,) = [j for f, j in judge_all(Evidence(short)) if f.id == "F12b"]
+    assert f12b.verdict == "not judged" and "needs episodes 1100-1300; the runs have 300" in f12b.measured
+
+
+def test_every_finding_of_the_papers_list_is_judged() -> None:
+    ids = {f.id for f in FINDINGS}
+    paper = {"A1", "F6a", "F6b", "F6c", "F6d", "F7a", "F7b", "F7c", "F8a", "F8b", "F9", "F10a", "F10b", "F10c",
+             "F11", "F12a", "F12b", "F12c", "F12d", "F13", "F14", "T1a", "T1b", "T1c", "T1d"}  # fmt: skip
+    assert ids == paper
+    for f in FINDINGS:
+        assert f.claim and f.rule and set(f.items) <= set(ITEMS)
+
+
+def test_every_item_and_sensitivity_study_is_a_valid_study_the_service_would_take() -> None:
+    for name, item in ITEMS.items():
+        body = item.study(40, 2000, 0)
+        assert (body is None) == (item.source is not None), name
+        if body is not None:
+            check(body)
+    for s in SENSITIVITIES.values():
+        check(s.study(10, 2000, 0))
+
+
+def test_items_are_chosen_by_name_and_a_derived_item_trains_its_source() -> None:
+    assert item_names("fig9,table1") == ["fig9", "table1"]
+    assert trained_items(["fig9", "table1", "fig11"]) == ["fig8", "fig10"]
+    with pytest.raises(ValueError, match="unknown item.*fig99.*allowed: fig6, fig7"):
+        item_names("fig6,fig99")
