@@ -567,7 +567,7 @@ FINDINGS: list[Finding] = [
         "from the same 20 starts in dense, NE "
         "(mean over figure 8's networks) - RB, paired t CI: path length below 0 and mean clearance to "
         "obstacles below 0: reproduced; partly when one",
-        ("fig8",),
+        ("fig8", "fig9"),
         f9,
     ),
     Finding(
@@ -607,7 +607,7 @@ FINDINGS: list[Finding] = [
         'at 20 obstacles "all navigation algorithms broke down"',
         "RB and NE at 20 obstacles below their 15-obstacle final performance (Welch CI) by more than 25% of "
         "it: reproduced for both; partly when either is below",
-        ("fig10",),
+        ("fig10", "fig11"),
         f11,
     ),
     Finding(

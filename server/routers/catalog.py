@@ -8,7 +8,9 @@ from typing import Any
 from fastapi import APIRouter
 
 from learners.registry import describe_learners
-from server.schemas.catalog import LearnerOut, PresetOut
+from learners.reproduction.findings import FINDINGS
+from learners.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS
+from server.schemas.catalog import LearnerOut, PresetOut, ReproductionItemOut
 from sim.platform import PLATFORMS
 from sim.presets import PRESETS, load_preset
 from sim.scenario import Scenario
@@ -53,3 +55,25 @@ def scenario_schema() -> dict[str, Any]:
     # The model checks the platform's name in its validator; the schema names the choices too.
     schema["properties"]["platform"]["enum"] = list(PLATFORMS)
     return schema
+
+
+@cache
+def _reproduction() -> list[ReproductionItemOut]:
+    return [
+        ReproductionItemOut(
+            name=name,
+            title=item.title,
+            study=item.study(PAPER_RUNS, PAPER_EPISODES, 0),
+            source=item.source,
+            findings=[f.id for f in FINDINGS if name in f.items],
+        )
+        for name, item in ITEMS.items()
+    ]
+
+
+@router.get("/reproduction", summary="The paper's figures and table as studies")
+def reproduction() -> list[ReproductionItemOut]:
+    """Every item of `evonav reproduce` (the paper's figures 6-14 and table 1) with the study that trains it at
+    the paper's scale, ready to POST to /api/studies (change `base.runs` and `base.episodes` for a smaller one);
+    the dashboard's New study page launches them from its "The paper's figures" list."""
+    return _reproduction()

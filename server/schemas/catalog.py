@@ -30,3 +30,16 @@ class HealthOut(BaseModel):
     workers: int
     runs_running: int
     runs_queued: int
+
+
+class ReproductionItemOut(BaseModel):
+    """One of the paper's figures or tables as `evonav reproduce` runs it."""
+
+    name: str = Field(description="the item, as `evonav reproduce --only` names it (fig6 ... fig14, table1)")
+    title: str = Field(description="what the paper's figure or table shows")
+    study: dict[str, Any] | None = Field(
+        description="the body of POST /api/studies that trains it at the paper's scale (40 runs x 2000 "
+        "episodes); null for an item drawn from another's runs"
+    )
+    source: str | None = Field(description="the item whose runs it reads, when it trains none of its own")
+    findings: list[str] = Field(description="the ids of the paper's findings judged from it (docs/results.md)")

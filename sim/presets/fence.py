@@ -20,7 +20,9 @@ ARENA_M = 5.0
 
 
 class FenceParameters(PresetParameters):
-    gap_width_m: float = Field(0.5, ge=0.3, le=2.0, description="the width of the gaps between the fence's boxes, metres")
+    gap_width_m: float = Field(
+        0.5, ge=0.3, le=2.0, description="the width of the gaps between the fence's boxes, metres"
+    )
 
 
 def box_centres(gap_width_m: float) -> list[float]:
@@ -45,4 +47,6 @@ def world(p: FenceParameters) -> dict[str, Any]:
     }
 
 
-PRESET = Preset("fence", "open run-up, then a row of obstacles with robot-wide gaps", 20, world, Parameters=FenceParameters)
+PRESET = Preset(
+    "fence", "open run-up, then a row of obstacles with robot-wide gaps", 20, world, Parameters=FenceParameters
+)

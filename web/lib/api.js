@@ -52,6 +52,7 @@ export const api = {
   delete: (path, opts) => request("DELETE", path, opts),
 
   presets: () => api.get("/api/presets"),
+  reproduction: () => api.get("/api/reproduction"),
   learners: () => api.get("/api/learners"),
   scenarioSchema: () => api.get("/api/scenario-schema"),
   previewScenario: (choice) => api.post("/api/scenario-preview", choice),

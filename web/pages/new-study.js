@@ -8,6 +8,7 @@ import { ApiError, api } from "../lib/api.js";
 import { clear, fmtDuration, h } from "../lib/dom.js";
 import { experimentForm } from "../lib/experiment-form.js";
 import { sweepControl } from "../lib/sweep.js";
+import { paperFigures } from "../panels/paper-figures.js";
 
 const ESTIMATE_AFTER_MS = 400;
 
@@ -53,6 +54,7 @@ export async function mount(root, { query, signal }) {
       "An experiment with one or more settings swept: press Sweep beside any number, choice or on/off field and give its values. " +
         "Every combination of the values is one experiment (a point); all of them run as one study, with 95% confidence intervals over runs.",
     ),
+    await paperFigures(),
     formEl,
   );
   schedule();
