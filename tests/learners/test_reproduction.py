@@ -84,8 +84,9 @@ def test_a_window_longer_than_the_runs_says_what_it_needs() -> None:
 
 
 def dense(ne_level: float, rb_level: float = -11.0) -> dict[str, StudyRuns]:
-    fig6 = study("fig6", [({}, {"random": curves("random", flat(-34)), "rule-based": curves("rule-based", flat(-0.6), sd=0.1),
-                                "neuroevolution": curves("neuroevolution", flat(-1.2), sd=0.3)})])  # fmt: skip
+    six = {"random": curves("random", flat(-34)), "rule-based": curves("rule-based", flat(-0.6), sd=0.1),
+           "neuroevolution": curves("neuroevolution", flat(-1.2), sd=0.3)}  # fmt: skip
+    fig6 = study("fig6", [({}, six)])
     fig8 = study("fig8", [({}, {"rule-based": curves("rule-based", flat(rb_level), seed=1),
                                 "neuroevolution": curves("neuroevolution", flat(ne_level), seed=2)})])  # fmt: skip
     return {"fig6": fig6, "fig8": fig8}
@@ -101,8 +102,9 @@ def noisy(ne_drop: float, rb_drop: float) -> dict[str, StudyRuns]:
     def ramp(level, drop):
         return lambda e: level - drop * np.clip((e - 900) / 200, 0, 1)
 
-    fig12 = study("fig12", [({}, {"rule-based": curves("rule-based", ramp(-18, rb_drop), seed=3),
-                                  "neuroevolution": curves("neuroevolution", ramp(-15, ne_drop), seed=4)})])  # fmt: skip
+    twelve = {"rule-based": curves("rule-based", ramp(-18, rb_drop), seed=3),
+              "neuroevolution": curves("neuroevolution", ramp(-15, ne_drop), seed=4)}  # fmt: skip
+    fig12 = study("fig12", [({}, twelve)])
     return {"fig12": fig12}
 
 
