@@ -135,5 +135,6 @@ def trained_items(names: list[str]) -> list[str]:
 
 # The rule-based navigator tuned for the Pioneer in the lab, with the Pioneer's speed map (sim/platform.py):
 # `python scripts/tune_rule_based.py --scenario lab --trials 4 --speed-map` (-8.56 against -30.74 untuned;
-# direct_exponent and safe_full_m at the top of the tuner's grid).
+# direct_exponent and safe_full_m at the top of the tuner's grid); with --trials 10 the same setting is best (-10.44
+# against -30.36).
 TUNED_RULE_BASED = {"direct_exponent": 4.0, "safe_min_m": 0.3, "safe_full_m": 2.5}
