@@ -5,11 +5,10 @@ a study per choice (at least 10 runs x 2000 episodes), and the finding's own num
   actuator commands and the odometry increments at once (sim/noise.py); here each signal alone, on figure 12's
   schedule.
 - the fence's gap width (F7a, F7b, F7c): 0.5 m by default (1.7 robot widths); 0.4, 0.6 and 0.7 m.
-- neuro-evolution's own settings (F8b): the mutation scale (0.01 by default; 0.003, 0.03), epsilon (0.1: 0.05,
-  0.2), hidden units (10: 5, 20) and figure 4 read literally (no parent credit), all on `dense` beside one
-  rule-based navigator.
+- neuro-evolution's own settings (F8b): the mutation scale (0.01 by default; 0.003, 0.03), epsilon (0.1: 0.2)
+  and figure 4 read literally (no parent credit), all on `dense` beside one rule-based navigator.
 - the rule-based navigator's settings (F8b): how much there is to exceed depends on how well it is tuned:
-  direct_exponent 2 and 4 (1 by default), safe_full_m 0.8 and 1.8 (1.2).
+  direct_exponent 4 (1 by default), safe_full_m 1.8 (1.2): the Pioneer's tuning moved both that way.
 - the Pioneer's speed map (T1a-T1d): no training; figure 8's networks and the tuned navigator driven in the lab
   under four maps (report.py).
 """
@@ -53,19 +52,16 @@ ONE_SIGNAL = {
     "actuators only": {"sonar": 0.0, "odometry": 0.0},
     "odometry only": {"sonar": 0.0, "actuators": 0.0},
 }
+# Chosen to fit the session's compute (each variant is 20 000 episodes): hidden units and epsilon 0.05 were left
+# out, as earlier 10-run probes moved them least (docs/results.md).
 NE_VARIANTS = {
     "ne-scale-0.003": {"mutation_scale": 0.003},
     "ne-scale-0.03": {"mutation_scale": 0.03},
-    "ne-epsilon-0.05": {"epsilon": 0.05},
     "ne-epsilon-0.2": {"epsilon": 0.2},
-    "ne-hidden-5": {"hidden": 5},
-    "ne-hidden-20": {"hidden": 20},
     "ne-literal": {"parent_credit": False},
 }
 RB_VARIANTS = {
-    "rb-direct-2": {"direct_exponent": 2.0},
     "rb-direct-4": {"direct_exponent": 4.0},
-    "rb-safe-full-0.8": {"safe_full_m": 0.8},
     "rb-safe-full-1.8": {"safe_full_m": 1.8},
 }
 
