@@ -123,3 +123,30 @@ def test_a_preset_parameter_redraws_the_world_and_is_sent_as_such(server: LiveSe
     }  # fmt: skip
     assert len(created["config"]["scenario"]["obstacles"]) == 4
     server.post(f"/api/experiments/{created['id']}/cancel")
+
+
+def test_a_change_made_while_a_preset_parameter_loads_is_kept(server: LiveServer, page) -> None:  # noqa: ANN001
+    # The preview of a new parameter takes a moment (here 1.5 s, as on a busy server); a field changed meanwhile
+    # must stay changed when the new world arrives, not be put back to what it was when the preview was asked.
+    import time
+
+    from playwright.sync_api import expect
+
+    _open_form(server, page)
+    page.get_by_label("preset", exact=True).select_option("density")
+    obstacles = page.get_by_label("obstacles", exact=True)
+    layout = page.get_by_label("obstacles (JSON list)", exact=True)
+    page.wait_for_function("(el) => JSON.parse(el.value || '[]').length === 15", arg=layout.element_handle())
+
+    def slowly(route) -> None:  # noqa: ANN001
+        time.sleep(1.5)
+        route.continue_()
+
+    page.route("**/api/scenario-preview", slowly)
+    obstacles.fill("4")
+    obstacles.dispatch_event("change")  # asks for the world of density with 4 obstacles
+    level = page.get_by_role("group", name="noise").get_by_label("level", exact=True)
+    level.fill("0.1")  # while it is on its way
+    level.dispatch_event("change")
+    page.wait_for_function("(el) => JSON.parse(el.value || '[]').length === 4", arg=layout.element_handle())
+    expect(level).to_have_value("0.1")

@@ -70,21 +70,29 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     if (paramsNode) leaves(paramsNode, [], (leaf, path) => sweep(leaf, () => `scenario.parameters.${path.join(".")}`));
   }
 
-  // A new preset or parameter means a new base; what the user changed stays changed on top of it.
+  // A new preset or parameter means a new base; what the user changed stays changed on top of it. What changed
+  // is read when the new base has arrived, not before asking for it: a field changed while the preview was on
+  // its way stays changed. Only the newest rebase applies (an older preview answering late is dropped).
+  let rebases = 0;
   async function rebase(keepChanges = true) {
-    const changes = keepChanges ? diff(scenarioNode.get(), base) : undefined;
     const preset = presetOf(presetSelect.value);
     presetHint.textContent = preset.summary;
     const parameters = paramsNode?.get() ?? {};
     if (paramsNode && !validParameters()) return;
+    const mine = ++rebases;
+    let next;
     try {
-      base = Object.keys(parameters).length
+      next = Object.keys(parameters).length
         ? await api.previewScenario({ preset: preset.name, parameters })
         : preset.scenario;
     } catch (error) {
+      if (mine !== rebases) return;
       if (error instanceof ApiError && error.status === 422) return showProblems(error.detail, ["scenario"]);
       throw error;
     }
+    if (mine !== rebases) return;
+    const changes = keepChanges ? diff(scenarioNode.get(), base) : undefined;
+    base = next;
     scenarioNode.set(merge(base, changes));
     autoName();
     changed();
