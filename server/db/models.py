@@ -136,6 +136,9 @@ class RunRecord(Base):
         JSON, doc="the run's final value of each per-episode metric and of the greedy evaluation (learners/finals.py)"
     )
     error: Mapped[str | None] = mapped_column(Text)
+    incidents: Mapped[list[dict[str, Any]] | None] = mapped_column(
+        JSON, doc="what happened to the run on the way, oldest first: [{at, episode, what}] (executor/recorder.py)"
+    )
     started_at: Mapped[datetime | None] = mapped_column(doc="when the current attempt started")
     finished_at: Mapped[datetime | None]
 

@@ -3,6 +3,11 @@
 Every method is one write transaction. Only the supervisor thread calls these, so the event stream of a run is
 applied in order; the API's own writes (create, cancel, delete) interleave safely because each claim and each
 event is checked against the run's current row (a run that was cancelled or deleted meanwhile is left alone).
+
+What happens to a run on the way is kept on it as its `incidents` (the API's runs show them, also after the run
+has finished): a worker that died, a checkpoint that could not be used (server/executor/checkpoints.py: the run
+starts over), and a run that said it was done while some of its episodes were not stored (it is not done: it
+goes back to the queue, like a run whose worker died, under the same retry limit, so nothing loops).
 """
 
 from __future__ import annotations
@@ -14,12 +19,12 @@ from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import case, delete, func, select, update
+from sqlalchemy import Text, case, cast, delete, func, select, update
 from sqlalchemy.orm import Session
 
 from learners.finals import EPISODE_FINALS, final_metrics
 from learners.network_file import Provenance
-from learners.training import EpisodePoint, EpisodeReplay
+from learners.training import EpisodePoint, EpisodeReplay, RunSpec
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -32,6 +37,7 @@ from server.db.models import (
     NetworkRecord,
     RunRecord,
 )
+from server.executor import checkpoints
 from server.executor.events import (
     Checkpoint,
     CurvePoints,
@@ -142,8 +148,9 @@ class Recorder:
                 return None  # cancelled or deleted meanwhile
             run = s.get_one(RunRecord, run_id)
             exp = run.experiment
-            checkpoint = s.get(CheckpointRecord, run_id)
-            start = 0 if checkpoint is None else checkpoint.episode
+            spec = run_spec(exp, run)
+            state = self._usable_checkpoint(s, run, spec, now)
+            start = 0 if state is None else int(state["episode"])
             # Whatever the last attempt produced after its checkpoint is produced again, identically: drop it,
             # so that each episode has exactly one point.
             curve_store.truncate(s, run_id, start)
@@ -162,8 +169,22 @@ class Recorder:
             run.started_at = now
             run.worker_pid = None
             refresh_status(s, exp, now)
-            spec = run_spec(exp, run)
-            return Assignment(run_id, spec.model_dump_json(), None if checkpoint is None else checkpoint.state, start)
+            return Assignment(run_id, spec.model_dump_json(), state, start)
+
+    @staticmethod
+    def _usable_checkpoint(s: Session, run: RunRecord, spec: RunSpec, now: datetime) -> dict[str, Any] | None:
+        """The run's checkpoint if it can resume the run; a bad one is noted on the run, deleted, and None."""
+        # Read as text: a row cut short is not JSON, and the column's own decoding would raise at the fetch.
+        raw = cast(CheckpointRecord.state, Text)
+        row = s.execute(select(CheckpointRecord.episode, raw).where(CheckpointRecord.run_id == run.id)).first()
+        if row is None:
+            return None
+        state, why = checkpoints.check(spec, row[1])
+        if why is None:
+            return state
+        s.execute(delete(CheckpointRecord).where(CheckpointRecord.run_id == run.id))
+        note(run, now, row[0], f"its checkpoint at episode {row[0]} could not be used: {why}; started over from 0")
+        return None
 
     def unclaim(self, run_id: int) -> None:
         """A claimed run whose worker could not be started goes back to the queue."""
@@ -255,8 +276,14 @@ class Recorder:
                 self._died(run, stop_reason, reason, now)
 
     def _finish(self, s: Session, run: RunRecord, done: Done, now: datetime) -> None:
+        curves = curve_store.read_run_metrics(s, run.id, set(EPISODE_FINALS.values()) | {"objective"})
+        stored = curves["objective"][: run.episodes]
+        missing = np.flatnonzero(np.isnan(np.pad(stored, (0, run.episodes - len(stored)), constant_values=np.nan)))
+        if len(missing):
+            # Checked, not assumed: a run is done only with every one of its episodes stored.
+            self._incomplete(s, run, missing, now)
+            return
         run.episodes_done = done.episodes
-        curves = curve_store.read_run_metrics(s, run.id, set(EPISODE_FINALS.values()))
         last = s.execute(
             select(EvaluationRecord.objective_mean, EvaluationRecord.reached_fraction)
             .where(EvaluationRecord.run_id == run.id)
@@ -298,22 +325,39 @@ class Recorder:
             run.status = Status.queued  # shutting down: resume at the next start
             run.worker_pid = None
 
+    def _incomplete(self, s: Session, run: RunRecord, missing: np.ndarray, now: datetime) -> None:
+        """A run said it was done with episodes missing: start it again where they are, like a died run."""
+        first = int(missing[0])
+        checkpoint = s.get(CheckpointRecord, run.id)
+        if checkpoint is not None and checkpoint.episode > first:
+            s.delete(checkpoint)  # it is past the hole: only an earlier start produces those episodes again
+        resume = 0 if checkpoint is None or checkpoint.episode > first else checkpoint.episode
+        what = f"{len(missing)} of its episodes were not stored (the first: {first}), so it was not done"
+        note(run, now, first, f"{what}; resumed from episode {resume}")
+        self._retry(run, f"{what}; resuming from episode {resume}", now)
+
     def _died(self, run: RunRecord, stop_reason: str | None, reason: str, now: datetime) -> None:
         if stop_reason is not None or run.experiment.cancel_requested:
             self._stopped(run, stop_reason, now)  # killed after a stop request: the kill was ours
             return
+        note(run, now, run.episodes_done, f"the worker died ({reason})")
+        self._retry(run, f"the worker died ({reason}); resuming from the last checkpoint", now, last=reason)
+
+    def _retry(self, run: RunRecord, error: str, now: datetime, last: str | None = None) -> None:
+        """Back to the queue (from its checkpoint), unless this was one restart too many: then it fails."""
         run.deaths += 1
         if run.deaths > self.retry_limit:
+            last = last or error
             self._end(
                 run,
                 Status.failed,
                 now,
-                error=f"the worker died {run.deaths} times (last: {reason}); retry limit {self.retry_limit} reached",
+                error=f"the worker died {run.deaths} times (last: {last}); retry limit {self.retry_limit} reached",
             )
         else:
             run.status = Status.queued
             run.worker_pid = None
-            run.error = f"the worker died ({reason}); resuming from the last checkpoint"
+            run.error = error
 
     @staticmethod
     def _end(run: RunRecord, status: Status, now: datetime, *, error: str | None) -> None:
@@ -321,6 +365,11 @@ class Recorder:
         run.finished_at = now
         run.worker_pid = None
         run.error = error
+
+
+def note(run: RunRecord, now: datetime, episode: int | None, what: str) -> None:
+    """Add an incident to the run's story (kept when the run finishes, unlike its `error`)."""
+    run.incidents = [*(run.incidents or []), {"at": now.isoformat(), "episode": episode, "what": what}]
 
 
 def _write_replays(s: Session, run_id: int, replays: list[EpisodeReplay]) -> None:

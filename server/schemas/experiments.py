@@ -154,6 +154,12 @@ class ExperimentDetail(ExperimentSummary):
     config: ExperimentConfig
 
 
+class Incident(BaseModel):
+    at: datetime
+    episode: int | None = Field(description="the episode it happened at (as far as was stored)")
+    what: str
+
+
 class RunOut(BaseModel):
     id: int
     experiment_id: int
@@ -170,6 +176,11 @@ class RunOut(BaseModel):
     final_performance: float | None = Field(description=f"{FINAL_PERFORMANCE}; none until the run is done")
     network_id: int | None
     error: str | None
+    incidents: list[Incident] = Field(
+        default_factory=list,
+        description="what happened to the run on the way, oldest first: a worker that died, a checkpoint that "
+        "could not be used (the run started over), episodes that were not stored (the run went on from before them)",
+    )
     worker_pid: int | None = Field(description="the worker process, while running")
     started_at: datetime | None
     finished_at: datetime | None

@@ -312,6 +312,7 @@ def runs(s: Session, experiment_id: int) -> list[dict[str, Any]]:
             "final_performance": r.final_performance,
             "network_id": networks.get(r.id),
             "error": r.error,
+            "incidents": r.incidents or [],
             "worker_pid": r.worker_pid,
             "started_at": r.started_at,
             "finished_at": r.finished_at,

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from sqlalchemy import select
+from sqlalchemy import select, text, update
 
 from learners.training import EpisodePoint
 from server.db import curve_store, migrate
@@ -62,6 +62,15 @@ def points(first: int, last: int, value: float = 1.0) -> CurvePoints:
                                           noise_level=0.0) for e in range(first, last)), ())  # fmt: skip
 
 
+def checkpoint_state(episode: int) -> dict:
+    """A real checkpoint of new_experiment's learner (the recorder checks that it fits the run's learner)."""
+    from learners.registry import learner_params, make_learner
+    from learners.training import learner_rng
+
+    learner = make_learner("neuroevolution", learner_params("neuroevolution"), learner_rng(episode))
+    return {"episode": episode, "learner": learner.state_dict()}
+
+
 def run(db: Database, run_id: int) -> RunRecord:
     with db.read() as s:
         return s.get_one(RunRecord, run_id)
@@ -86,9 +95,10 @@ def test_a_claim_builds_the_run_spec_and_marks_the_run_running(db: Database, rec
 def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: Recorder) -> None:
     (run_id,) = new_experiment(db)
     recorder.claim(run_id)
+    state = checkpoint_state(10)
     recorder.apply([(run_id, Started(4242)), (run_id, points(0, 10)),
                     (run_id, EvaluationPoint(10, objective_mean=1.0, objective_std=0.0, reached_fraction=1.0)),
-                    (run_id, Checkpoint(10, {"learner": {"x": 2**70}})),
+                    (run_id, Checkpoint(10, state)),
                     (run_id, points(10, 17)),
                     (run_id, EvaluationPoint(15, objective_mean=2.0, objective_std=0.0, reached_fraction=1.0))],
                    {})  # fmt: skip
@@ -98,7 +108,7 @@ def test_resuming_drops_what_came_after_the_checkpoint(db: Database, recorder: R
     assert (r.status, r.deaths, r.worker_pid) == ("queued", 1, None) and "SIGKILL" in r.error
 
     a = recorder.claim(run_id)
-    assert a is not None and a.start_episode == 10 and a.checkpoint == {"learner": {"x": 2**70}}  # exact ints
+    assert a is not None and a.start_episode == 10 and a.checkpoint == state  # exact ints (its generator's 128 bits)
     with db.read() as s:
         np.testing.assert_array_equal(curve_store.read_run(s, run_id), np.arange(10) + 1.0)
         assert s.scalars(select(EvaluationRecord.episode).where(EvaluationRecord.run_id == run_id)).all() == [10]
@@ -127,7 +137,7 @@ def test_an_exception_in_the_worker_fails_the_run_with_its_traceback(db: Databas
     assert run(db, run_ids[0]).status == "failed" and "ZeroDivisionError" in run(db, run_ids[0]).error
     with db.read() as s:
         assert s.get_one(ExperimentRecord, 1).status == "running"  # the other run still trains
-    recorder.apply([(run_ids[1], Done(30, None))], {})
+    recorder.apply([(run_ids[1], points(0, 30)), (run_ids[1], Done(30, None))], {})
     with db.read() as s:
         assert s.get_one(ExperimentRecord, 1).status == "failed"
 
@@ -165,7 +175,84 @@ def test_events_of_deleted_or_cancelled_runs_change_nothing(db: Database, record
 def test_a_restart_requeues_running_runs_and_keeps_their_checkpoints(db: Database, recorder: Recorder) -> None:
     a, b = new_experiment(db, runs=2)
     recorder.claim(a)
-    recorder.apply([(a, points(0, 10)), (a, Checkpoint(10, {"k": 1}))], {})
+    recorder.apply([(a, points(0, 10)), (a, Checkpoint(10, checkpoint_state(10)))], {})
     assert Recorder(db, retry_limit=1).recover() == 1
     assert run(db, a).status == "queued" and run(db, b).status == "queued"
     assert recorder.claim(a).start_episode == 10  # type: ignore[union-attr]
+
+
+def test_a_run_done_with_episodes_missing_is_not_done_and_goes_on_from_before_them(
+    db: Database, recorder: Recorder
+) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    # Episodes 12-14 never arrived (events lost on the way), yet the run says it is done.
+    recorder.apply([(run_id, points(0, 10)), (run_id, Checkpoint(10, checkpoint_state(10))),
+                    (run_id, points(10, 12)), (run_id, points(15, 30)), (run_id, Done(30, None))], {})  # fmt: skip
+    r = run(db, run_id)
+    assert (r.status, r.deaths, r.final_performance) == ("queued", 1, None)
+    assert r.incidents[-1]["episode"] == 12
+    assert "3 of its episodes were not stored (the first: 12)" in r.incidents[-1]["what"]
+    assert recorder.claim(run_id).start_episode == 10  # type: ignore[union-attr]  # its checkpoint is before them
+    recorder.apply([(run_id, points(10, 30)), (run_id, Done(30, None))], {})
+    assert run(db, run_id).status == "done"
+    with db.read() as s:
+        np.testing.assert_array_equal(curve_store.read_run(s, run_id), np.arange(30) + 1.0)
+
+
+def test_missing_episodes_before_the_checkpoint_start_the_run_over(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    recorder.apply([(run_id, points(0, 4)), (run_id, points(5, 20)), (run_id, Checkpoint(20, checkpoint_state(20))),
+                    (run_id, points(20, 30)), (run_id, Done(30, None))], {})  # fmt: skip
+    assert run(db, run_id).status == "queued"
+    assert recorder.claim(run_id).start_episode == 0  # type: ignore[union-attr]
+    with db.read() as s:
+        assert s.get(CheckpointRecord, run_id) is None
+
+
+def test_a_run_that_keeps_ending_incomplete_fails_instead_of_looping(db: Database, recorder: Recorder) -> None:
+    (run_id,) = new_experiment(db)
+    for _ in range(2):  # retry limit 1: one restart, then it fails
+        recorder.claim(run_id)
+        recorder.apply([(run_id, points(0, 29)), (run_id, Done(30, None))], {})
+    r = run(db, run_id)
+    assert (r.status, r.deaths) == ("failed", 2) and "retry limit 1" in r.error and "episodes were not" in r.error
+
+
+@pytest.mark.parametrize(
+    "stored",
+    [
+        pytest.param("truncated", id="truncated"),
+        pytest.param({"episode": 10, "learner": {"rng": {}, "weights": [0.0] * 21}}, id="another-learner"),
+        pytest.param("shortened", id="population-cut-short"),
+        pytest.param({"episode": 99, "learner": {}}, id="episode-beyond-the-run"),
+    ],
+)
+def test_a_checkpoint_that_cannot_be_used_is_noted_and_the_run_starts_over_once(
+    db: Database, recorder: Recorder, stored: object
+) -> None:
+    (run_id,) = new_experiment(db)
+    recorder.claim(run_id)
+    good = checkpoint_state(10)
+    recorder.apply([(run_id, points(0, 10)), (run_id, Checkpoint(10, good))], {})
+    recorder.apply([(run_id, Exited(finished=False, reason="killed by signal SIGKILL", exitcode=-9))], {})
+    with db.write.begin() as s:
+        if stored == "truncated" and db.dialect == "sqlite":
+            s.execute(text("UPDATE checkpoints SET state = substr(state, 1, 200)"))
+        elif stored == "truncated":  # PostgreSQL's json column takes no text that does not parse: a string, then
+            s.execute(text("UPDATE checkpoints SET state = to_json(substr(state::text, 1, 200))"))
+        else:
+            if stored == "shortened":
+                stored = {**good, "learner": {**good["learner"], "population": good["learner"]["population"][:3]}}
+            s.execute(update(CheckpointRecord).values(state=stored))
+    a = recorder.claim(run_id)
+    assert a is not None and a.start_episode == 0 and a.checkpoint is None
+    r = run(db, run_id)
+    assert r.incidents[-1]["episode"] == 10 and "could not be used" in r.incidents[-1]["what"]
+    assert "started over from 0" in r.incidents[-1]["what"] and r.episodes_done == 0
+    with db.read() as s:
+        assert s.get(CheckpointRecord, run_id) is None and curve_store.read_run(s, run_id).size == 0
+    # Gone for good: the next claim has nothing to reject, and the run finishes as any other.
+    recorder.apply([(run_id, Stopped()), (run_id, Exited(finished=True, reason="stopped"))], {run_id: SHUTDOWN})
+    assert recorder.claim(run_id).checkpoint is None and len(run(db, run_id).incidents) == 2  # type: ignore[union-attr]
