@@ -18,7 +18,7 @@ from learners.version import evonav_version
 from server import errors
 from server.db import migrate
 from server.db.engine import Database
-from server.db.lock import instance_lock
+from server.db.lock import InstanceLock, instance_lock
 from server.deps import AppState
 from server.executor import choice
 from server.executor.recorder import Recorder
@@ -65,15 +65,30 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     if lock is not None:
         await anyio.to_thread.run_sync(lock.acquire)
     await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
-    db = Database(settings.database_url)
+    if lock is not None:
+        lock.verify()  # SQLite: the file the migrations made is the one this server writes, from here on
+    # SQLite: every write transaction first checks that the file is still the one opened (a stat, no I/O);
+    # PostgreSQL's check is a round trip, so only the supervisor makes it, once a second.
+    db = Database(settings.database_url, guard=lock.verify if isinstance(lock, InstanceLock) else None)
     frames = FrameHub()  # the live view's frames of watched runs (server/live/hub.py)
     executor = await anyio.to_thread.run_sync(choice.build, settings)  # Ray takes seconds to start
+    app.state.fatal = None
+
+    def stop_serving(message: str) -> None:
+        # The database is not ours any more (server/db/lock.py): the server stops; `evonav serve` says why.
+        app.state.fatal = message
+        stop = getattr(app.state, "stop_serving", None)
+        if stop is not None:
+            stop()
+
     supervisor = Supervisor(
         Recorder(db, retry_limit=settings.retry_limit),
         executor,
         workers=settings.workers,
         grace_s=settings.cancel_grace_s,
         frames=frames.offer,
+        guard=None if lock is None else lock.verify,
+        on_fatal=stop_serving,
     )
     frames.connect(supervisor.watch)
     supervisor.start()

@@ -16,7 +16,11 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import ValidationError
+from sqlalchemy.exc import DBAPIError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from server.db import write_health
+from server.db.lock import DatabaseLost
 
 log = logging.getLogger(__name__)
 
@@ -109,6 +113,24 @@ def install(app: FastAPI) -> None:
             # routes must say both.
             headers["Allow"] = ", ".join(sorted(_allowed_methods(request)))
         return JSONResponse({"detail": str(exc.detail)}, status_code=exc.status_code, headers=headers)
+
+    @app.exception_handler(DBAPIError)
+    async def _database_error(request: Request, exc: DBAPIError) -> JSONResponse:
+        # A full disk, a read-only or locked file, a database server gone: the request could not be served now,
+        # and saying why helps; nothing was changed (the transaction rolled back).
+        if not isinstance(exc, OperationalError) and not exc.connection_invalidated:
+            return await _unexpected(request, exc)
+        reason, message = write_health.explain(exc)
+        log.warning("%s %s: the database failed (%s: %s)", request.method, request.url.path, reason, message)
+        return JSONResponse(
+            {"detail": f"the database cannot serve this now ({reason}: {message}); nothing was changed, try again"},
+            status_code=503,
+            headers={"Retry-After": "5"},
+        )
+
+    @app.exception_handler(DatabaseLost)
+    async def _database_lost(_request: Request, exc: DatabaseLost) -> JSONResponse:
+        return JSONResponse({"detail": f"{exc}; the server is stopping and changes nothing"}, status_code=503)
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:

@@ -55,11 +55,22 @@ def run(args: argparse.Namespace) -> int:
         f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {shown_url(settings)}, "
         f"executor {settings.executor}"
     )
-    uvicorn.run(
-        create_app(settings),
-        host=settings.host,
-        port=settings.port,
-        log_level=args.log_level,
-        timeout_graceful_shutdown=int(settings.cancel_grace_s) + 5,
+    app = create_app(settings)
+    server = uvicorn.Server(
+        uvicorn.Config(
+            app,
+            host=settings.host,
+            port=settings.port,
+            log_level=args.log_level,
+            timeout_graceful_shutdown=int(settings.cancel_grace_s) + 5,
+        )
     )
+    # When the database stops being this server's (its file removed or replaced, its lock taken by another
+    # server), the supervisor stops writing and asks for this: the same graceful stop as Ctrl-C, then an error.
+    app.state.stop_serving = lambda: setattr(server, "should_exit", True)
+    server.run()
+    fatal = getattr(app.state, "fatal", None)
+    if fatal:
+        print(f"evonav: error: {fatal}; the server stopped without writing anything more", file=sys.stderr)
+        return 1
     return 0

@@ -14,10 +14,13 @@ one at a time and may read, then write, without anyone writing in between. Each 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event, make_url
 from sqlalchemy.orm import Session, sessionmaker
+
+from server.db.write_health import WriteHealth
 
 BUSY_TIMEOUT_MS = 10_000
 # Advisory lock keys (any 64-bit numbers, the same in every evonav): one for the writer's turn, one held by the
@@ -81,15 +84,30 @@ def _postgresql_engine(url: str, *, immediate: bool, snapshot: bool, **kwargs: A
 
 
 class Database:
-    """The reader and writer engines of one database, with their session factories."""
+    """The reader and writer engines of one database, with their session factories.
 
-    def __init__(self, url: str, *, readers: int = 8) -> None:
+    `health` says whether the writer can write (the supervisor keeps it; server/db/write_health.py); every
+    session carries it in its `info`, so what reads progress can say why it stands still. `guard`, when given,
+    runs before every write transaction and every new connection, and raises when the database is no longer this
+    server's (an SQLite file removed or replaced: server/db/lock.py), so nothing is ever written to another file
+    than the one we opened.
+    """
+
+    def __init__(self, url: str, *, readers: int = 8, guard: Callable[[], None] | None = None) -> None:
         self.url = url
         self.dialect = dialect_of(url)
+        self.health = WriteHealth()
         self.writer = make_engine(url, immediate=True, pool_size=2, max_overflow=4)
         self.reader = make_engine(url, snapshot=True, pool_size=readers, max_overflow=4 * readers)
-        self.write: sessionmaker[Session] = sessionmaker(self.writer, expire_on_commit=False)
-        self.read: sessionmaker[Session] = sessionmaker(self.reader, expire_on_commit=False)
+        if guard is not None:
+            event.listen(self.writer, "begin", lambda _connection: guard(), insert=True)
+            for engine in (self.writer, self.reader):
+                # Before connecting, too: SQLite opening a path that is gone would make a new, empty database
+                # there, and one opening a replaced file would pair it with the old file's write-ahead log.
+                event.listen(engine, "do_connect", lambda *_args: guard())
+        info = {"write_health": self.health}
+        self.write: sessionmaker[Session] = sessionmaker(self.writer, expire_on_commit=False, info=info)
+        self.read: sessionmaker[Session] = sessionmaker(self.reader, expire_on_commit=False, info=info)
 
     def dispose(self) -> None:
         self.writer.dispose()

@@ -23,13 +23,16 @@ class LearnerOut(BaseModel):
 
 
 class HealthOut(BaseModel):
-    status: str = Field(description="'ok' when the database answers and the supervisor runs")
+    status: str = Field(description="'ok' when the database answers and writes and the supervisor runs, or 'degraded'")
     version: str
-    database: str
+    database: str = Field(
+        description="'ok', or why not in a word or two: 'disk full', 'read-only', 'locked', 'unreachable', 'gone'"
+    )
+    problem: str | None = Field(None, description="what is wrong, in words (none when all is well)")
     supervisor: bool
     workers: int
-    runs_running: int
-    runs_queued: int
+    runs_running: int | None = Field(description="none when the database cannot be read")
+    runs_queued: int | None = Field(description="none when the database cannot be read")
 
 
 class ReproductionItemOut(BaseModel):

@@ -124,6 +124,11 @@ class Progress(BaseModel):
     fraction: float = Field(ge=0, le=1, description="episodes done / episodes total")
     rate_episodes_per_s: float | None = Field(description="episodes per second of the running runs together")
     eta_s: float | None = Field(description="seconds to go at the current rate (none while nothing runs)")
+    stalled: str | None = Field(
+        None,
+        description="why its runs stand still, while they do: the database cannot write (disk full, read-only, "
+        "locked, unreachable); training is paused and carries on by itself when it can. None otherwise",
+    )
 
 
 class StudyRef(BaseModel):

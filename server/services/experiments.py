@@ -15,6 +15,7 @@ from sqlalchemy.orm import Session, selectinload
 from learners.experiment import run_seed
 from learners.network_file import Network
 from learners.registry import learner_class
+from server.db import write_health
 from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.lifecycle import refresh_status
@@ -254,6 +255,7 @@ def progress_by(s: Session, key: Any, ids: list[int]) -> dict[int, Progress]:
         elapsed = _seconds(now, started)
         if elapsed > 0:
             rate[group] += max(0, done - resumed) / elapsed
+    stall = write_health.of(s)
     out = {}
     for group in ids:
         c = counts[group]
@@ -271,9 +273,14 @@ def progress_by(s: Session, key: Any, ids: list[int]) -> dict[int, Progress]:
             episodes_done=done,
             fraction=min(1.0, done / total) if total else 0.0,
             rate_episodes_per_s=r,
-            eta_s=(total - done) / r if r and c[Status.running] else None,
+            eta_s=(total - done) / r if r and c[Status.running] and stall is None else None,
+            stalled=None if stall is None or not (c[Status.running] or c[Status.queued]) else _stalled(stall),
         )
     return out
+
+
+def _stalled(stall: write_health.Stall) -> str:
+    return f"{stall.describe()}; training is paused and carries on by itself when it can"
 
 
 def _seconds(now: datetime, then: datetime | None) -> float:
