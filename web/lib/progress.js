@@ -1,11 +1,13 @@
-// An experiment's progress: a bar of episodes done, and runs, rate and ETA in words.
+// An experiment's progress: a bar of episodes done, and runs, rate and ETA in words; and, while its runs stand
+// still because the database cannot write (a full disk, a database server gone), why.
 
 import { fmtDuration, h } from "./dom.js";
 
 export function progressView(label) {
   const bar = h("progress", { max: 1, value: 0, "aria-label": label });
   const text = h("span", { class: "progress-text" });
-  const el = h("div", { class: "progress" }, bar, text);
+  const stalled = h("p", { class: "stalled", role: "status", hidden: "" });
+  const el = h("div", { class: "progress" }, bar, text, stalled);
   return {
     el,
     update(p, status) {
@@ -22,6 +24,8 @@ export function progressView(label) {
       if (p.rate_episodes_per_s) parts.push(`${p.rate_episodes_per_s.toFixed(1)} episodes/s`);
       if (p.eta_s !== null && p.eta_s !== undefined && status === "running") parts.push(`ETA ${fmtDuration(p.eta_s)}`);
       text.textContent = parts.join(" · ");
+      stalled.hidden = !p.stalled;
+      stalled.textContent = p.stalled ? `Stalled: ${p.stalled}` : "";
     },
   };
 }

@@ -118,7 +118,7 @@ export async function mount(root, { query, signal }) {
         else tbody.prepend(r.tr);
       }
       before = r.tr;
-      const stamp = `${exp.status}|${exp.progress.episodes_done}|${exp.progress.runs_done}`;
+      const stamp = `${exp.status}|${exp.progress.episodes_done}|${exp.progress.runs_done}|${exp.progress.stalled}`;
       if (stamp !== r.last) {
         clear(r.status, statusBadge(exp.status));
         r.progress.update(exp.progress, exp.status);

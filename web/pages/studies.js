@@ -83,7 +83,7 @@ export async function mount(root, { query, signal }) {
         else tbody.prepend(r.tr);
       }
       before = r.tr;
-      const stamp = `${st.status}|${st.progress.episodes_done}|${st.progress.runs_done}`;
+      const stamp = `${st.status}|${st.progress.episodes_done}|${st.progress.runs_done}|${st.progress.stalled}`;
       if (stamp !== r.last) {
         clear(r.status, statusBadge(st.status));
         r.progress.update(st.progress, st.status);

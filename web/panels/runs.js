@@ -60,7 +60,9 @@ export function create({ id }) {
   function update({ runs }) {
     for (const run of runs) {
       const r = rows.get(run.id) ?? rows.set(run.id, row(run)).get(run.id);
-      const stamp = JSON.stringify([run.status, run.episodes_done, run.final_performance, run.network_id, run.error]);
+      const stamp = JSON.stringify([
+        run.status, run.episodes_done, run.final_performance, run.network_id, run.error, run.incidents.length,
+      ]);
       if (stamp === r.last) continue;
       r.last = stamp;
       clear(r.cells.status, statusBadge(run.status), run.deaths ? ` (${run.deaths} restarts)` : "");
@@ -84,9 +86,20 @@ export function create({ id }) {
               new CustomEvent("live-replay-network", { detail: { networkId: run.network_id } })) }, "Replay"))
           : "–",
       );
+      // What happened to the run on the way (a worker that died, a checkpoint that could not be used), kept
+      // after it finished; its error is only the latest word while it runs.
+      const incidents = run.incidents.length
+        ? h(
+            "details",
+            { class: "incidents" },
+            h("summary", {}, run.incidents.length === 1 ? "1 incident" : `${run.incidents.length} incidents`),
+            h("ul", {}, ...run.incidents.map((i) => h("li", {}, i.episode === null ? i.what : `episode ${i.episode}: ${i.what}`))),
+          )
+        : "";
       clear(
         r.cells.error,
         run.error ? h("details", {}, h("summary", {}, "error"), h("pre", { class: "error-text" }, run.error)) : "",
+        incidents,
       );
     }
   }
