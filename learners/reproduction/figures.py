@@ -73,7 +73,9 @@ def against_setting(points: list[Point], xs: list[float], xlabel: str, title: st
             if not ivs:
                 continue
             v = np.array([i.value for i in ivs])
-            err = np.array([[i.value - i.low for i in ivs], [i.high - i.value for i in ivs]])
+            # A percentile bootstrap interval of a maximum need not contain the estimate (the maximum of a mean
+            # curve is biased upwards, its resamples' more so): the bar then starts at the estimate.
+            err = np.array([[max(0.0, i.value - i.low) for i in ivs], [max(0.0, i.high - i.value) for i in ivs]])
             ax.errorbar(np.array(xx) + offset, v, yerr=err, color=colour, marker="o", ms=4, capsize=3, lw=1.3,
                         label=f"{NAMES.get(kind, label)} ({ivs[0].n} runs)")  # fmt: skip
     left.set_title("maximum system objective achieved", fontsize=10)

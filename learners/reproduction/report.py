@@ -36,7 +36,7 @@ CURVE_FIGURES = {  # item -> (the study it reads, its point, title)
 RAMPED = {"fig12", "fig13"}
 
 
-def _cached(path: Path, key: Any, compute) -> Any:
+def cached(path: Path, key: Any, compute) -> Any:
     try:
         saved = json.loads(path.read_text())
         if saved.get("key") == key:
@@ -44,6 +44,7 @@ def _cached(path: Path, key: Any, compute) -> Any:
     except (FileNotFoundError, json.JSONDecodeError):
         pass
     value = compute()
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"key": key, "value": value}))
     return value
 
@@ -62,15 +63,13 @@ def evidence(out: Path, seed: int) -> Evidence:
     if ne is not None and ne.n >= 2 and all(n is not None for n in ne.networks):
         key = {"runs": ne.runs, "seed": seed, "tuned": TUNED_RULE_BASED}
         best = _best(ne)
-        ev.table1 = _cached(
-            out / "table1.json", key, lambda: transfer.table1(ne.networks, best, TUNED_RULE_BASED, seed)
-        )
+        ev.table1 = cached(out / "table1.json", key, lambda: transfer.table1(ne.networks, best, TUNED_RULE_BASED, seed))
 
         def fig9() -> dict[str, Any]:
             drawn = paths.drawn(ne.networks, best, seed)
             return {**paths.sample_paths(ne.networks, seed), "drawn": drawn, "best": best}
 
-        ev.paths = _cached(out / "fig9.json", key, fig9)
+        ev.paths = cached(out / "fig9.json", key, fig9)
     return ev
 
 

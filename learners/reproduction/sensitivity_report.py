@@ -97,7 +97,7 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
     ne = fig8.only.curves.get("neuroevolution") if fig8 else None
     if ne is None or ne.n < 2 or base.table1 is None:
         return []
-    from learners.reproduction.report import _cached  # one cache rule for every driven table
+    from learners.reproduction.report import cached  # one cache rule for every driven table
 
     def compute() -> list[dict[str, Any]]:
         rows = []
@@ -109,7 +109,7 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
             rows.append({"speed_map": speed_map, "rule": rb, "networks": nets})
         return rows
 
-    rows = _cached(out / "sensitivity" / "pioneer-speed-map.json", {"runs": ne.runs, "seed": seed}, compute)
+    rows = cached(out / "sensitivity" / "pioneer-speed-map.json", {"runs": ne.runs, "seed": seed}, compute)
     md = ["### The Pioneer's speed map (T1b, T1d): figure 8's networks and the tuned navigator under four maps", "",
           "| full speed from quality | top speed fraction | T1b | T1d |", "|---|---|---|---|"]  # fmt: skip
     for row in rows:
