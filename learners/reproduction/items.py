@@ -15,7 +15,7 @@ choices made here, to fit the reproduction's compute, and say so:
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 PAPER_RUNS = 40
@@ -33,7 +33,6 @@ class Item:
     title: str  # what the paper's figure or table shows
     body: dict[str, Any] | None = None  # the study it trains (None: drawn from `source`)
     source: str | None = None  # the item whose runs it reads
-    needs: tuple[str, ...] = field(default_factory=tuple)
 
     def study(self, runs: int, episodes: int, seed: int) -> dict[str, Any] | None:
         """The study body at this scale (runs per learner and point, episodes per run), or None."""

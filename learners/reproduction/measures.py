@@ -35,9 +35,6 @@ class Interval:
         f = f"{{:.{digits}f}}"
         return f"{f.format(self.value)}{unit} [{f.format(self.low)}, {f.format(self.high)}]"
 
-    def excludes(self, x: float = 0.0) -> bool:
-        return self.low > x or self.high < x
-
     def above(self, x: float = 0.0) -> bool:
         return self.low > x
 

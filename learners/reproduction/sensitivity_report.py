@@ -43,26 +43,33 @@ def _value(values: dict[str, Any]) -> str:
     return str(v)
 
 
+def _per_point(
+    base: fd.Evidence,
+    study: StudyRuns | None,
+    item: str,
+    findings: tuple[str, ...],
+    column: str,
+    title: str,
+    note: str,
+) -> list[str]:
+    """A table row per point of a sensitivity study: each finding judged with that point's runs as `item`'s."""
+    if study is None:
+        return []
+    md = [title, "", note, "", f"| {column} | " + " | ".join(findings) + " |", "|---" * (len(findings) + 1) + "|"]
+    for p in study.points:
+        ev = fd.Evidence({**base.studies, item: _study(item, p.curves, p)})
+        md.append(f"| {_value(p.values)} | " + " | ".join(_judge(f, ev) for f in findings) + " |")
+    return md + [""]
+
+
 def _variants(out: Path, base: fd.Evidence) -> list[str]:
     md: list[str] = []
     d = out / "sensitivity"
-    noise = load(d, "noise-model")
-    if noise is not None:
-        md += ["### Noise model (F12b, F12c): which signals carry figure 12's noise", "",
-               "The default (every signal) is figure 12 above.", "", "| signals | F12b | F12c |",
-               "|---|---|---|"]  # fmt: skip
-        for p in noise.points:
-            ev = fd.Evidence({**base.studies, "fig12": _study("fig12", p.curves, p)})
-            md.append(f"| {_value(p.values)} | {_judge('F12b', ev)} | {_judge('F12c', ev)} |")
-        md.append("")
-    fence = load(d, "fence-gap")
-    if fence is not None:
-        md += ["### The fence's gap width (F7a, F7b, F7c)", "", "0.5 m (the default) is figure 7 above.", "",
-               "| gap m | F7a | F7b | F7c |", "|---|---|---|---|"]  # fmt: skip
-        for p in fence.points:
-            ev = fd.Evidence({**base.studies, "fig7": _study("fig7", p.curves, p)})
-            md.append(f"| {_value(p.values)} | {_judge('F7a', ev)} | {_judge('F7b', ev)} | {_judge('F7c', ev)} |")
-        md.append("")
+    md += _per_point(base, load(d, "noise-model"), "fig12", ("F12b", "F12c"), "signals",
+                     "### Noise model (F12b, F12c): which signals carry figure 12's noise",
+                     "The default (every signal) is figure 12 above.")  # fmt: skip
+    md += _per_point(base, load(d, "fence-gap"), "fig7", ("F7a", "F7b", "F7c"), "gap m",
+                     "### The fence's gap width (F7a, F7b, F7c)", "0.5 m (the default) is figure 7 above.")  # fmt: skip
     ne = load(d, "neuroevolution-settings")
     if ne is not None:
         p = ne.only
