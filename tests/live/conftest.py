@@ -37,6 +37,6 @@ def trained(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[LiveServ
     }
     exp = server.create(body)
     done = server.wait_status(exp["id"], {"done", "failed"}, timeout=180)
-    assert done["status"] == "done", server.runs(exp["id"])
+    assert done["status"] == "done", [(r["status"], r["error"], r["incidents"]) for r in server.runs(exp["id"])]
     yield server, done
     server.kill_group()

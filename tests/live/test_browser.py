@@ -38,10 +38,14 @@ def pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-def canvas_drawing(page: Any, frame_selector: str) -> None:
+def canvas_drawing(page: Any, frame_selector: str, replay: bool = False) -> None:
     """viser's canvas inside the viewer's iframe is WebGL and draws a scene that moves; the page said it was
     loading until the canvas had drawn (its note lies over the viewer, so the screenshots wait for it to go).
-    Chromium draws no frame of an iframe out of view, so the viewer is scrolled into view first."""
+    Chromium draws no frame of an iframe out of view, so the viewer is scrolled into view first.
+
+    A replay plays its episode once and then holds the last frame; on a loaded machine the software renderer
+    can take longer to draw its first frame than the episode lasts, so a replay is started again from its
+    first step with the viewer's own "Play again" button before the pixels are compared."""
     page.locator(frame_selector).scroll_into_view_if_needed()
     wait_until(
         lambda: page.locator(".live-viewer-box[data-loading]").count() == 0, 90, "the viewer to say it has drawn"
@@ -63,6 +67,10 @@ def canvas_drawing(page: Any, frame_selector: str) -> None:
         return [shot] if colours > 40 else []
 
     (first,) = wait_until(scene_drawn, 60, "the viewer's canvas to draw the scene", interval=1.0)
+    if replay:
+        frame.get_by_role("button", name="Play again").click()
+        time.sleep(1.0)
+        first = pixels(canvas.screenshot())
     # The scene moves: within a few seconds (an episode that ends with the robot pressed against an obstacle
     # moves little until the next one starts), enough of the canvas changes.
     changed = 0.0
@@ -171,7 +179,7 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             episode = int(src.rstrip("/").rsplit("/", 1)[1])
             assert src == f"/viser/run/{run['id']}/episode/{episode}/"
             assert abs(episode - clicked) <= 1 + server.experiment(exp["id"])["episodes"] // 400
-            canvas_drawing(page, "iframe.live-viewer")
+            canvas_drawing(page, "iframe.live-viewer", replay=True)
             # Leaving the page leaves nothing behind.
             page.goto(f"{server.url}/")
             wait_until(lambda: server.get("/api/live").json()["viewers"] == 0, 30, "the viewers to go")
