@@ -27,7 +27,7 @@ from sim.geometry import obstacle_arrays
 from sim.objective import ObjectiveTerms, episode_objective
 from sim.odometry import Odometry
 from sim.physics import World
-from sim.platform import Platform, get_platform
+from sim.platform import Platform
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
 from sim.recovery import CollisionRecovery
 from sim.scenario import Scenario
@@ -107,7 +107,7 @@ class Simulator:
         if engine == "native" and sonar != "fast":
             raise ValueError("the native engine has the exact sonar only; sonar='reference' needs engine='reference'")
         self.scenario = scenario
-        self.platform = platform or get_platform(scenario.platform)
+        self.platform = platform or scenario.robot()
         self.dt = scenario.dt
         self.max_steps = scenario.steps
         self.destination = (scenario.destination.x, scenario.destination.y)

@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from sim.noise import NoiseSchedule
 from sim.objective import ObjectiveWeights
-from sim.platform import PLATFORMS, SpeedMap
+from sim.platform import PLATFORMS, Platform, SpeedMap
 
 # A start leaves this much free space around the body, so that the first step is not already a collision.
 START_MARGIN_M = 0.05
@@ -136,6 +136,13 @@ class Scenario(_Model):
     goal_radius_m: float = Field(0.25, gt=0, le=5)
     starts: Starts
     platform: str = "compact"
+    sonar_cone_deg: float | None = Field(
+        None,
+        gt=0,
+        le=180,
+        description="each sonar's cone, full opening in degrees; left out, the platform's (45 on compact, 30 on "
+        "pioneer-3dx). The paper gives no cone width: a setting, so a finding that may rest on it can be tested",
+    )
     episode: Episode = Field(default_factory=Episode)
     objective: ObjectiveWeights = Field(default_factory=ObjectiveWeights)
     speed_map: SpeedMap | None = Field(
@@ -194,6 +201,16 @@ class Scenario(_Model):
         xs = [r.x_min + (r.x_max - r.x_min) * k / 20 for k in range(21)]
         ys = [r.y_min + (r.y_max - r.y_min) * k / 20 for k in range(21)]
         return any(self.clearance(x, y) >= needed for x in xs for y in ys)
+
+    def robot(self) -> Platform:
+        """The platform that drives: the named one, with this scenario's sonar cone when it sets one."""
+        from sim.platform import get_platform
+
+        platform = get_platform(self.platform)
+        if self.sonar_cone_deg is None:
+            return platform
+        ring = platform.sonar.model_copy(update={"cone_deg": self.sonar_cone_deg})
+        return platform.model_copy(update={"sonar": ring})
 
     @property
     def steps(self) -> int:

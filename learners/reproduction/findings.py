@@ -320,11 +320,19 @@ def f13(ev: Evidence) -> Judgement:
     return Judgement(verdict, text, {k: _iv(v) for k, v in out.items()})
 
 
+def _noise_levels(ev: Evidence) -> list[float]:
+    """Figure 14's noise levels that have a point (all seven in the item; a sensitivity study may run fewer)."""
+    s = ev.study("fig14")
+    return [lv for lv in NOISE_LEVELS if any(p.values.get("scenario.noise.level") == lv for p in s.points)]
+
+
 def f14(ev: Evidence) -> Judgement:
     above = {}
-    for level in NOISE_LEVELS:
+    for level in _noise_levels(ev):
         ne = _obj(ev.curves("fig14", NE, level=level))
-        others = [_obj(ev.curves("fig14", k, level=level)) for k in (RB, R)]
+        # The best other learner: random and rule-based (a sensitivity study may run rule-based alone).
+        present = [k for k in (RB, R) if ev.study("fig14").point(level=level).curves.get(k) is not None]
+        others = [_obj(ev.curves("fig14", k, level=level)) for k in present]
         above[level] = m.bootstrap([ne, *others], lambda c: m.peak(c[0]) - max(m.peak(x) for x in c[1:]))
     best_everywhere = all(v.above(0) for v in above.values())
     cs = {lv: _obj(ev.curves("fig14", NE, level=lv)) for lv in (0.0, 0.2, 0.3)}
@@ -352,7 +360,7 @@ def a1(ev: Evidence) -> Judgement:
     }
     for k in DENSITIES[2:]:
         cases[f"{k} obstacles"] = (ev.curves("fig10", RB, obstacles=k), ev.curves("fig10", NE, obstacles=k))
-    for lv in NOISE_LEVELS[1:]:
+    for lv in [lv for lv in _noise_levels(ev) if lv > 0]:
         cases[f"noise {lv:.0%}"] = (ev.curves("fig14", RB, level=lv), ev.curves("fig14", NE, level=lv))
     gains = {name: m.bootstrap([_obj(rb), _obj(ne)], _advantage) for name, (rb, ne) in cases.items()}
     best = max(gains, key=lambda k: gains[k].value)

@@ -17,6 +17,7 @@ from learners.rule_based import RuleBasedPolicy
 from sim import Simulator
 from sim.policy import PathQualityPolicy
 from sim.presets import load_preset
+from sim.scenario import Scenario
 
 STARTS = 20
 
@@ -42,9 +43,11 @@ def measure(sim: Simulator, result) -> dict[str, Any]:
     }
 
 
-def sample_paths(networks: list[dict[str, Any]], seed: int = 0, starts: int = STARTS) -> dict[str, Any]:
-    """Per start: the rule-based episode and each network's; plus the drawn paths of a few starts."""
-    sim = Simulator(load_preset("dense"))
+def sample_paths(
+    networks: list[dict[str, Any]], seed: int = 0, starts: int = STARTS, scenario: Scenario | None = None
+) -> dict[str, Any]:
+    """Per start: the rule-based episode and each network's, in `dense` or the world the networks trained in."""
+    sim = Simulator(scenario or load_preset("dense"))
     rule = [measure(sim, drive(sim, RuleBasedPolicy(), seed, s)) for s in range(starts)]
     nets = [[measure(sim, drive(sim, network_policy(n), seed, s)) for s in range(starts)] for n in networks]
     return {"starts": starts, "rule-based": rule, "neuroevolution": nets}

@@ -9,6 +9,12 @@ a study per choice (at least 10 runs x 2000 episodes), and the finding's own num
   and figure 4 read literally (no parent credit), all on `dense` beside one rule-based navigator.
 - the rule-based navigator's settings (F8b): how much there is to exceed depends on how well it is tuned:
   direct_exponent 4 (1 by default), safe_full_m 1.8 (1.2): the Pioneer's tuning moved both that way.
+- the noise model on figure 14's sweep (F14, A1): the noise on the sonar alone, and on the actuators and odometry
+  alone, at 10%, 20% and 30% (0% is figure 14's own point: without noise the model does not matter).
+- the objective's weights (F8b, F9): gamma, the weight of a second in collision recovery (1 by default): 0.25 and
+  4, the way a cautious or a reckless network pays; figure 9's paths are driven with each variant's networks.
+- the sonar cone (F8b, F9): 45 degrees by default on `compact` (8 sonars at 45 degree spacing, no gaps); 30
+  (the Pioneer's, gaps between cones) and 60 (overlapping cones).
 - the Pioneer's speed map (T1a-T1d): no training; figure 8's networks and the tuned navigator driven in the lab
   under four maps (report.py).
 """
@@ -65,6 +71,15 @@ RB_VARIANTS = {
     "rb-safe-full-1.8": {"safe_full_m": 1.8},
 }
 
+# Figure 14's sweep with the noise on some signals only; 0% is figure 14's own point.
+SWEEP_MODELS = {
+    "sonar only": {"sonar": 1.0, "actuators": 0.0, "odometry": 0.0},
+    "actuators and odometry only": {"sonar": 0.0, "actuators": 1.0, "odometry": 1.0},
+}
+SWEEP_LEVELS = (0.10, 0.20, 0.30)
+COLLISION_WEIGHTS = (0.25, 4.0)
+SONAR_CONES = (30.0, 60.0)
+
 SENSITIVITIES: dict[str, Sensitivity] = {
     s.name: s
     for s in (
@@ -88,6 +103,39 @@ SENSITIVITIES: dict[str, Sensitivity] = {
                 {"preset": "fence"},
                 RB_NE,
                 ("scenario.parameters.gap_width_m", [0.4, 0.6, 0.7]),
+            ),  # fmt: skip
+        ),
+        Sensitivity(
+            "noise-model-sweep",
+            "which signals carry figure 14's noise, at 10%, 20% and 30%",
+            ("F14", "A1"),
+            _body(
+                "sensitivity: noise model on figure 14's sweep",
+                {"preset": "dense"},
+                RB_NE,
+                ("scenario.noise", [{"level": lv, **gains} for gains in SWEEP_MODELS.values() for lv in SWEEP_LEVELS]),
+            ),  # fmt: skip
+        ),
+        Sensitivity(
+            "objective-weights",
+            "the objective's weight of a second in collision recovery (gamma)",
+            ("F8b", "F9"),
+            _body(
+                "sensitivity: objective weights",
+                {"preset": "dense"},
+                RB_NE,
+                ("scenario.objective", [{"gamma": g} for g in COLLISION_WEIGHTS]),
+            ),  # fmt: skip
+        ),
+        Sensitivity(
+            "sonar-cone",
+            "each sonar's cone, full opening in degrees (compact: 45)",
+            ("F8b", "F9"),
+            _body(
+                "sensitivity: sonar cone",
+                {"preset": "dense"},
+                RB_NE,
+                ("scenario.sonar_cone_deg", list(SONAR_CONES)),
             ),  # fmt: skip
         ),
         Sensitivity(

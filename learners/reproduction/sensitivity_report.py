@@ -7,10 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from learners.reproduction import findings as fd
-from learners.reproduction import transfer
+from learners.reproduction import paths, transfer
 from learners.reproduction.items import TUNED_RULE_BASED
 from learners.reproduction.runs import Curves, Point, StudyRuns, load
 from learners.rule_based import RuleBasedParams, RuleBasedPolicy
+from sim.scenario import Scenario
 
 BY_ID = {f.id: f for f in fd.FINDINGS}
 PIONEER_MAPS = [
@@ -38,8 +39,9 @@ def _judge(finding: str, ev: fd.Evidence) -> str:
 
 def _value(values: dict[str, Any]) -> str:
     (v,) = values.values()
-    if isinstance(v, dict):
-        return ", ".join(f"{k}={x}" for k, x in v.items() if k in ("sonar", "actuators", "odometry"))
+    if isinstance(v, dict):  # a noise model names its signals; other changes every field they set
+        signals = [k for k in ("sonar", "actuators", "odometry") if k in v]
+        return ", ".join(f"{k}={v[k]}" for k in (signals or v))
     return str(v)
 
 
@@ -62,7 +64,54 @@ def _per_point(
     return md + [""]
 
 
-def _variants(out: Path, base: fd.Evidence) -> list[str]:
+def _noise_sweep(base: fd.Evidence, study: StudyRuns | None) -> list[str]:
+    """F14 and A1 with figure 14's sweep run under another noise model: per model, its points at 10-30% and
+    figure 14's own 0% point (rule-based and neuro-evolution: the study runs no random driver)."""
+    fig14 = base.studies.get("fig14")
+    if study is None or fig14 is None:
+        return []
+    zero = fig14.point(level=0.0)
+    models: dict[str, list[Point]] = {}
+    for p in study.points:
+        (noise,) = p.values.values()
+        name = ", ".join(f"{k}={noise[k]}" for k in ("sonar", "actuators", "odometry"))
+        models.setdefault(name, [Point(0, {"scenario.noise.level": 0.0}, zero.scenario,
+                                       {k: zero.curves[k] for k in (fd.RB, fd.NE) if k in zero.curves})])  # fmt: skip
+        models[name].append(Point(len(models[name]), {"scenario.noise.level": noise["level"]}, p.scenario, p.curves))
+    md = ["### Noise model on figure 14's sweep (F14, A1): which signals carry the noise", "",
+          "Figure 14 (every signal) is above. Each row is the sweep at 10%, 20% and 30% with the noise on some "
+          "signals only, and figure 14's own 0% point; the best other learner is rule-based (no random driver).",
+          "", "| signals | F14 | A1 |", "|---|---|---|"]  # fmt: skip
+    for name, points in models.items():
+        ev = fd.Evidence({**base.studies, "fig14": StudyRuns("fig14", "fig14", points)}, base.table1, base.paths)
+        md.append(f"| {name} | {_judge('F14', ev)} | {_judge('A1', ev)} |")
+    return md + [""]
+
+
+def _paths_and_f8b(base: fd.Evidence, study: StudyRuns | None, out: Path, seed: int, column: str, title: str,
+                   note: str) -> list[str]:  # fmt: skip
+    """F8b from a dense variant's curves and F9 from its networks driven from figure 9's starts in its world."""
+    if study is None:
+        return []
+    from learners.reproduction.report import cached  # one cache rule for every driven table
+
+    md = [title, "", note, "", f"| {column} | F8b | F9 |", "|---|---|---|"]
+    for p in study.points:
+        ev = fd.Evidence({**base.studies, "fig8": _study("fig8", p.curves, p)})
+        ne = p.curves.get(fd.NE)
+        nets = ne.networks if ne is not None else []
+        if ne is not None and ne.n >= 2 and all(n is not None for n in nets):
+            key = {"runs": ne.runs, "seed": seed, "scenario": p.scenario}
+            world = Scenario.model_validate(p.scenario)
+            name = f"{study.item.split('/')[-1]}-{p.index}-paths.json"
+            ev.paths = cached(
+                out / "sensitivity" / name, key, lambda n=nets, w=world: paths.sample_paths(n, seed, scenario=w)
+            )
+        md.append(f"| {_value(p.values)} | {_judge('F8b', ev)} | {_judge('F9', ev)} |")
+    return md + [""]
+
+
+def _variants(out: Path, base: fd.Evidence, seed: int) -> list[str]:
     md: list[str] = []
     d = out / "sensitivity"
     md += _per_point(base, load(d, "noise-model"), "fig12", ("F12b", "F12c"), "signals",
@@ -70,6 +119,15 @@ def _variants(out: Path, base: fd.Evidence) -> list[str]:
                      "The default (every signal) is figure 12 above.")  # fmt: skip
     md += _per_point(base, load(d, "fence-gap"), "fig7", ("F7a", "F7b", "F7c"), "gap m",
                      "### The fence's gap width (F7a, F7b, F7c)", "0.5 m (the default) is figure 7 above.")  # fmt: skip
+    md += _noise_sweep(base, load(d, "noise-model-sweep"))
+    md += _paths_and_f8b(base, load(d, "objective-weights"), out, seed, "objective weights",
+                         "### The objective's weights (F8b, F9): the weight of a second in collision recovery",
+                         "gamma 1 (the default) is figures 8 and 9 above. F8b's second part (rule-based on dense "
+                         "below no-obstacles) still reads figure 6 under the default weights.")  # fmt: skip
+    md += _paths_and_f8b(base, load(d, "sonar-cone"), out, seed, "cone",
+                         "### The sonar cone (F8b, F9): each sonar's full opening, degrees",
+                         "45 degrees (the default on compact: no gaps between the 8 cones) is figures 8 and 9 "
+                         "above; figure 9's starts are driven in the variant's own world.")  # fmt: skip
     ne = load(d, "neuroevolution-settings")
     if ne is not None:
         p = ne.only
@@ -131,7 +189,7 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
 
 
 def sensitivity_markdown(out: Path, base: fd.Evidence, seed: int) -> list[str]:
-    body = _variants(out, base) + _speed_maps(base, out, seed)
+    body = _variants(out, base, seed) + _speed_maps(base, out, seed)
     if not body:
         return []
     head = ["## Sensitivity: the choices the findings may rest on", "",

@@ -25,7 +25,7 @@ from server.executor.specs import run_spec
 from server.live.targets import Target
 from sim.episode import EpisodeResult, Simulator
 from sim.objective import at_goal, episode_objective
-from sim.platform import Platform, get_platform
+from sim.platform import Platform
 from sim.presets import load_preset
 from sim.scenario import Scenario
 from sim.trajectory import Trajectory
@@ -141,7 +141,7 @@ def from_frame(ctx: RunContext, frame: Frame, serial: int) -> Recording:
     return Recording(
         ctx.caption("live", frame.episode),
         scenario,
-        get_platform(scenario.platform),
+        scenario.robot(),
         frame.summary,
         frame.trajectory,
         {"seed": ctx.spec.seed, "noise_level": frame.summary["noise_level"]},

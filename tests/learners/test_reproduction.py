@@ -115,6 +115,39 @@ def test_the_ramp_leaving_neuroevolution_unaffected_is_judged_by_its_margin() ->
     assert v["F12b"] == "not" and v["F12c"] == "partly"
 
 
+def sweep(levels: list[float], ne_at, rb_at, with_random: bool) -> dict[str, StudyRuns]:
+    """Figure 14 at these noise levels, with each learner's flat level a function of the noise."""
+    points = []
+    for i, lv in enumerate(levels):
+        cs = {"rule-based": curves("rule-based", flat(rb_at(lv)), seed=10 + i),
+              "neuroevolution": curves("neuroevolution", flat(ne_at(lv)), seed=20 + i)}  # fmt: skip
+        if with_random:
+            cs["random"] = curves("random", flat(-34), seed=30 + i)
+        points.append(({"scenario.noise.level": lv}, cs))
+    return {"fig14": study("fig14", points)}
+
+
+def test_figure_14_is_judged_at_the_noise_levels_it_has_with_or_without_a_random_driver() -> None:
+    # Best everywhere, holding to 20% and falling away after: reproduced, on the whole sweep and on a part of it.
+    def knee(lv):
+        return -10 - 5 * lv - 200 * max(0.0, lv - 0.2)
+
+    full = [0.0, 0.05, 0.10, 0.15, 0.20, 0.25, 0.30]
+    for levels, with_random in ((full, True), ([0.0, 0.1, 0.2, 0.3], False)):
+        (f14,) = [j for f, j in judge_all(Evidence(sweep(levels, knee, lambda lv: -20 - 40 * lv, with_random)))
+                  if f.id == "F14"]  # fmt: skip
+        assert f14.verdict == "reproduced", f14.measured
+        assert set(f14.numbers["ne_above"]) == {str(lv) for lv in levels}
+
+    # Falling fastest first (no knee at 20%), below rule-based from 20% on: partly.
+    def early(lv):
+        return -10 - 100 * min(lv, 0.2) - 10 * max(0.0, lv - 0.2)
+
+    (f14,) = [j for f, j in judge_all(Evidence(sweep([0.0, 0.1, 0.2, 0.3], early,
+                                                     lambda lv: -18 - 20 * lv, False))) if f.id == "F14"]  # fmt: skip
+    assert f14.verdict == "partly" and f14.numbers["knee"]["high"] < 0
+
+
 def test_a_finding_without_its_items_is_not_run_and_one_without_enough_episodes_is_not_judged() -> None:
     verdicts = judged(Evidence({}))
     assert set(verdicts.values()) == {"not run"} and len(verdicts) == len(FINDINGS)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from sim import Scenario, Simulator, get_platform, load_preset
+from sim import GoalSeekingPolicy, Scenario, Simulator, get_platform, load_preset
 from sim.scenario import START_MARGIN_M
 
 
@@ -101,6 +101,8 @@ INVALID = {
     "negative noise level": (with_changes(noise={"level": -0.05}), ["noise.level"]),
     "unknown noise kind": (with_changes(noise={"kind": "sine"}), ["noise.kind"]),
     "zero control rate": (with_changes(episode={"control_hz": 0}), ["episode.control_hz"]),
+    "sonar cone of no width": (with_changes(sonar_cone_deg=0), ["sonar_cone_deg", "greater than 0"]),
+    "sonar cone wider than a half turn": (with_changes(sonar_cone_deg=200), ["sonar_cone_deg", "less than or equal"]),
     "negative objective weight": (with_changes(objective={"alpha": -1}), ["objective.alpha"]),
     "unknown top-level field": (with_changes(obstacle_count=3), ["obstacle_count", "Extra inputs"]),
     "unknown nested field": (with_changes(arena={"width_m": 5, "height_m": 5, "depth_m": 1}), ["arena.depth_m"]),
@@ -127,6 +129,25 @@ def test_start_pose_room_depends_on_the_platform() -> None:
     Scenario.model_validate(data)
     with pytest.raises(ValidationError, match=r"starts\.poses\.0"):
         Scenario.model_validate({**data, "platform": "pioneer-3dx"})
+
+
+def test_a_scenario_may_set_the_sonar_cone_and_the_robot_senses_with_it() -> None:
+    base = Scenario.model_validate(valid())
+    assert base.robot() == get_platform("compact")  # left out: the platform's own ring
+    narrow = Scenario.model_validate(with_changes(sonar_cone_deg=20.0))
+    robot = narrow.robot()
+    assert robot.sonar.cone_deg == 20.0 and robot.sonar.sonars == get_platform("compact").sonar.sonars
+    assert get_platform("compact").sonar.cone_deg == 45.0  # the registry's platform is untouched
+
+    def first_readings(scenario: Scenario) -> np.ndarray:
+        sim = Simulator(scenario)
+        rng = np.random.default_rng(3)
+        return sim.run_episode(GoalSeekingPolicy(), rng, start=sim.starts.sample(rng), record=True).trajectory.sonar[0]
+
+    # From the start pose below the disc, a 20 degree cone sees less of it than the 45 degree one: some sonar reads
+    # farther, none nearer.
+    wide, thin = first_readings(base), first_readings(narrow)
+    assert np.all(thin >= wide - 1e-9) and np.any(thin > wide + 1e-3)
 
 
 def test_validation_errors_are_value_errors() -> None:
