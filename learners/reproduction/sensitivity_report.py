@@ -162,7 +162,9 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
     ne = fig8.only.curves.get("neuroevolution") if fig8 else None
     if ne is None or ne.n < 2 or base.table1 is None:
         return []
-    from learners.reproduction.report import cached  # one cache rule for every driven table
+    from learners.reproduction.report import _best, cached  # one cache rule and one best network for every table
+
+    best_net = _best(ne)
 
     def compute() -> list[dict[str, Any]]:
         rows = []
@@ -175,16 +177,20 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
         return rows
 
     rows = cached(out / "sensitivity" / "pioneer-speed-map.json", {"runs": ne.runs, "seed": seed}, compute)
-    md = ["### The Pioneer's speed map (T1b, T1d): figure 8's networks and the tuned navigator under four maps", "",
-          "| full speed from quality | top speed fraction | T1b | T1d |", "|---|---|---|---|"]  # fmt: skip
+    md = ["### The Pioneer's speed map (T1a-T1d): figure 8's networks and the tuned navigator under four maps", "",
+          "T1a compares the tuned navigator under each map with the default navigator under the untuned map, as "
+          "table 1 does; the best network is the main table's (the best in training), driven under each map.", "",
+          "| full speed from quality | top speed fraction | T1a | T1b | T1c | T1d |",
+          "|---|---|---|---|---|---|"]  # fmt: skip
     for row in rows:
         t = dict(base.table1)
         t["rule-based, tuned, pioneer-3dx"] = {"trials": row["rule"]}
         t["neuro-evolution, every network, pioneer-3dx"] = {"networks": row["networks"]}
-        best = fd.Evidence(base.studies, table1=t)
+        t["neuro-evolution, best network, pioneer-3dx"] = {"trials": row["networks"][best_net]}
+        ev = fd.Evidence(base.studies, table1=t)
         sm = row["speed_map"]
-        md.append(f"| {sm['full_speed_quality']} | {sm['top_speed_fraction']} | {_judge('T1b', best)} | "
-                  f"{_judge('T1d', best)} |")  # fmt: skip
+        md.append(f"| {sm['full_speed_quality']} | {sm['top_speed_fraction']} | "
+                  + " | ".join(_judge(f, ev) for f in ("T1a", "T1b", "T1c", "T1d")) + " |")  # fmt: skip
     return md + [""]
 
 
@@ -194,6 +200,5 @@ def sensitivity_markdown(out: Path, base: fd.Evidence, seed: int) -> list[str]:
         return []
     head = ["## Sensitivity: the choices the findings may rest on", "",
             "Each study varies one choice the paper does not make (learners/reproduction/sensitivity.py); each row "
-            "re-judges the finding by its own rule on that study's runs. T1b's best-network part uses the main "
-            "table's best network under every map.", ""]  # fmt: skip
+            "re-judges the finding by its own rule on that study's runs.", ""]  # fmt: skip
     return head + body
