@@ -8,6 +8,7 @@ resumed from a checkpoint continues exactly as if it had never stopped.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -56,6 +57,13 @@ class Learner(ABC):
         """The policy that drove an episode, from that episode's `episode_network()`; a policy that draws
         while driving draws from `self.rng` (set to the episode's starting state by the caller). Every learner
         says how, because any point of its curve can be replayed."""
+
+    def enter_world(  # noqa: B027 - most learners carry everything across a stage boundary as it is
+        self, fitness: str, drive: Callable[[PathQualityPolicy, int], EpisodeResult]
+    ) -> None:
+        """A staged run enters its next stage's world (learners/stages.py): `fitness` says what becomes of
+        fitness measured in the old world; `drive(policy, i)` drives one episode in the new world (the i-th
+        such episode of this boundary, with a start of its own), for a learner that re-measures there."""
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: JSON-serialisable (floats round-trip exactly)."""

@@ -186,7 +186,8 @@ class Provenance(BaseModel):
         from learners.registry import learner_params  # here: reading or writing a file needs no learner
 
         params = learner_params(spec.learner, spec.learner_params).model_dump(mode="json")
-        return cls.current(scenario=spec.scenario.name, platform=spec.scenario.platform, learner=spec.learner,
+        final = spec.final_scenario()  # a staged run's network was trained last in its last stage's world
+        return cls.current(scenario=final.name, platform=final.platform, learner=spec.learner,
                            learner_params=params, seed=spec.seed, episodes=spec.episodes, label=label,
                            run_index=run_index, **context)  # fmt: skip
 

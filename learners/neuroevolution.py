@@ -15,6 +15,7 @@ somewhere else), which is what makes epsilon matter.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Literal
 
 import numpy as np
@@ -107,6 +108,23 @@ class NeuroevolutionLearner(Learner):
         self.fitness[worst] = r
         self.evaluated[worst] = True
         self.evaluations[worst] = 1
+
+    def enter_world(self, fitness: str, drive: Callable[[PathQualityPolicy, int], EpisodeResult]) -> None:
+        """A stage boundary: keep, forget, or measure again in the new world what each network is worth."""
+        if fitness == "keep":
+            return
+        n = self.params.population
+        if fitness == "reset":
+            self.fitness = np.full(n, -np.inf)
+            self.evaluated = np.zeros(n, dtype=bool)
+            self.evaluations = np.zeros(n, dtype=np.int64)
+        elif fitness == "re-evaluate":
+            # The networks as they are, not mutants: the fitness is of the network that stays in the population.
+            self.fitness = np.array([drive(MLPPolicy(self.arch, self.population[i]), i).objective for i in range(n)])
+            self.evaluated = np.ones(n, dtype=bool)
+            self.evaluations = np.ones(n, dtype=np.int64)
+        else:
+            raise ValueError(f"fitness on transfer {fitness!r}; allowed: keep, reset, re-evaluate")
 
     def best_network(self) -> tuple[MLPArchitecture, np.ndarray]:
         best = self._best_index()

@@ -23,10 +23,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from learners.base import Learner
 from learners.registry import learner_params, make_learner
+from learners.stages import RunStage, first_episodes, stage_index
 from sim.episode import EpisodeResult, Simulator
 from sim.metrics import spl
 from sim.policy import PathQualityPolicy
@@ -38,6 +39,7 @@ if TYPE_CHECKING:
 LEARNER_STREAM = 0
 EPISODE_STREAM = 1
 EVALUATION_STREAM = 2
+TRANSFER_STREAM = 3  # the episodes that re-evaluate a population at a stage boundary (learners/stages.py)
 
 
 class RunSpec(BaseModel):
@@ -53,6 +55,48 @@ class RunSpec(BaseModel):
     eval_every: int = Field(50, ge=0, le=100_000, description="0: no greedy evaluation")
     eval_starts: int = Field(10, ge=1, le=200)
     checkpoint_every: int = Field(100, ge=1, le=100_000)
+    stages: list[RunStage] | None = Field(
+        None,
+        description="a staged run (learners/stages.py): its stages in order; `scenario` is then the first "
+        "stage's and `episodes` their sum. None: one stage, `scenario` for all `episodes`",
+    )
+
+    @model_validator(mode="after")
+    def _stages_agree(self) -> RunSpec:
+        if self.stages is not None:
+            if not self.stages:
+                raise ValueError("stages: a staged run has at least one stage")
+            if self.scenario != self.stages[0].scenario:
+                raise ValueError("scenario: a staged run's scenario is its first stage's")
+            if self.episodes != sum(st.episodes for st in self.stages):
+                raise ValueError("episodes: a staged run's episodes are its stages' together")
+        return self
+
+    def all_stages(self) -> list[RunStage]:
+        """The stages, a one-stage run's included (its one stage)."""
+        return self.stages or [RunStage(episodes=self.episodes, scenario=self.scenario)]
+
+    def stage_firsts(self) -> list[int]:
+        return first_episodes(self.all_stages())
+
+    def stage_of(self, episode: int) -> int:
+        """The index of the stage episode `episode` (numbered across stages, from 0) is trained in."""
+        return 0 if self.stages is None else stage_index(self.stage_firsts(), episode)
+
+    def scenario_at(self, episode: int) -> Scenario:
+        """The world episode `episode` is trained in."""
+        return self.scenario if self.stages is None else self.stages[self.stage_of(episode)].scenario
+
+    def noise_level_at(self, episode: int) -> float:
+        """Episode `episode`'s noise level: its stage's schedule, counted from the stage's first episode."""
+        if self.stages is None:
+            return self.scenario.noise.level_at(episode)
+        i = self.stage_of(episode)
+        return self.stages[i].scenario.noise.level_at(episode - self.stage_firsts()[i])
+
+    def final_scenario(self) -> Scenario:
+        """The world the run ends in: where its converged network was trained last."""
+        return self.all_stages()[-1].scenario
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +162,10 @@ def evaluation_rng(seed: int, start: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(EVALUATION_STREAM, start)))
 
 
+def transfer_rng(seed: int, stage: int, network: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(TRANSFER_STREAM, stage, network)))
+
+
 def learner_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(LEARNER_STREAM,)))
 
@@ -129,13 +177,46 @@ class Run:
         self.spec = spec
         params = learner_params(spec.learner, spec.learner_params)
         self.learner: Learner = make_learner(spec.learner, params, learner_rng(spec.seed))
-        self.sim = Simulator(spec.scenario)
+        self._sims: dict[int, Simulator] = {}
         self.episode = 0
         self.last_replay: EpisodeReplay | None = None
         self.last_result: EpisodeResult | None = None
         if checkpoint is not None:
             self.learner.load_state_dict(checkpoint["learner"])
             self.episode = int(checkpoint["episode"])
+        # The stage whose world the learner's state belongs to: that of the last episode it learned from. A
+        # checkpoint is only ever taken between episodes, before the next stage is entered, so a run resumed
+        # at a stage's first episode enters that stage (re-evaluates, resets) exactly as an unbroken run does.
+        self.entered = spec.stage_of(max(0, self.episode - 1))
+
+    def sim_for(self, episode: int) -> Simulator:
+        """The simulator of episode `episode`'s stage (one per stage, made when first needed)."""
+        i = self.spec.stage_of(episode)
+        if i not in self._sims:
+            self._sims[i] = Simulator(self.spec.all_stages()[i].scenario)
+        return self._sims[i]
+
+    @property
+    def sim(self) -> Simulator:
+        """The simulator of the stage the run is in (of its next episode; the last stage once done)."""
+        return self.sim_for(min(self.episode, self.spec.episodes - 1))
+
+    def _transfer_driver(self, sim: Simulator, stage: int, spec: RunStage) -> Callable[..., EpisodeResult]:
+        """Drives the episodes a learner asks for as it enters `stage` (a population's re-evaluation)."""
+        level = spec.scenario.noise.level_at(0)
+
+        def drive(policy: PathQualityPolicy, network: int) -> EpisodeResult:
+            return sim.run_episode(policy, transfer_rng(self.spec.seed, stage, network), noise_level=level)
+
+        return drive
+
+    def _enter_stages_up_to(self, episode: int) -> None:
+        target = self.spec.stage_of(episode)
+        while self.entered < target:
+            self.entered += 1
+            stage = self.spec.all_stages()[self.entered]
+            sim = self.sim_for(self.spec.stage_firsts()[self.entered])
+            self.learner.enter_world(stage.fitness, self._transfer_driver(sim, self.entered, stage))
 
     @property
     def done(self) -> bool:
@@ -144,10 +225,11 @@ class Run:
     def step(self, *, record: bool = False) -> EpisodePoint:
         """Drive and learn from one episode (`record`: keep its trajectory in `last_result`)."""
         k = self.episode
-        level = self.spec.scenario.noise.level_at(k)
+        self._enter_stages_up_to(k)
+        level = self.spec.noise_level_at(k)
         policy = self.learner.policy_for_episode()
         rng_before = self.learner.rng.bit_generator.state
-        result = self.sim.run_episode(policy, episode_rng(self.spec.seed, k), noise_level=level, record=record)
+        result = self.sim_for(k).run_episode(policy, episode_rng(self.spec.seed, k), noise_level=level, record=record)
         # Kept before learning: learn() may change the network in place.
         network = self.learner.episode_network()
         drew = self.learner.rng.bit_generator.state != rng_before
@@ -168,19 +250,23 @@ class Run:
         return self.replay(replay.episode, self.learner.policy_for_replay(network), record=record)
 
     def replay(self, episode: int, policy: PathQualityPolicy, *, record: bool = True) -> EpisodeResult:
-        """Drive episode `episode` again (same start, same noise) with `policy`."""
-        level = self.spec.scenario.noise.level_at(episode)
-        return self.sim.run_episode(policy, episode_rng(self.spec.seed, episode), noise_level=level, record=record)
+        """Drive episode `episode` again (same start, same noise, same world: its stage's) with `policy`."""
+        level = self.spec.noise_level_at(episode)
+        sim = self.sim_for(episode)
+        return sim.run_episode(policy, episode_rng(self.spec.seed, episode), noise_level=level, record=record)
 
     def evaluate(self) -> EvaluationPoint:
-        """The best policy, greedily, from the run's fixed evaluation starts (at the current noise level)."""
+        """The best policy, greedily, from the run's fixed evaluation starts (at the current noise level, in the
+        world of the last episode trained)."""
         # A policy that draws from the learner's generator (the random driver) must not change the run:
         # evaluating or not gives the same training episodes.
         saved = self.learner.rng.bit_generator.state
         policy = self.learner.best_policy()
-        level = self.spec.scenario.noise.level_at(max(0, self.episode - 1))
+        last = max(0, self.episode - 1)
+        level = self.spec.noise_level_at(last)
+        sim = self.sim_for(last)
         results = [
-            self.sim.run_episode(policy, evaluation_rng(self.spec.seed, j), noise_level=level)
+            sim.run_episode(policy, evaluation_rng(self.spec.seed, j), noise_level=level)
             for j in range(self.spec.eval_starts)
         ]
         self.learner.rng.bit_generator.state = saved

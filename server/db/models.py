@@ -96,6 +96,14 @@ class ExperimentRecord(Base):
     eval_every: Mapped[int]
     eval_starts: Mapped[int]
     checkpoint_every: Mapped[int]
+    stages: Mapped[list[dict[str, Any]] | None] = mapped_column(
+        JSON,
+        doc="a staged experiment's stages, [{episodes, first_episode, fitness, scenario_request, scenario}]; "
+        "NULL: one scenario. `scenario` and `scenario_request` are then the last stage's, `episodes` their sum",
+    )
+    start: Mapped[dict[str, Any] | None] = mapped_column(
+        JSON, doc="the stored networks the first stage starts from, as posted: {network} or {experiment}"
+    )
     study_id: Mapped[int | None] = mapped_column(
         ID, ForeignKey("studies.id", ondelete="CASCADE"), index=True, doc="the study this experiment is a point of"
     )
@@ -136,6 +144,9 @@ class RunRecord(Base):
         JSON, doc="the run's final value of each per-episode metric and of the greedy evaluation (learners/finals.py)"
     )
     error: Mapped[str | None] = mapped_column(Text)
+    initial_network: Mapped[dict[str, Any] | None] = mapped_column(
+        JSON, doc="the network document this run starts from (copied at creation: the source may be deleted)"
+    )
     incidents: Mapped[list[dict[str, Any]] | None] = mapped_column(
         JSON, doc="what happened to the run on the way, oldest first: [{at, episode, what}] (executor/recorder.py)"
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from learners.stages import RunStage
 from learners.training import RunSpec
 from server.db.models import ExperimentRecord, RunRecord
 
@@ -17,10 +18,18 @@ def learner_params(exp: ExperimentRecord, label: str) -> dict[str, Any]:
 
 
 def run_spec(exp: ExperimentRecord, run: RunRecord) -> RunSpec:
+    params = learner_params(exp, run.learner)
+    if run.initial_network is not None:  # a first stage that starts from stored networks: this run's own
+        params["initial_network"] = run.initial_network
+    stages = None
+    if exp.stages is not None:
+        stages = [RunStage(episodes=st["episodes"], scenario=st["scenario"], fitness=st["fitness"])
+                  for st in exp.stages]  # fmt: skip
     return RunSpec(
         learner=run.kind,
-        learner_params=learner_params(exp, run.learner),
-        scenario=exp.scenario,
+        learner_params=params,
+        scenario=exp.scenario if stages is None else stages[0].scenario,
+        stages=stages,
         episodes=run.episodes,
         seed=run.seed,
         eval_every=exp.eval_every,

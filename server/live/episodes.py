@@ -46,6 +46,7 @@ class Caption:
     run_index: int | None = None
     episode: int | None = None
     network_id: int | None = None
+    stage: str | None = None  # a staged run's: "2 of 2 (dense)"
 
     def lines(self) -> list[str]:
         out = []
@@ -59,6 +60,8 @@ class Caption:
             out.append(f"**Network** {self.network_id}")
         if self.episode is not None:
             out.append(f"**Episode** {self.episode}")
+        if self.stage is not None:
+            out.append(f"**Stage** {self.stage}")
         return out
 
 
@@ -96,7 +99,17 @@ class RunContext:
 
     def caption(self, source: str, episode: int | None) -> Caption:
         exp, run = self.experiment, self.run
-        return Caption(source, exp.id, exp.name, run.learner, run.kind, run.id, run.run_index, episode)
+        stage = None if episode is None else stage_caption(exp, self.spec.stage_of(episode))
+        return Caption(source, exp.id, exp.name, run.learner, run.kind, run.id, run.run_index, episode, stage=stage)
+
+
+def stage_caption(exp: ExperimentRecord, index: int) -> str | None:
+    """A staged experiment's stage as the viewer names it: "2 of 2 (dense, from episode 500)"."""
+    if exp.stages is None:
+        return None
+    st = exp.stages[index]
+    preset = st["scenario_request"].get("preset", "")
+    return f"{index + 1} of {len(exp.stages)} ({preset}, from episode {st['first_episode']})"
 
 
 def run_context(s: Session, run_id: int) -> RunContext:
@@ -132,12 +145,13 @@ def replay_episode(ctx: RunContext, replay: EpisodeReplay, serial: int = 0) -> R
         "network": replay.network,
         "rng": replay.rng,
     }
-    return _recording(ctx.caption("episode", replay.episode), ctx.spec.scenario, run.sim, result, details, serial)
+    scenario, sim = ctx.spec.scenario_at(replay.episode), run.sim_for(replay.episode)  # its stage's world
+    return _recording(ctx.caption("episode", replay.episode), scenario, sim, result, details, serial)
 
 
 def from_frame(ctx: RunContext, frame: Frame, serial: int) -> Recording:
     """A watched run's recorded episode, as its worker sent it."""
-    scenario = ctx.spec.scenario
+    scenario = ctx.spec.scenario_at(frame.episode)
     return Recording(
         ctx.caption("live", frame.episode),
         scenario,

@@ -18,6 +18,7 @@ from server.schemas.experiments import (
     LearnerConfig,
     Progress,
     RunOut,
+    StageOut,
     StudyRef,
     limited,
 )
@@ -68,6 +69,8 @@ def _detail(exp: ExperimentRecord, progress: Progress) -> ExperimentDetail:
         eval_every=exp.eval_every,
         eval_starts=exp.eval_starts,
         checkpoint_every=exp.checkpoint_every,
+        stages=None if exp.stages is None else [StageOut(index=i, **st) for i, st in enumerate(exp.stages)],
+        start=exp.start,
     )
     return ExperimentDetail(**_summary(exp, progress), config=config)
 
@@ -92,7 +95,9 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
     def create(
         body: ExperimentCreate, db: DatabaseDep, settings: SettingsDep, supervisor: SupervisorDep, response: Response
     ) -> ExperimentDetail:
-        """Queue an experiment: every learner x `runs` runs of `episodes` episodes on one scenario.
+        """Queue an experiment: every learner x `runs` runs of `episodes` episodes on one scenario, or of
+        `stages`: a staged training, each stage a scenario and its episodes, the learner carried from one stage
+        to the next (a first stage may start from stored networks: `stages[0].start`).
 
         The scenario is a preset with optional changes; each learner a kind with optional parameters. Anything
         invalid (an unknown preset or learner kind, a parameter out of its range, more episodes or runs than this

@@ -36,12 +36,23 @@ class LearnerCurve(BaseModel):
     run_values: list[RunValues] | None = Field(None, description="per run, when asked for with runs=true")
 
 
+class StageMark(BaseModel):
+    index: int
+    first_episode: int = Field(description="the run's episode number of the stage's first episode (a boundary)")
+    episodes: int
+    preset: str = Field(description="the stage's preset, as posted")
+
+
+STAGES = "a staged experiment's stages, where each begins (a chart draws a boundary there); null: one scenario"
+
+
 class CurvesOut(BaseModel):
     experiment_id: int
     metric: Metric
     episodes: int = Field(description="episodes per run in the experiment")
     points: int | None = Field(description="requested points per learner (null: every episode)")
     smooth: int = Field(description="the moving-average window each run's curve was smoothed with (1: none)")
+    stages: list[StageMark] | None = Field(None, description=STAGES)
     learners: list[LearnerCurve]
 
 
@@ -64,4 +75,5 @@ class EvaluationsOut(BaseModel):
     experiment_id: int
     eval_every: int
     eval_starts: int
+    stages: list[StageMark] | None = Field(None, description=STAGES)
     learners: list[LearnerEvaluation]

@@ -5,16 +5,18 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from learners.metrics import FINAL_PERFORMANCE
 from learners.registry import LEARNERS
+from learners.stages import DEFAULT_FITNESS_ON_TRANSFER, FitnessOnTransfer
 from server.status import Status
 from sim.presets import PRESETS
 
 PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
 LearnerKind = Literal[tuple(LEARNERS)]  # type: ignore[valid-type]
 LABEL_PATTERN = r"^[a-z0-9][a-z0-9._-]{0,39}$"
+MAX_STAGES = 10
 
 
 class ScenarioChoice(BaseModel):
@@ -54,6 +56,54 @@ class LearnerChoice(BaseModel):
     params: dict[str, Any] = Field(default_factory=dict, description="parameters (GET /api/learners); unset: default")
 
 
+class StartFrom(BaseModel):
+    """Stored networks a first stage starts from, instead of networks drawn at random: one network (every run
+    starts from it) or an experiment's converged networks (run r starts from that experiment's run r)."""
+
+    model_config = ConfigDict(
+        extra="forbid", strict=True, json_schema_extra={"examples": [{"experiment": 12}, {"network": 40}]}
+    )
+
+    network: int | None = Field(None, ge=1, le=2**62, description="a network's id (GET /api/networks)")
+    experiment: int | None = Field(
+        None,
+        ge=1,
+        le=2**62,
+        description="an experiment's id: each learner starts from the converged networks of that experiment's "
+        "learner of the same label, run r from its run r",
+    )
+
+    @model_validator(mode="after")
+    def _one(self) -> StartFrom:
+        if (self.network is None) == (self.experiment is None):
+            raise ValueError("give exactly one of network (a network id) or experiment (an experiment id)")
+        return self
+
+
+class StageChoice(BaseModel):
+    """One stage of a staged experiment: a world (a scenario choice) and how many episodes to train in it."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={
+            "examples": [{"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}}]
+        },
+    )
+
+    episodes: int = Field(ge=1, le=1_000_000, description="episodes of this stage (per run)")
+    scenario: ScenarioChoice
+    fitness: FitnessOnTransfer = Field(
+        DEFAULT_FITNESS_ON_TRANSFER,
+        description="neuro-evolution: what the population's fitness, measured in the previous stage's world, "
+        "becomes as this stage starts: keep it, reset it (every network counts as unevaluated), or re-evaluate "
+        "(every network drives one episode in this stage's world first). Ignored on the first stage",
+    )
+    start: StartFrom | None = Field(
+        None, description="first stage only: start from stored networks (a network, or an experiment's)"
+    )
+
+
 class ExperimentCreate(BaseModel):
     # Strict: `false` is not 0 episodes and "10" is not 10 runs; what the schema says is what is accepted.
     model_config = ConfigDict(
@@ -68,20 +118,64 @@ class ExperimentCreate(BaseModel):
                     "episodes": 2000,
                     "runs": 10,
                     "seed": 0,
-                }
+                },
+                {
+                    "name": "transfer: 5 obstacles, then 15",
+                    "stages": [
+                        {"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}},
+                        {"episodes": 1500, "scenario": {"preset": "density", "parameters": {"obstacles": 15}}},
+                    ],
+                    "learners": [{"kind": "neuroevolution"}],
+                    "runs": 10,
+                    "seed": 0,
+                },
             ]
         },
     )
 
     # No NUL characters: PostgreSQL's text cannot hold them.
     name: str = Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$", description="any text but NUL characters")
-    scenario: ScenarioChoice
+    scenario: ScenarioChoice | None = Field(None, description="the world of every episode (or give `stages`)")
     learners: list[LearnerChoice] = Field(min_length=1, max_length=8)
-    episodes: int = Field(ge=1, le=1_000_000, description="episodes per run (the server may allow fewer)")
+    episodes: int | None = Field(
+        None, ge=1, le=1_000_000, description="episodes per run (the server may allow fewer); with `scenario`"
+    )
+    stages: list[StageChoice] | None = Field(
+        None,
+        min_length=1,
+        max_length=MAX_STAGES,
+        description="instead of `scenario` and `episodes`: the stages of a staged training, in order; each run "
+        "trains `episodes` episodes in each stage's world and its learner carries over from stage to stage "
+        "(episodes are numbered across stages: stage 2's first is stage 1's episode count)",
+    )
     runs: int = Field(ge=1, le=10_000, description="runs per learner; run r of every learner shares one seed")
     seed: int = Field(0, ge=0, lt=2**63, description="the experiment's seed; every run seed derives from it")
     eval_every: int = Field(50, ge=0, le=100_000, description="greedy evaluation every this many episodes (0: off)")
     eval_starts: int = Field(10, ge=1, le=200, description="evaluation starts per greedy evaluation")
+
+    @model_validator(mode="after")
+    def _one_form(self) -> ExperimentCreate:
+        # The fields' own checks come first; this one only runs on a body whose fields are all valid.
+        if self.stages is None and (self.scenario is None or self.episodes is None):
+            missing = " and ".join(f for f in ("scenario", "episodes") if getattr(self, f) is None)
+            raise ValueError(f"{missing} missing: give scenario and episodes, or stages (a list of stages)")
+        if self.stages is not None and (self.scenario is not None or self.episodes is not None):
+            given = " and ".join(f for f in ("scenario", "episodes") if getattr(self, f) is not None)
+            raise ValueError(
+                f"stages and {given} given: a staged experiment's scenario and episodes are its stages'; give "
+                "either scenario and episodes, or stages"
+            )
+        return self
+
+    def stage_list(self) -> list[StageChoice]:
+        """The stages; an experiment of one scenario is one stage."""
+        if self.stages is not None:
+            return self.stages
+        assert self.scenario is not None and self.episodes is not None
+        return [StageChoice(episodes=self.episodes, scenario=self.scenario)]
+
+    def total_episodes(self) -> int:
+        return sum(st.episodes for st in self.stage_list())
 
 
 def limited(max_episodes: int, max_runs: int) -> type[ExperimentCreate]:
@@ -89,7 +183,7 @@ def limited(max_episodes: int, max_runs: int) -> type[ExperimentCreate]:
     return create_model(
         "ExperimentCreate",
         __base__=ExperimentCreate,
-        episodes=(int, Field(ge=1, le=max_episodes, description="episodes per run")),
+        episodes=(int | None, Field(None, ge=1, le=max_episodes, description="episodes per run (with `scenario`)")),
         runs=(int, Field(ge=1, le=max_runs, description="runs per learner; run r of every learner shares one seed")),
     )
 
@@ -100,9 +194,22 @@ class LearnerConfig(BaseModel):
     params: dict[str, Any] = Field(description="every parameter, defaults included")
 
 
+class StageOut(BaseModel):
+    index: int
+    episodes: int
+    first_episode: int = Field(description="the run's episode number of the stage's first episode")
+    fitness: str = Field(description="what became of neuro-evolution's fitness as the stage started")
+    scenario_request: dict[str, Any] = Field(description="the stage's scenario as posted")
+    scenario: dict[str, Any] = Field(description="the stage's full scenario")
+
+
 class ExperimentConfig(BaseModel):
-    scenario_request: dict[str, Any] = Field(description="the scenario as posted")
-    scenario: dict[str, Any] = Field(description="the full scenario every run uses")
+    scenario_request: dict[str, Any] = Field(
+        description="the scenario as posted (a staged experiment: its last stage's)"
+    )
+    scenario: dict[str, Any] = Field(
+        description="the full scenario every run uses (a staged experiment: the last stage's, where it ends up)"
+    )
     learners: list[LearnerConfig]
     episodes: int
     runs: int
@@ -110,6 +217,12 @@ class ExperimentConfig(BaseModel):
     eval_every: int
     eval_starts: int
     checkpoint_every: int
+    stages: list[StageOut] | None = Field(
+        None, description="a staged experiment's stages, with the episode each starts at; none: one scenario"
+    )
+    start: dict[str, Any] | None = Field(
+        None, description="the stored networks its first stage started from, as posted ({network} or {experiment})"
+    )
 
 
 class Progress(BaseModel):

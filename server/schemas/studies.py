@@ -74,7 +74,7 @@ def limited(max_episodes: int, max_runs: int, max_points: int) -> type[StudyCrea
     base = create_model(
         "StudyBase",
         __base__=StudyBase,
-        episodes=(int, Field(ge=1, le=max_episodes, description="episodes per run")),
+        episodes=(int | None, Field(None, ge=1, le=max_episodes, description="episodes per run (with `scenario`)")),
         runs=(int, Field(ge=1, le=max_runs, description="runs per learner; run r of every learner shares one seed")),
     )
     return create_model(

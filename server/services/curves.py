@@ -66,8 +66,20 @@ def learning_curves(
         "episodes": exp.episodes,
         "points": points,
         "smooth": smooth,
+        "stages": stage_marks(exp),
         "learners": _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth),
     }
+
+
+def stage_marks(exp: ExperimentRecord) -> list[dict[str, Any]] | None:
+    """Where each stage of a staged experiment begins; None for an experiment of one scenario."""
+    if exp.stages is None:
+        return None
+    return [
+        {"index": i, "first_episode": st["first_episode"], "episodes": st["episodes"],
+         "preset": st["scenario_request"].get("preset", "")}
+        for i, st in enumerate(exp.stages)
+    ]  # fmt: skip
 
 
 def _learner_curves(
@@ -156,7 +168,8 @@ def evaluation_curves(s: Session, exp: ExperimentRecord, per_run: bool) -> dict[
         curve["reached_fraction"] = aggregate.across_runs(r)["mean"] if r.size else np.empty(0)
         curve["run_values"] = _run_values(runs, m[:, keep]) if per_run else None
         learners.append(curve)
-    return {"experiment_id": exp.id, "eval_every": exp.eval_every, "eval_starts": exp.eval_starts, "learners": learners}
+    return {"experiment_id": exp.id, "eval_every": exp.eval_every, "eval_starts": exp.eval_starts,
+            "stages": stage_marks(exp), "learners": learners}  # fmt: skip
 
 
 def to_csv(result: dict[str, Any], columns: tuple[str, ...]) -> bytes:

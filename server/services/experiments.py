@@ -23,6 +23,7 @@ from server.db.models import CheckpointRecord, ExperimentRecord, NetworkRecord, 
 from server.errors import Conflict, InvalidInput, LimitExceeded, NotFound
 from server.executor.supervisor import Supervisor
 from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
+from server.services.stages import resolve_stages, start_networks
 from server.settings import Settings
 from server.status import Status
 from sim.presets import PresetParameterError, load_preset
@@ -104,6 +105,7 @@ class Prepared:
     request: ExperimentCreate
     scenario: dict[str, Any]
     learners: list[dict[str, Any]]
+    stages: list[dict[str, Any]] | None = None  # a staged experiment's (server/services/stages.py); None: one
 
     @property
     def runs(self) -> int:
@@ -114,20 +116,33 @@ def prepare(settings: Settings, request: ExperimentCreate) -> tuple[Prepared | N
     """Check a request against the presets, the learners and this server's limits: what to store, or the
     problems (each located under `body`)."""
     problems: list[dict[str, Any]] = []
-    if request.episodes > settings.max_episodes:
+    if request.stages is None and request.total_episodes() > settings.max_episodes:
         problems += InvalidInput.at(
             ("body", "episodes"), f"at most {settings.max_episodes} episodes per run on this server", "less_than_equal"
+        ).problems
+    elif request.total_episodes() > settings.max_episodes:
+        problems += InvalidInput.at(
+            ("body", "stages"),
+            f"the stages have {request.total_episodes()} episodes together; at most {settings.max_episodes} "
+            "episodes per run on this server",
+            "less_than_equal",
         ).problems
     if request.runs > settings.max_runs:
         problems += InvalidInput.at(
             ("body", "runs"), f"at most {settings.max_runs} runs per learner on this server", "less_than_equal"
         ).problems
-    scenario, bad = resolve_scenario(request.scenario)
+    stages = None
+    if request.stages is None:
+        assert request.scenario is not None
+        scenario, bad = resolve_scenario(request.scenario)
+    else:
+        stages, bad = resolve_stages(request)
+        scenario = stages[-1]["scenario"]  # where the runs end up: what the experiment is compared on
     learners, bad_learners = _learners(request)
     problems += bad + bad_learners
     if problems:
         return None, problems
-    return Prepared(request, scenario, learners), []
+    return Prepared(request, scenario, learners, stages), []
 
 
 def check_queue(s: Session, settings: Settings, new_runs: int, what: str = "this experiment") -> None:
@@ -141,20 +156,30 @@ def check_queue(s: Session, settings: Settings, new_runs: int, what: str = "this
 
 
 def new_experiment(
-    settings: Settings, p: Prepared, *, name: str | None = None, with_runs: bool = True
+    settings: Settings,
+    p: Prepared,
+    *,
+    name: str | None = None,
+    with_runs: bool = True,
+    starts: dict[str, list[dict[str, Any]]] | None = None,
 ) -> ExperimentRecord:
     """The rows of a prepared experiment (not yet added to a session). Without `with_runs` the caller adds the
-    runs (new_runs), in the order it wants them queued."""
+    runs (new_runs), in the order it wants them queued. `starts`: the networks its runs start from
+    (stages.start_networks)."""
     request = p.request
     now = utcnow()
+    last = request.stage_list()[-1]
+    start = None if request.stages is None or request.stages[0].start is None else request.stages[0].start
     exp = ExperimentRecord(
         name=name or request.name,
         status=Status.queued,
         cancel_requested=False,
-        scenario_request=request.scenario.model_dump(mode="json"),
+        scenario_request=last.scenario.model_dump(mode="json"),
         scenario=p.scenario,
         learners=p.learners,
-        episodes=request.episodes,
+        stages=p.stages,
+        start=None if start is None else start.model_dump(mode="json", exclude_none=True),
+        episodes=request.total_episodes(),
         runs_per_learner=request.runs,
         seed=request.seed,
         eval_every=request.eval_every,
@@ -165,17 +190,27 @@ def new_experiment(
     )
     if with_runs:
         for r in range(request.runs):
-            new_runs(exp, r)  # each joins exp.runs
+            new_runs(exp, r, starts)  # each joins exp.runs
     return exp
 
 
-def new_runs(exp: ExperimentRecord, r: int) -> list[RunRecord]:
-    """Run r of every learner of `exp` (run r of every learner shares its seed), added to `exp.runs`."""
+def new_runs(exp: ExperimentRecord, r: int, starts: dict[str, list[dict[str, Any]]] | None = None) -> list[RunRecord]:
+    """Run r of every learner of `exp` (run r of every learner shares its seed), added to `exp.runs`; with
+    `starts`, each run starts from its network there."""
+    starts = starts or {}
     return [
         RunRecord(experiment=exp, run_index=r, learner=le["label"], kind=le["kind"], seed=run_seed(exp.seed, r),
-            episodes=exp.episodes, status=Status.queued)
+            episodes=exp.episodes, status=Status.queued,
+            initial_network=starts[le["label"]][r] if le["label"] in starts else None)
         for le in exp.learners
     ]  # fmt: skip
+
+
+def starts_of(s: Session, p: Prepared) -> dict[str, list[dict[str, Any]]]:
+    """The networks a prepared experiment's runs start from (none unless its first stage names a start)."""
+    stages = p.request.stages
+    start = None if stages is None or stages[0].start is None else stages[0].start.model_dump(mode="json")
+    return start_networks(s, start, p.learners, p.request.runs)
 
 
 def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
@@ -185,8 +220,9 @@ def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
         raise InvalidInput(problems)
     with db.write.begin() as s:
         check_queue(s, settings, prepared.runs)
+        starts = starts_of(s, prepared)
         # Run r of every learner before run r + 1: partial results soon cover every learner.
-        exp = new_experiment(settings, prepared)
+        exp = new_experiment(settings, prepared, starts=starts)
         s.add(exp)
         s.flush()
         return exp.id

@@ -49,8 +49,10 @@ def create(db: Database, settings: Settings, request: StudyCreate) -> int:
         )
         s.add(study)
         exps = []
+        starts = {}
         for point in resolved.points:
             exp = experiments.new_experiment(settings, point.prepared, name=point.name, with_runs=False)
+            starts[point.index] = experiments.starts_of(s, point.prepared)
             exp.study = study
             exp.study_point = point.index
             exps.append(exp)
@@ -59,7 +61,9 @@ def create(db: Database, settings: Settings, request: StudyCreate) -> int:
         # Queued in this order (run ids are the queue's order within a study): run r of every point and learner
         # before run r + 1, so the results soon have a few runs everywhere instead of every run of point 0.
         for r in range(max(e.runs_per_learner for e in exps)):
-            s.add_all(run for e in exps if r < e.runs_per_learner for run in experiments.new_runs(e, r))
+            s.add_all(
+                run for e in exps if r < e.runs_per_learner for run in experiments.new_runs(e, r, starts[e.study_point])
+            )
             s.flush()
         return study.id
 
@@ -153,7 +157,7 @@ def estimate(s: Session, settings: Settings, resolved: Resolved) -> dict[str, An
     runs = 0
     for point in resolved.points:
         for learner in point.prepared.learners:
-            episodes_by_kind[learner["kind"]] += point.prepared.request.episodes * point.prepared.request.runs
+            episodes_by_kind[learner["kind"]] += point.prepared.request.total_episodes() * point.prepared.request.runs
             runs += point.prepared.request.runs
     rates = measured_rates(s, list(episodes_by_kind))
     known = [r for r, _ in rates.values() if r]
