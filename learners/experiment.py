@@ -22,6 +22,7 @@ import numpy as np
 from learners.events import ConvergedNetwork, CurvePoints, Done, TrainingEvent
 from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
+from learners.stages import RunStage, first_episodes
 from learners.training import EpisodePoint, EvaluationPoint, RunSpec, execute
 from sim.scenario import Scenario
 
@@ -39,6 +40,7 @@ class RunOutcome:
     points: list[EpisodePoint] = field(default_factory=list)
     evaluations: list[EvaluationPoint] = field(default_factory=list)
     network: ConvergedNetwork | None = None
+    wall_s: float | None = None  # the run's own wall-clock time in its worker
 
     @property
     def final_performance(self) -> float | None:
@@ -62,7 +64,9 @@ def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> Run
         elif isinstance(event, Done):
             outcome.network = event.network
 
+    t0 = time.perf_counter()
     execute(spec, emit)
+    outcome.wall_s = time.perf_counter() - t0
     return outcome
 
 
@@ -86,6 +90,12 @@ class ExperimentSpec:
     workers: int
     eval_every: int = 50
     eval_starts: int = 10
+    # A staged experiment (learners/stages.py): `scenario` is then the first stage's, `episodes` their sum.
+    stages: list[RunStage] | None = None
+
+    @classmethod
+    def staged(cls, stages: list[RunStage], **fields: Any) -> ExperimentSpec:
+        return cls(scenario=stages[0].scenario, episodes=sum(st.episodes for st in stages), stages=stages, **fields)
 
     def specs(self) -> list[tuple[str, int, RunSpec]]:
         return [
@@ -100,6 +110,7 @@ class ExperimentSpec:
                     seed=run_seed(self.seed, r),
                     eval_every=self.eval_every,
                     eval_starts=self.eval_starts,
+                    stages=self.stages,
                 ),
             )
             for r in range(self.runs)
@@ -148,18 +159,28 @@ CURVE_COLUMNS = ["learner", "run", "episode", "objective", "reached", "time_s", 
                  "collision_time_s", "noise_level"]  # fmt: skip
 
 
+def _stage_column(config: ExperimentSpec) -> list[int] | None:
+    """Each episode's stage (a staged experiment's curves.csv has a `stage` column; one of one scenario not)."""
+    if config.stages is None:
+        return None
+    firsts = first_episodes(config.stages)
+    return [sum(k >= f for f in firsts) - 1 for k in range(config.episodes)]
+
+
 def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
     # here, not at the top: onnx and matplotlib would add to every spawned worker's start-up
     from learners.network_file import Network, Provenance, save_json
     from learners.plots import plot_curves
 
     out.mkdir(parents=True, exist_ok=True)
+    stage_of = _stage_column(config)
     with (out / "curves.csv").open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(CURVE_COLUMNS)
+        w.writerow(CURVE_COLUMNS + (["stage"] if stage_of else []))
         for o in outcomes:
             for p in o.points:
-                w.writerow([o.learner, o.run] + [getattr(p, c) for c in CURVE_COLUMNS[2:]])
+                extra = [stage_of[p.episode]] if stage_of else []
+                w.writerow([o.learner, o.run] + [getattr(p, c) for c in CURVE_COLUMNS[2:]] + extra)
     with (out / "evaluations.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["learner", "run", "episode", "objective_mean", "objective_std", "reached_fraction"])
@@ -204,8 +225,16 @@ def summarise(config: ExperimentSpec, outcomes: list[RunOutcome], elapsed_s: flo
             "final_greedy_evaluation_mean": float(evals.mean()) if evals.size else None,
             "final_greedy_evaluation_std": float(evals.std()) if evals.size else None,
         }
+    stages = None
+    if config.stages is not None:
+        stages = [
+            {"index": i, "first_episode": first, "episodes": st.episodes, "fitness": st.fitness,
+             "scenario": st.scenario.model_dump(mode="json")}
+            for i, (st, first) in enumerate(zip(config.stages, first_episodes(config.stages), strict=True))
+        ]  # fmt: skip
     return {
         "scenario": config.scenario.model_dump(mode="json"),
+        **({"stages": stages} if stages is not None else {}),
         "episodes": config.episodes,
         "runs": config.runs,
         "seed": config.seed,

@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from server.cli import evaluate, reproduce, scenarios, serve, simulate, study, train
+from server.cli import evaluate, reproduce, scenarios, serve, simulate, study, train, transfer
 
-COMMANDS = (scenarios, simulate, train, study, reproduce, evaluate, serve)
+COMMANDS = (scenarios, simulate, train, transfer, study, reproduce, evaluate, serve)
 
 
 def parser() -> argparse.ArgumentParser:

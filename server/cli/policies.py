@@ -16,8 +16,8 @@ POLICIES = ("goal-seeking", "rule-based", "random", "network")
 PRESET_FLAG = "preset_parameter_"  # where a preset parameter's flag lands in the parsed arguments
 
 
-def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", required=True, choices=list(PRESETS), metavar="NAME", help="a preset")
+def add_scenario_arguments(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+    p.add_argument("--scenario", required=required, choices=list(PRESETS), metavar="NAME", help="a preset")
     p.add_argument("--platform", choices=list(PLATFORMS), help="drive another platform than the preset's")
     # One flag per preset parameter, from the presets' parameter models (sim/presets/): checked by the preset.
     for name, presets in preset_parameters().items():

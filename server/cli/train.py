@@ -11,11 +11,28 @@ from pathlib import Path
 from learners.experiment import ExperimentSpec, LearnerEntry, run_experiment, write_outputs
 from learners.registry import LEARNERS, learner_params
 from server.cli.policies import add_scenario_arguments, scenario_from
+from server.cli.stages import check_stages, load_stages_file, parse_stage
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("train", help="run an experiment: learners x runs x episodes, write curves and networks")
-    add_scenario_arguments(p)
+    add_scenario_arguments(p, required=False)
+    p.add_argument(
+        "--stage",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE,...",
+        help="instead of --scenario and --episodes: one stage of a staged training, repeatable, in order: "
+        "'episodes=500,preset=density,obstacles=5' (episodes, preset, fitness=keep|reset|re-evaluate; dotted "
+        "keys or scenario fields change the scenario: platform=pioneer-3dx, noise.level=0.1; other keys are the "
+        "preset's parameters)",
+    )
+    p.add_argument(
+        "--stages",
+        type=Path,
+        metavar="FILE",
+        help="instead of --stage: a JSON list of stages as POST /api/experiments takes them",
+    )
     p.add_argument(
         "--learners",
         default="random,rule-based,neuroevolution,policy-gradient",
@@ -29,7 +46,7 @@ def add_parser(sub) -> None:
         metavar="LABEL.PARAM=VALUE",
         help="a learner parameter, VALUE as JSON (e.g. --set neuroevolution.epsilon=0.2); repeatable",
     )
-    p.add_argument("--episodes", type=int, default=2000)
+    p.add_argument("--episodes", type=int, help="episodes per run (default 2000; with --scenario)")
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--seed", type=int, default=0)
@@ -41,27 +58,39 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     entries = parse_learners(args.learners, args.set)
-    for name, value, low, high in (("episodes", args.episodes, 1, 1_000_000), ("runs", args.runs, 1, 1000),
+    staged = bool(args.stage) or args.stages is not None
+    if args.stage and args.stages is not None:
+        raise ValueError("give the stages with --stage (repeated) or with --stages FILE, not both")
+    if staged and (args.scenario is not None or args.episodes is not None):
+        raise ValueError("--stage/--stages replace --scenario and --episodes: each stage has its own preset and "
+                         "episodes ('episodes=500,preset=density,obstacles=5')")  # fmt: skip
+    if not staged and args.scenario is None:
+        raise ValueError("give --scenario NAME (and --episodes), or the stages of a staged training (--stage ...)")
+    episodes = 2000 if args.episodes is None else args.episodes
+    for name, value, low, high in (("episodes", episodes, 1, 1_000_000), ("runs", args.runs, 1, 1000),
                                    ("workers", args.workers, 1, 256)):  # fmt: skip
         if not low <= value <= high:
             raise ValueError(f"--{name} {value} is out of range; allowed: {low} to {high}")
-    scenario = scenario_from(args)
-    if args.noise is not None:
-        scenario = scenario.model_copy(update={"noise": scenario.noise.model_copy(update={"level": args.noise})})
-    config = ExperimentSpec(
-        scenario=scenario,
-        learners=entries,
-        episodes=args.episodes,
-        runs=args.runs,
-        seed=args.seed,
-        workers=args.workers,
-        eval_every=args.eval_every,
-    )
+    common = {"learners": entries, "runs": args.runs, "seed": args.seed, "workers": args.workers,
+              "eval_every": args.eval_every}  # fmt: skip
+    if staged:
+        raw = load_stages_file(args.stages) if args.stages is not None else [
+            parse_stage(text, i) for i, text in enumerate(args.stage)
+        ]  # fmt: skip
+        config = ExperimentSpec.staged(check_stages(raw), **common)
+        what = " then ".join(f"{st.episodes} episodes in {st.scenario.name}" for st in config.stages or [])
+        what = f"{args.runs} runs x ({what})"
+    else:
+        scenario = scenario_from(args)
+        if args.noise is not None:
+            scenario = scenario.model_copy(update={"noise": scenario.noise.model_copy(update={"level": args.noise})})
+        config = ExperimentSpec(scenario=scenario, episodes=episodes, **common)
+        what = f"{scenario.name}: {args.runs} runs x {episodes} episodes"
     t0 = time.perf_counter()
     outcomes = run_experiment(config, show_progress=not args.quiet)
     elapsed = time.perf_counter() - t0
     summary = write_outputs(config, outcomes, args.out, elapsed)
-    print(f"{scenario.name}: {args.runs} runs x {args.episodes} episodes in {elapsed:.1f} s -> {args.out}")
+    print(f"{what} in {elapsed:.1f} s -> {args.out}")
     for kind, s in summary["learners"].items():
         print(f"  {kind:<16} final {s['final_performance_mean']:8.2f} +- {s['final_performance_std']:.2f}")
     return 0
