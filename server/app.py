@@ -38,6 +38,7 @@ from server.routers import (
     networks,
     scenario_preview,
     studies,
+    transfers,
     web,
 )
 from server.security import require_token
@@ -139,6 +140,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         catalog.router,
         experiments.build(guard, settings),
         studies.build(guard, settings),
+        transfers.build(guard, settings),
         curves.router,
         networks.router,
     )

@@ -49,7 +49,7 @@ def _summary(study: StudyRecord, progress: Progress) -> dict[str, Any]:
         "axes": study.axes,
         "point_count": study.points,
         "learners": [model.learner_label(c) for c in base.get("learners", [])],
-        "preset": base.get("scenario", {}).get("preset", ""),
+        "preset": (base.get("scenario") or (base.get("stages") or [{}])[-1].get("scenario") or {}).get("preset", ""),
         "created_at": study.created_at,
         "updated_at": study.updated_at,
         "finished_at": study.finished_at,

@@ -302,3 +302,46 @@ class RunOut(BaseModel):
     worker_pid: int | None = Field(description="the worker process, while running")
     started_at: datetime | None
     finished_at: datetime | None
+
+
+class TransferCreate(ExperimentCreate):
+    """A transfer comparison: the staged experiment, and beside it the same learners, runs and seed trained in
+    its last stage's world from scratch. It is stored as a study of two points (0: staged, 1: from scratch),
+    whose report is GET /api/studies/{id}/transfer."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "name": "more obstacles: 5 -> 15",
+                    "stages": [
+                        {"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}},
+                        {"episodes": 1500, "scenario": {"preset": "density", "parameters": {"obstacles": 15}}},
+                    ],
+                    "learners": [{"kind": "neuroevolution"}],
+                    "runs": 10,
+                    "seed": 0,
+                }
+            ]
+        }
+    )
+
+    scratch_episodes: int | None = Field(
+        None,
+        ge=1,
+        le=1_000_000,
+        description="episodes from scratch in the target world (default: the stages' sum, equal episodes in all); "
+        "at least the target stage's, which is what the two are compared at",
+    )
+
+    @model_validator(mode="after")
+    def _two_stages(self) -> TransferCreate:
+        if self.stages is None or len(self.stages) < 2:
+            raise ValueError("stages: a transfer needs two or more stages: the source world(s), then the target")
+        target = self.stages[-1].episodes
+        if self.scratch_episodes is not None and self.scratch_episodes < target:
+            raise ValueError(
+                f"scratch_episodes: at least the target stage's {target} episodes, so the two compare at equal "
+                "episodes in the target world"
+            )
+        return self

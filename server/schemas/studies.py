@@ -229,3 +229,26 @@ class StudyCurvesOut(BaseModel):
     points: int
     smooth: int
     items: list[PointCurves]
+
+
+class TransferPreset(BaseModel):
+    name: str
+    description: str
+    source: dict[str, Any] = Field(description="the source world, as a stage's scenario")
+    target: dict[str, Any] = Field(description="the target world, as a stage's scenario")
+
+
+class TransferReportOut(BaseModel):
+    """Staged against from scratch in the target world, per learner (learners/transfer.py says exactly how)."""
+
+    study_id: int
+    staged_experiment_id: int = Field(description="point 0: the staged experiment")
+    scratch_experiment_id: int = Field(description="point 1: the same learners from scratch in the target world")
+    status: Status
+    learners: list[dict[str, Any]] = Field(
+        description="per learner: target_episodes, scratch_episodes, source_episodes, final_performance (staged, "
+        "scratch, difference with Welch's 95% CI and relative), threshold (fraction, scratch_start, "
+        "scratch_final, level), episodes_to_threshold (staged, scratch, saving, saving_with_source; each n, "
+        "mean, sd, ci95_low, ci95_high), compute_to_threshold (simulated_s, wall_s), and curves aligned at the "
+        "target stage's start (episode, mean, ci95 per side)"
+    )

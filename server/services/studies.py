@@ -31,8 +31,9 @@ RATE_RUNS = 50  # a learner kind's episode rate is measured over its last this m
 # -- storing and reading ---------------------------------------------------------------------------------------
 
 
-def create(db: Database, settings: Settings, request: StudyCreate) -> int:
-    """Check every point, then store the study and one experiment per point in one transaction."""
+def create(db: Database, settings: Settings, request: StudyCreate, names: list[str] | None = None) -> int:
+    """Check every point, then store the study and one experiment per point in one transaction (`names`: the
+    points' names, instead of the study's name and each point's values)."""
     resolved = study_checks.resolve(settings, request)
     with db.write.begin() as s:
         experiments.check_queue(s, settings, resolved.runs, f"this study ({len(resolved.points)} points)")
@@ -51,7 +52,8 @@ def create(db: Database, settings: Settings, request: StudyCreate) -> int:
         exps = []
         starts = {}
         for point in resolved.points:
-            exp = experiments.new_experiment(settings, point.prepared, name=point.name, with_runs=False)
+            name = point.name if names is None else names[point.index]
+            exp = experiments.new_experiment(settings, point.prepared, name=name, with_runs=False)
             starts[point.index] = experiments.starts_of(s, point.prepared)
             exp.study = study
             exp.study_point = point.index
