@@ -136,6 +136,37 @@ export function layout({ xTitle = "episode", yTitle = PERFORMANCE, title } = {})
   };
 }
 
+// A staged experiment's stage boundaries (GET .../curves: `stages`) as vertical dotted lines, each labelled with
+// the stage it starts: where the world changed, so a drop in the curve reads as the new world, not as forgetting.
+export function stageShapes(stages) {
+  if (!stages || stages.length < 2) return { shapes: [], annotations: [] };
+  const later = stages.slice(1);
+  return {
+    shapes: later.map((s) => ({
+      type: "line",
+      xref: "x",
+      yref: "paper",
+      x0: s.first_episode - 0.5,
+      x1: s.first_episode - 0.5,
+      y0: 0,
+      y1: 1,
+      line: { color: "#555", width: 1.5, dash: "dot" },
+      name: `stage-${s.index}`,
+    })),
+    annotations: stages.map((s) => ({
+      x: s.first_episode,
+      y: 1,
+      xref: "x",
+      yref: "paper",
+      xanchor: "left",
+      yanchor: "bottom",
+      showarrow: false,
+      text: `stage ${s.index + 1}: ${s.preset}`,
+      font: { size: 11, color: "#555" },
+    })),
+  };
+}
+
 // Draw or redraw; resolves once plotly has drawn, and counts the draws on the element for tests and benchmarks.
 export async function draw(el, traces, chartLayout) {
   const Plotly = await loadPlotly();

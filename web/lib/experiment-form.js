@@ -202,6 +202,112 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     autoName();
   }
 
+  // -- stages: the form's scenario and episodes are stage 1; each added stage is a world of its own -----------
+  // (POST /api/experiments `stages`). A stage is a preset, its parameters, the platform, the noise level, any
+  // other change as JSON, its episodes and what becomes of neuro-evolution's fitness as it starts.
+  const stageList = h("div", { class: "stage-list" });
+  let stageEntries = [];
+  let stageSerial = 0; // ids for each stage's fields (a label names its field by id)
+  const platforms = scenarioSchema.properties.platform.enum ?? [];
+  const startKind = h("select", { id: "start-kind" }, [["", "random networks"], ["experiment", "an experiment's converged networks (run r from its run r)"], ["network", "one stored network"]].map(([v, t]) => h("option", { value: v }, t)));
+  const startId = h("input", { type: "number", id: "start-id", min: 1, step: 1, class: "short", placeholder: "id", hidden: true });
+  startKind.addEventListener("change", () => ((startId.hidden = !startKind.value), changed()));
+  const startError = h("span", { class: "field-error", "aria-live": "polite" });
+  const startNode = {
+    showError: (msg) => (startError.textContent = msg),
+    check: () => "",
+    walk(fn) {
+      fn(this);
+    },
+    focus: () => startKind.focus(),
+  };
+
+  function addStage(values = {}) {
+    const stageSelect = h("select", {}, presets.map((p) => h("option", { value: p.name }, p.name)));
+    stageSelect.value = values.preset ?? presetSelect.value;
+    const episodes = h("input", { type: "number", min: 1, step: 1, value: values.episodes ?? 1500, class: "short", "data-field": "episodes" });
+    const platform = h("select", { "data-field": "platform" }, [h("option", { value: "" }, "the preset's"), ...platforms.map((p) => h("option", { value: p }, p))]);
+    platform.value = values.platform ?? "";
+    const noise = h("input", { type: "number", min: 0, max: 1, step: 0.01, class: "short", placeholder: "the preset's", "data-field": "noise" });
+    if (values.noise !== undefined) noise.value = String(values.noise);
+    const other = h("textarea", { rows: 2, cols: 40, placeholder: '{"arena": {...}}', "data-field": "changes" });
+    if (values.changes && Object.keys(values.changes).length) other.value = JSON.stringify(values.changes);
+    const fitness = h("select", { "data-field": "fitness" }, ["re-evaluate", "keep", "reset"].map((f) => h("option", { value: f }, f)));
+    fitness.value = values.fitness ?? "re-evaluate";
+    const paramsHolder = h("div", { class: "preset-parameters" });
+    let params = null;
+    const showStageParameters = (given) => {
+      const preset = presetOf(stageSelect.value);
+      params = Object.keys(preset.parameter_schema.properties).length ? form.node(preset.parameter_schema, "preset parameters") : null;
+      params?.set(given ?? {});
+      clear(paramsHolder, params?.el);
+    };
+    showStageParameters(values.parameters);
+    stageSelect.addEventListener("change", () => (showStageParameters(), changed()));
+    const legend = h("legend");
+    const error = h("p", { class: "field-error", "aria-live": "polite" });
+    const serial = ++stageSerial;
+    const field = (label, input, hint) => {
+      input.id = `stage${serial}-${input.dataset.field ?? "preset"}`;
+      return h("div", { class: "field" }, h("label", { for: input.id }, label), " ", input, hint ? h("span", { class: "hint" }, hint) : null);
+    };
+    const remove = h("button", { type: "button", class: "small" }, "Remove stage");
+    const el = h(
+      "fieldset",
+      { class: "group stage" },
+      legend,
+      error,
+      field("preset", stageSelect),
+      paramsHolder,
+      field("episodes", episodes),
+      field("platform", platform),
+      field("noise level", noise, "0.1 = 10%, constant"),
+      field("other changes (JSON)", other, "any scenario field, merged over the preset's"),
+      field("fitness on entering", fitness, "neuro-evolution: keep, reset or re-evaluate the population's fitness in this world"),
+      remove,
+    );
+    const entry = {
+      el,
+      showError: (msg) => (error.textContent = msg),
+      get() {
+        let changes = {};
+        if (other.value.trim()) {
+          try {
+            changes = JSON.parse(other.value);
+          } catch {
+            changes = { "(not JSON)": other.value };
+          }
+        }
+        const scenario = { preset: stageSelect.value, ...changes };
+        const p = params?.get();
+        if (p && Object.keys(p).length) scenario.parameters = p;
+        if (platform.value) scenario.platform = platform.value;
+        if (noise.value !== "") scenario.noise = { ...(scenario.noise ?? {}), level: Number(noise.value) };
+        return { episodes: Number(episodes.value), scenario, fitness: fitness.value };
+      },
+    };
+    remove.addEventListener("click", () => {
+      stageEntries = stageEntries.filter((e) => e !== entry);
+      el.remove();
+      renumberStages();
+      changed();
+    });
+    stageEntries.push(entry);
+    stageList.append(el);
+    renumberStages();
+    changed();
+    return entry;
+  }
+
+  function renumberStages() {
+    stageEntries.forEach((e, i) => (e.el.querySelector("legend").textContent = `Stage ${i + 2}`));
+    stagesHint.textContent = stageEntries.length
+      ? `Stage 1 is the preset, scenario and episodes above; the learner carries on into stage 2${stageEntries.length > 1 ? ` to ${stageEntries.length + 1}` : ""}, episodes numbered across stages.`
+      : "One world for every episode. Add a stage to train on in another world (a curriculum, a transfer).";
+  }
+  const stagesHint = h("p", { class: "hint" });
+  renumberStages();
+
   // -- the name follows the choices until the user writes one ------------------------------------------------
   top.name.el.classList.add("wide");
   let nameTouched = Boolean(from);
@@ -241,6 +347,15 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
       h("button", { type: "button", class: "small", onclick: () => addLearner(addKind.value) }, "Add learner"),
     ),
   );
+  const stagesGroup = h(
+    "fieldset",
+    { class: "group stages" },
+    h("legend", {}, "Stages"),
+    stagesHint,
+    h("div", { class: "field" }, h("label", { for: "start-kind" }, "stage 1 starts from "), startKind, " ", startId, startError),
+    stageList,
+    h("div", { class: "add-stage" }, h("button", { type: "button", class: "small", id: "add-stage", onclick: () => addStage() }, "Add a stage")),
+  );
   const scenarioDetails = h(
     "details",
     { class: "scenario", open: true },
@@ -256,14 +371,30 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
   // -- fill: from an experiment, or the first preset's defaults ----------------------------------------------
   if (from) {
     const c = from.config;
-    presetSelect.value = c.scenario_request.preset;
-    showParameters(presetOf(presetSelect.value), c.scenario_request.parameters);
+    const first = c.stages?.[0]; // a staged experiment: the form's scenario is its first stage's
+    const request = first?.scenario_request ?? c.scenario_request;
+    presetSelect.value = request.preset;
+    showParameters(presetOf(presetSelect.value), request.parameters);
     await rebase(false);
-    const { name: _n, description: _d, ...scenario } = c.scenario;
+    const { name: _n, description: _d, ...scenario } = first?.scenario ?? c.scenario;
     scenarioNode.set(scenario);
     for (const l of c.learners) addLearner(l.kind, l.label, l.params);
     top.name.set(`${from.name} (re-run)`);
     for (const key of ["episodes", "runs", "seed", "eval_every", "eval_starts"]) top[key].set(c[key]);
+    if (first) {
+      top.episodes.set(first.episodes);
+      for (const st of c.stages.slice(1)) {
+        const { preset, parameters, platform, noise, ...changes } = st.scenario_request;
+        const level = noise && Object.keys(noise).length === 1 && "level" in noise ? noise.level : undefined;
+        if (noise && level === undefined) changes.noise = noise;
+        addStage({ preset, parameters, platform, noise: level, changes, episodes: st.episodes, fitness: st.fitness });
+      }
+      if (c.start) {
+        startKind.value = c.start.network ? "network" : "experiment";
+        startId.value = String(c.start.network ?? c.start.experiment);
+        startId.hidden = false;
+      }
+    }
   } else {
     presetSelect.value = query.get("preset") ?? presets[0].name;
     showParameters(presetOf(presetSelect.value));
@@ -287,17 +418,39 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     });
     const out = { scenario, learners };
     for (const [k, node] of Object.entries(top)) out[k] = node.get();
+    if (!stageEntries.length && !startKind.value) return out;
+    // Staged: the form's scenario and episodes are stage 1.
+    const firstStage = { episodes: out.episodes, scenario };
+    if (startKind.value) firstStage.start = { [startKind.value]: Number(startId.value) };
+    out.stages = [firstStage, ...stageEntries.map((e) => e.get())];
+    delete out.scenario;
+    delete out.episodes;
     return out;
+  }
+
+  // A problem located in the stages: stage 1 is the form's own scenario and episodes; a later stage's problem
+  // is shown on that stage, naming its field; stage 1's start beside the start choice.
+  function placeStage(p) {
+    if (p.loc[0] !== "body" || p.loc[1] !== "stages") return null;
+    const [i, ...rest] = p.loc.slice(2);
+    if (i === undefined) return { node: stageEntries[0] ?? top.episodes, loc: p.loc };
+    if (i === 0 && rest[0] === "start") return { node: startNode, loc: p.loc };
+    if (i === 0) return { loc: ["body", ...rest] };
+    const entry = stageEntries[i - 1];
+    if (!entry) return null;
+    return { node: { showError: (msg) => entry.showError(`${rest.join(".")}: ${msg}`) }, loc: p.loc };
   }
 
   // Each problem beside the field its loc names (under `prefix` in the form), and all of them in the summary.
   function showProblems(problems, prefix = [], { locate = null } = {}) {
     const items = [];
-    for (const p of problems) {
-      const placed = locate?.(p);
+    for (const raw of problems) {
+      const staged = placeStage(raw);
+      const p = staged ? { ...raw, loc: staged.loc } : raw;
+      const placed = staged?.node ?? locate?.(p);
       const loc = placed ? [] : p.loc[0] === "body" ? [...prefix, ...p.loc.slice(1)] : [...prefix, ...p.loc];
       const node = placed ?? form.nodeAt(loc) ?? null;
-      const where = placed ? p.loc.slice(1).join(".") : loc.join(".");
+      const where = staged ? raw.loc.slice(1).join(".") : placed ? p.loc.slice(1).join(".") : loc.join(".");
       if (node) node.showError(p.msg);
       items.push(h("li", {}, h("code", {}, where || "request"), `: ${p.msg}`));
     }
@@ -311,7 +464,7 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     from,
     top,
     summary,
-    parts: { experimentGroup, learnersGroup, scenarioDetails, resetButton },
+    parts: { experimentGroup, learnersGroup, stagesGroup, scenarioDetails, resetButton },
     body,
     showProblems,
   };

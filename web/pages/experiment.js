@@ -33,6 +33,9 @@ export async function mount(root, { params, signal }) {
         { class: "actions" },
         h("a", { class: "button", href: `/new?from=${id}` }, "Re-run with changes"),
         h("a", { class: "button", href: `/compare?ids=${id}` }, "Compare"),
+        experiment.config.stages && experiment.config.stages.length > 1 && !study
+          ? h("button", { type: "button", id: "transfer-launch", onclick: onTransfer, title: "the same learners, runs and seed in the last stage's world from scratch, beside this staged training" }, "Compare with learning from scratch")
+          : null,
         study ? null : cancel,
         study ? null : remove,
       ),
@@ -56,6 +59,25 @@ export async function mount(root, { params, signal }) {
     try {
       experiment = await api.cancel(id);
       await refresh();
+    } catch (error) {
+      report(error);
+    }
+  }
+
+  // A transfer comparison of this experiment's stages: a new study of two points, staged and from scratch.
+  async function onTransfer() {
+    const c = experiment.config;
+    const stages = c.stages.map((st, i) => ({
+      episodes: st.episodes,
+      scenario: st.scenario_request,
+      ...(i ? { fitness: st.fitness } : {}),
+      ...(i === 0 && c.start ? { start: c.start } : {}),
+    }));
+    const learners = c.learners.map((l) => ({ kind: l.kind, label: l.label, params: l.params }));
+    const body = { name: `${experiment.name}: transfer vs from scratch`.slice(0, 200), stages, learners, runs: c.runs, seed: c.seed, eval_every: c.eval_every, eval_starts: c.eval_starts };
+    try {
+      const created = await api.post("/api/transfers", body);
+      navigate(`/studies/${created.id}`);
     } catch (error) {
       report(error);
     }

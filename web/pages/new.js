@@ -10,7 +10,7 @@ import { experimentForm } from "../lib/experiment-form.js";
 export async function mount(root, { query, signal }) {
   const f = await experimentForm({ query, signal });
   const submit = h("button", { type: "submit", class: "primary" }, "Launch experiment");
-  const { experimentGroup, learnersGroup, scenarioDetails, resetButton } = f.parts;
+  const { experimentGroup, learnersGroup, stagesGroup, scenarioDetails, resetButton } = f.parts;
   const formEl = h(
     "form",
     { class: "experiment-form", novalidate: true, onsubmit: onSubmit },
@@ -18,6 +18,7 @@ export async function mount(root, { query, signal }) {
     experimentGroup,
     learnersGroup,
     scenarioDetails,
+    stagesGroup,
     h("div", { class: "actions" }, submit, resetButton),
   );
   root.append(

@@ -9,6 +9,7 @@ import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 import { smallMultiples } from "../lib/small-multiples.js";
+import * as transfer from "../panels/transfer.js";
 
 const EVERY_MS = 2000;
 const CURVES_EVERY_MS = 4000;
@@ -74,6 +75,10 @@ export async function mount(root, { params, signal }) {
     ),
     h("section", { class: "panel", "aria-labelledby": "study-progress-h" }, h("h2", { id: "study-progress-h" }, "Progress"), progress.el),
   );
+
+  // -- a transfer comparison's own report -------------------------------------------------------------------
+  const transferPanel = transfer.isTransfer(study) ? transfer.create({ id, signal }) : null;
+  if (transferPanel) root.append(transferPanel.el);
 
   // -- results against an axis ------------------------------------------------------------------------------
   const metric = select("study-metric", "metric", [["final_performance", "final performance"]], "final_performance");
@@ -321,7 +326,7 @@ export async function mount(root, { params, signal }) {
     clear(status, statusBadge(study.status));
     cancel.disabled = !ACTIVE.has(study.status);
     progress.update(study.progress, study.status);
-    await Promise.all([refreshResults(), refreshVerdicts(), refreshCurves(!curvesKey)]);
+    await Promise.all([refreshResults(), refreshVerdicts(), refreshCurves(!curvesKey), transferPanel?.update(study)]);
     if (ACTIVE.has(study.status)) return true;
     const more = finalRound;
     finalRound = false;

@@ -21,6 +21,40 @@ function params(p) {
   );
 }
 
+// A staged experiment's stages: each one's world as posted, its episodes, where it begins and what became of
+// neuro-evolution's fitness as it began.
+function stagesTable(c) {
+  const start = c.start ? (c.start.network ? `network ${c.start.network}` : `the converged networks of experiment ${c.start.experiment} (run r from its run r)`) : "random networks";
+  return h(
+    "div",
+    { class: "stages" },
+    h("h3", {}, "Stages"),
+    h(
+      "table",
+      { class: "stages-table" },
+      h("thead", {}, h("tr", {}, ["stage", "episodes", "first episode", "preset", "parameters and changes", "fitness on entering"].map((t) => h("th", {}, t)))),
+      h(
+        "tbody",
+        {},
+        c.stages.map((st) => {
+          const { preset, ...rest } = st.scenario_request;
+          return h(
+            "tr",
+            {},
+            h("td", {}, String(st.index + 1)),
+            h("td", {}, String(st.episodes)),
+            h("td", {}, String(st.first_episode)),
+            h("td", {}, preset),
+            h("td", {}, Object.keys(rest).length ? value(rest) : "none"),
+            h("td", {}, st.index === 0 ? "—" : st.fitness),
+          );
+        }),
+      ),
+    ),
+    h("p", { class: "muted" }, `The first stage starts from ${start}.`),
+  );
+}
+
 export function create() {
   const body = h("div");
   const el = h(
@@ -39,7 +73,9 @@ export function create() {
     const c = e.config;
     const s = c.scenario;
     const { preset, parameters, ...changes } = c.scenario_request;
+    const staged = Boolean(c.stages);
     const rows = [
+      ...(staged ? [["Stages", `${c.stages.length}; the rows below are the last stage's world`]] : []),
       ["Preset", preset],
       ["Preset parameters", Object.keys(parameters ?? {}).length ? value(parameters) : "defaults"],
       ["Changes to the preset", Object.keys(changes).length ? value(changes) : "none"],
@@ -49,12 +85,13 @@ export function create() {
       ["Noise", noise(s.noise)],
       ["Objective weights", `alpha ${s.objective.alpha} per m, beta ${s.objective.beta} per s, gamma ${s.objective.gamma} per s`],
       ["Episode", `${s.episode.duration_s} s at ${s.episode.control_hz} Hz`],
-      ["Episodes × runs", `${c.episodes} episodes × ${c.runs} runs per learner`],
+      ["Episodes × runs", `${c.episodes} episodes${staged ? " (all stages)" : ""} × ${c.runs} runs per learner`],
       ["Seed", String(c.seed)],
       ["Greedy evaluation", c.eval_every ? `every ${c.eval_every} episodes from ${c.eval_starts} starts` : "off"],
       ["Created", fmtTime(e.created_at)],
     ];
     body.append(
+      staged ? stagesTable(c) : "",
       h("dl", { class: "summary" }, rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", {}, v)]), h("dt", {}, "Finished"), h("dd", { "data-finished": "" }, fmtTime(e.finished_at))),
       h("h3", {}, "Learners"),
       h(

@@ -3,7 +3,7 @@
 // Plotly.react as new points arrive.
 
 import { api } from "../lib/api.js";
-import { COLORS, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import { COLORS, draw, layout, learnerTraces, PERFORMANCE, stageShapes } from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, h } from "../lib/dom.js";
 
@@ -101,10 +101,11 @@ export function create({ id, signal }) {
         traces = data.learners.flatMap((curve) =>
           learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
         );
-        chartLayout = layout({ yTitle: controls.label() });
+        chartLayout = { ...layout({ yTitle: controls.label() }), ...stageShapes(data.stages) };
         const bucket = Math.ceil(experiment.episodes / points);
         note.textContent =
           `Mean over runs${bandText(c.band)}; ` +
+          (data.stages ? `dotted lines: where each of the ${data.stages.length} stages begins; ` : "") +
           (c.smooth > 1 ? `each run smoothed over ${c.smooth} episodes (trailing moving average); ` : "") +
           (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.");
       } else {
@@ -112,7 +113,7 @@ export function create({ id, signal }) {
         traces = data.learners.flatMap((curve) =>
           learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
         );
-        chartLayout = layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}` });
+        chartLayout = { ...layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}` }), ...stageShapes(data.stages) };
         note.textContent =
           data.eval_every > 0
             ? `Every ${data.eval_every} episodes each run's best policy drives ${data.eval_starts} fixed starts greedily; mean over runs${bandText(c.band)}.`

@@ -1,0 +1,113 @@
+// A transfer comparison's report (GET /api/studies/{id}/transfer): the staged learner against the same learner
+// from scratch in the target world, at equal target episodes, with 95% confidence intervals over runs; and both
+// learning curves aligned at the start of the target stage. The threshold is a parameter of the report.
+
+import { api } from "../lib/api.js";
+import { COLORS, draw, layout, PERFORMANCE } from "../lib/charts.js";
+import { fmtNumber, h } from "../lib/dom.js";
+
+// A study of two points over `stages` (server/services/transfers.py): the staged stages, then the target alone.
+export function isTransfer(study) {
+  const axes = study.axes;
+  if (axes.length !== 1 || axes[0].path !== "stages" || axes[0].values.length !== 2) return false;
+  const [staged, scratch] = axes[0].values;
+  return Array.isArray(staged) && Array.isArray(scratch) && staged.length >= 2 && scratch.length === 1;
+}
+
+const ci = (s, digits = 2) =>
+  !s || s.mean === null || s.mean === undefined
+    ? "–"
+    : s.ci95_low === null
+      ? fmtNumber(s.mean, digits)
+      : `${fmtNumber(s.mean, digits)} [${fmtNumber(s.ci95_low, digits)}, ${fmtNumber(s.ci95_high, digits)}]`;
+const diff = (d, digits = 2) =>
+  !d || d.difference === null
+    ? "–"
+    : d.ci95_low === null
+      ? fmtNumber(d.difference, digits)
+      : `${fmtNumber(d.difference, digits)} [${fmtNumber(d.ci95_low, digits)}, ${fmtNumber(d.ci95_high, digits)}]`;
+const pct = (x) => (x === null || x === undefined ? "" : ` (${x >= 0 ? "" : "−"}${fmtNumber(Math.abs(100 * x), 0)}% ${x >= 0 ? "less" : "more"})`);
+
+export function create({ id, signal }) {
+  const threshold = h("input", { type: "number", id: "transfer-threshold", min: 0.05, max: 1, step: 0.05, value: 0.9, class: "short" });
+  const table = h("div", { class: "table-wrap", id: "transfer-table" });
+  const chart = h("div", { class: "chart", id: "transfer-chart", role: "img", "aria-label": "Staged and from-scratch curves aligned at the target stage" });
+  const note = h("p", { class: "muted chart-note" });
+  const el = h(
+    "section",
+    { class: "panel", "aria-labelledby": "transfer-h" },
+    h("h2", { id: "transfer-h" }, "Transfer against learning from scratch"),
+    h(
+      "div",
+      { class: "chart-controls" },
+      h("div", { class: "field inline-field" }, h("label", { for: "transfer-threshold" }, "threshold (fraction of the way to from-scratch's final)"), threshold),
+    ),
+    table,
+    chart,
+    note,
+  );
+  let last = "";
+  threshold.addEventListener("change", () => update(null, true));
+
+  async function update(study, force = false) {
+    const key = `${study?.progress.episodes_done ?? last}|${threshold.value}`;
+    if (!force && key === last) return;
+    last = key;
+    const t = Math.min(1, Math.max(0.05, Number(threshold.value) || 0.9));
+    const report = await api.get(`/api/studies/${id}/transfer?threshold=${t}&points=150`, { signal, plain: true });
+    const rows = report.learners.flatMap((r) => {
+      const f = r.final_performance;
+      const e = r.episodes_to_threshold;
+      const c = r.compute_to_threshold;
+      return [
+        [`${r.learner}: final performance in the target world (last ${r.final_window} of ${r.target_episodes} target episodes)`,
+          ci(f.staged), ci(f.scratch), `${diff(f.difference)}${f.difference.relative === null ? "" : ` (${f.difference.relative >= 0 ? "+" : ""}${fmtNumber(100 * f.difference.relative, 1)}%)`}`],
+        [`${r.learner}: episodes to the threshold (${fmtNumber(r.threshold.level)})`,
+          e ? `${ci(e.staged, 0)}, reached ${e.staged.reached}` : "–", e ? `${ci(e.scratch, 0)}, reached ${e.scratch.reached}` : "–",
+          e ? `${diff(e.saving, 0)}${pct(e.saving.fraction)}; with the ${r.source_episodes} source episodes ${diff(e.saving_with_source, 0)}${pct(e.saving_with_source.fraction)}` : "–"],
+        [`${r.learner}: simulated robot time to the threshold, s (source included)`,
+          c ? ci(c.simulated_s.staged, 0) : "–", c ? ci(c.simulated_s.scratch, 0) : "–", c ? `${diff(c.simulated_s.saving, 0)}${pct(c.simulated_s.saving.fraction)}` : "–"],
+        [`${r.learner}: wall-clock to the threshold, s`,
+          c ? ci(c.wall_s.staged) : "–", c ? ci(c.wall_s.scratch) : "–", c ? `${diff(c.wall_s.saving)}${pct(c.wall_s.saving.fraction)}` : "–"],
+      ];
+    });
+    table.replaceChildren(
+      h(
+        "table",
+        { class: "results" },
+        h("thead", {}, h("tr", {}, ["", "staged", "from scratch", "saving (from scratch − staged) / difference"].map((x) => h("th", {}, x)))),
+        h("tbody", {}, rows.map((r) => h("tr", {}, r.map((x, i) => h(i ? "td" : "th", { class: i ? "num" : "" }, x))))),
+      ),
+    );
+    const traces = report.learners.flatMap((r, i) =>
+      ["staged", "scratch"].flatMap((side, j) => {
+        const curve = r.curves[side];
+        const color = COLORS[(2 * i + j) % COLORS.length];
+        const keep = curve.mean.map((m) => m !== null);
+        const x = curve.episode.filter((_, k) => keep[k]);
+        const y = curve.mean.filter((_, k) => keep[k]);
+        const half = curve.ci95.filter((_, k) => keep[k]).map((c) => c ?? 0);
+        const name = `${r.learner} ${side === "staged" ? "staged" : "from scratch"}`;
+        return [
+          { type: "scatter", mode: "lines", x: [...x, ...x.slice().reverse()], y: [...y.map((m, k) => m + half[k]), ...y.map((m, k) => m - half[k]).reverse()],
+            fill: "toself", fillcolor: `${color}33`, line: { width: 0 }, hoverinfo: "skip", showlegend: false, legendgroup: name },
+          { type: "scatter", mode: "lines", x, y, name, legendgroup: name, line: { color, width: 2, dash: side === "staged" ? "solid" : "dash" } },
+        ];
+      }),
+    );
+    const levels = report.learners.filter((r) => r.threshold.level !== null);
+    const chartLayout = {
+      ...layout({ xTitle: "episodes in the target world", yTitle: `${PERFORMANCE}, trailing mean` }),
+      shapes: levels.map((r) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: r.threshold.level, y1: r.threshold.level, line: { color: "#555", width: 1, dash: "dot" } })),
+    };
+    await draw(chart, traces, chartLayout);
+    const r0 = report.learners[0];
+    note.textContent = r0
+      ? `Both curves start at the target stage's first episode; each run is a trailing mean over ${r0.curves.window} episodes, the band the 95% CI over runs. ` +
+        `Dotted: the threshold, ${fmtNumber(100 * r0.threshold.fraction, 0)}% of the way from where learning from scratch starts to its final performance. ` +
+        `From scratch trains ${r0.scratch_episodes} episodes; it is compared at its first ${r0.target_episodes}.`
+      : "";
+  }
+
+  return { el, update };
+}
