@@ -127,6 +127,7 @@ export function create({ id, signal } = {}) {
   const holder = el("div", { class: "live-holder" });
   let view = null;
   let runs = [];
+  let stages = null; // a staged experiment's stages (the config of the experiment it is shown on)
 
   const watchButton = el("button", { type: "button", id: "live-watch", onclick: () => watch(selectedRun()) }, "Watch");
   const replayButton = el(
@@ -205,7 +206,14 @@ export function create({ id, signal } = {}) {
       el("a", { href: `${base}/replay.html`, download: "" }, "replay (HTML)"),
     );
     episode.value = String(k);
-    show(`run/${r.id}/episode/${k}`, `Replaying episode ${k} of ${r.learner}, run ${r.index}: the same network, start and noise.`);
+    show(`run/${r.id}/episode/${k}`, `Replaying episode ${k} of ${r.learner}, run ${r.index}${stageOf(k)}: the same network, start, noise and world.`);
+  }
+
+  // A staged experiment's episode k: the stage (and world) it was trained in.
+  function stageOf(k) {
+    if (!stages || stages.length < 2) return "";
+    const i = stages.reduce((at, st, j) => (k >= st.first_episode ? j : at), 0);
+    return `, stage ${i + 1} of ${stages.length} (${stages[i].scenario_request.preset}, from episode ${stages[i].first_episode})`;
   }
 
   function replayNet(networkId) {
@@ -247,6 +255,7 @@ export function create({ id, signal } = {}) {
 
   function update(state) {
     runs = state.runs ?? [];
+    stages = state.experiment?.config?.stages ?? stages;
     const labels = [...new Set(runs.map((r) => r.learner))];
     fill(learner, labels.map((l) => [l, l]), true);
     const mine = runs.filter((r) => r.learner === learner.value);
