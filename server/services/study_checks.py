@@ -198,6 +198,12 @@ def _check_path(base: dict[str, Any], path: str) -> tuple[model.Loc, str | None]
     if head not in TOP_LEVEL:
         allowed = "scenario.<field>, learners.<label>.params.<parameter>, " + ", ".join(NUMBERS)
         return loc, f"{path}: an experiment has no field {head!r}; allowed: {allowed}"
+    staged = base.get("stages") is not None
+    if head == "stages":
+        return loc, f"{path}: an axis sets the whole list of stages; a path ends at stages" if rest else None
+    if staged and head in ("scenario", "episodes"):
+        return loc, (f"{path}: the base experiment is staged, so its scenario and episodes are its stages'; sweep "
+                     "`stages` (each value a whole list of stages) instead")  # fmt: skip
     if head in NUMBERS:
         return loc, f"{path}: {head} is a number; a path ends there" if rest else None
     if head == "scenario":

@@ -55,10 +55,13 @@ def test_no_input_breaks_the_api(case: schemathesis.Case, api: LiveServer) -> No
         ("POST", "/api/scenario-preview"),
         ("POST", "/api/studies"),
         ("POST", "/api/study-estimate"),
+        ("POST", "/api/transfers"),
     ):
         # A scenario's cross-field rules (the destination inside the arena, room for the robot at the starts) and
         # a learner's (a warm-start network that fits) are beyond JSON schema, and so is a study's axis (its path
-        # must lead into the base, its values fit the field there): a schema-valid body may rightly be a 422. Its
+        # must lead into the base, its values fit the field there), and so are an experiment's two forms (a
+        # scenario and episodes, or stages: exactly one) and a transfer's two or more stages, its scratch episodes
+        # at least the target stage's: a schema-valid body may rightly be a 422. Its
         # body is still checked against the documented 422 schema, like every other response.
         excluded.append(positive_data_acceptance)
     if (case.method, case.path) == ("GET", "/api/networks/{network_id}/replay"):

@@ -244,3 +244,13 @@ def test_a_worker_killed_after_a_stage_boundary_resumes_in_the_right_stage_with_
     curves = server.get(f"/api/experiments/{exp['id']}/curves", params={"runs": "true"}).json()
     resumed = curves["learners"][0]["run_values"][0]["values"]
     assert resumed == direct(done["config"], "neuroevolution", 0)  # as if it had never been killed
+
+
+def test_a_study_of_a_staged_base_sweeps_whole_stage_lists_only(live_validation: LiveServer) -> None:
+    base = {k: v for k, v in staged_body().items() if k != "name"}
+    r = live_validation.post("/api/studies", json={"name": "s", "base": base,
+                             "axes": [{"path": "scenario.parameters.obstacles", "values": [1, 2]}]})  # fmt: skip
+    assert "the base experiment is staged" in problems(r)["body.axes.0.path"]
+    r = live_validation.post("/api/studies", json={"name": "s", "base": base,
+                             "axes": [{"path": "stages.1.episodes", "values": [1, 2]}]})  # fmt: skip
+    assert "the whole list of stages" in problems(r)["body.axes.0.path"]
