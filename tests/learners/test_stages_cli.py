@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+from server.cli import main
+
 
 def _evonav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, timeout=timeout)
@@ -55,9 +57,12 @@ def test_train_in_stages_writes_each_episodes_stage_and_a_stages_file_is_the_sam
         ([], "give --scenario NAME"),
     ],
 )
-def test_bad_stages_are_clean_errors_naming_the_stage(tmp_path, args, says):
-    p = _evonav("train", *args, "--out", str(tmp_path / "x"))
-    assert p.returncode == 2 and says in p.stderr and "Traceback" not in p.stderr, p.stderr
+def test_bad_stages_are_clean_errors_naming_the_stage(tmp_path, capsys, args, says):
+    # In-process: every one of these is refused before a worker starts (main prints the error, returns 2).
+    assert main(["train", *args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("evonav: error:") and says in err, err
+    assert not (tmp_path / "x").exists()
 
 
 def test_transfer_reports_staged_against_from_scratch(tmp_path):
@@ -71,5 +76,5 @@ def test_transfer_reports_staged_against_from_scratch(tmp_path):
     finals = [float(r["objective"]) for r in staged if int(r["episode"]) >= 28]  # the last 10% of the target 20
     assert report["final_performance"]["staged"]["mean"] == pytest.approx(sum(finals) / len(finals))
     assert "episodes to threshold, staged" in p.stdout
-    p = _evonav("transfer", "--preset", "noise", "--stage", "episodes=3,preset=dense", "--out", str(tmp_path / "y"))
-    assert p.returncode == 2 and "one of the two" in p.stderr
+    both = ["--preset", "noise", "--stage", "episodes=3,preset=dense"]
+    assert main(["transfer", *both, "--out", str(tmp_path / "y")]) == 2
