@@ -172,6 +172,11 @@ def plan_of(resolved: Resolved) -> StudyPlan:
     points = []
     for p in resolved.points:
         r = p.prepared.request
+        if p.prepared.stages is not None:
+            # A headless study's plan has one scenario per point; staged points train with the service (or
+            # `evonav transfer` for the staged-against-from-scratch comparison).
+            raise ValueError(f"point {p.index} is a staged experiment; `evonav study` runs experiments of one "
+                             "scenario (staged ones run with the service, or with evonav train --stage)")  # fmt: skip
         learners = [PlanLearner(le["label"], le["kind"], le["params"]) for le in p.prepared.learners]
         points.append(
             PlanPoint(
