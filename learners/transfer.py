@@ -10,6 +10,8 @@ hard world from the start. The two sides here, at equal episodes in the target w
 
 Reported, each with its 95% confidence interval over runs (Student's t; differences by Welch):
 
+- the initial performance in the target world (the first 10% of its episodes there: what the staged learner
+  brings, the "jumpstart" of the transfer literature), staged and from scratch, and their difference;
 - final performance in the target world: the mean objective of the last 10% of the `T` target episodes
   (learners/metrics.py's rule), staged and from scratch (at its episode `T`, and at its own end if it trains
   longer), their difference, and the difference relative to the from-scratch value;
@@ -153,6 +155,12 @@ def compare(staged: Side, scratch: Side, threshold: float = DEFAULT_THRESHOLD, p
         "difference": difference,
         "scratch_at_its_end": _summary(_final(scratch.objective, t_scratch)) if t_scratch > t else None,
     }
+    # Where each side starts in the target world (transfer's "jumpstart"): the mean of its first window there.
+    w = final_window(t)
+    head = [None if not np.isfinite(r[:w]).any() else float(np.nanmean(r[:w])) for m in (staged, scratch)
+            for r in m.objective]  # fmt: skip
+    i0, i1 = statistics.summarise(head[: staged.runs]), statistics.summarise(head[staged.runs :])
+    initial = {"staged": i0.as_dict(), "scratch": i1.as_dict(), "difference": statistics.welch(i0, i1).as_dict()}
     start, end = _start_level(scratch.objective, t), b.mean
     report: dict[str, Any] = {
         "target_episodes": t,
@@ -160,6 +168,7 @@ def compare(staged: Side, scratch: Side, threshold: float = DEFAULT_THRESHOLD, p
         "source_episodes": staged.before_episodes,
         "final_window": final_window(t),
         "final_performance": final,
+        "initial_performance": initial,
         "threshold": {"fraction": threshold, "scratch_start": start, "scratch_final": end, "level": None},
         "episodes_to_threshold": None,
         "compute_to_threshold": None,
@@ -214,6 +223,9 @@ def describe(report: dict[str, Any]) -> list[str]:
         f"staged - from scratch:            {_ci(f['difference'])}"
         + ("" if f["difference"]["relative"] is None else f" ({100 * f['difference']['relative']:+.1f}%)"),
     ]
+    i = report["initial_performance"]
+    lines.append(f"initial performance (first {report['final_window']} target episodes), staged {_ci(i['staged'])} "
+                 f"vs from scratch {_ci(i['scratch'])}: {_ci(i['difference'])}")  # fmt: skip
     if f["scratch_at_its_end"] is not None:
         lines.append(f"from scratch at its end ({report['scratch_episodes']}): {_ci(f['scratch_at_its_end'])}")
     th, e, c = report["threshold"], report["episodes_to_threshold"], report["compute_to_threshold"]

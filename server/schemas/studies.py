@@ -247,7 +247,8 @@ class TransferReportOut(BaseModel):
     status: Status
     learners: list[dict[str, Any]] = Field(
         description="per learner: target_episodes, scratch_episodes, source_episodes, final_performance (staged, "
-        "scratch, difference with Welch's 95% CI and relative), threshold (fraction, scratch_start, "
+        "scratch, difference with Welch's 95% CI and relative), initial_performance (the first 10% of the target "
+        "episodes: staged, scratch, difference), threshold (fraction, scratch_start, "
         "scratch_final, level), episodes_to_threshold (staged, scratch, saving, saving_with_source; each n, "
         "mean, sd, ci95_low, ci95_high), compute_to_threshold (simulated_s, wall_s), and curves aligned at the "
         "target stage's start (episode, mean, ci95 per side)"

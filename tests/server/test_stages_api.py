@@ -120,6 +120,8 @@ def test_a_transfer_comparison_reports_both_sides_at_equal_target_episodes(share
     finals = [np.mean(rv["values"][22 - final_window(10) :]) for rv in curves.json()["learners"][0]["run_values"]]
     assert ne["final_performance"]["staged"]["mean"] == pytest.approx(np.mean(finals))
     assert ne["final_performance"]["staged"]["n"] == 2 and ne["threshold"]["fraction"] == 0.5
+    initial = [np.mean(rv["values"][12 : 12 + final_window(10)]) for rv in curves.json()["learners"][0]["run_values"]]
+    assert ne["initial_performance"]["staged"]["mean"] == pytest.approx(np.mean(initial))
     assert len(ne["curves"]["staged"]["episode"]) == 10 and ne["curves"]["staged"]["episode"][0] == 0
     for side in ("staged", "scratch"):
         assert 0 <= ne["episodes_to_threshold"][side]["reached"] <= 2

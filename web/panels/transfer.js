@@ -62,6 +62,8 @@ export function create({ id, signal }) {
       return [
         [`${r.learner}: final performance in the target world (last ${r.final_window} of ${r.target_episodes} target episodes)`,
           ci(f.staged), ci(f.scratch), `${diff(f.difference)}${f.difference.relative === null ? "" : ` (${f.difference.relative >= 0 ? "+" : ""}${fmtNumber(100 * f.difference.relative, 1)}%)`}`],
+        [`${r.learner}: initial performance in the target world (its first ${r.final_window} episodes there)`,
+          ci(r.initial_performance.staged), ci(r.initial_performance.scratch), diff(r.initial_performance.difference)],
         [`${r.learner}: episodes to the threshold (${fmtNumber(r.threshold.level)})`,
           e ? `${ci(e.staged, 0)}, reached ${e.staged.reached}` : "–", e ? `${ci(e.scratch, 0)}, reached ${e.scratch.reached}` : "–",
           e ? `${diff(e.saving, 0)}${pct(e.saving.fraction)}; with the ${r.source_episodes} source episodes ${diff(e.saving_with_source, 0)}${pct(e.saving_with_source.fraction)}` : "–"],
