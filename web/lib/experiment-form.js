@@ -228,7 +228,7 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     const episodes = h("input", { type: "number", min: 1, step: 1, value: values.episodes ?? 1500, class: "short", "data-field": "episodes" });
     const platform = h("select", { "data-field": "platform" }, [h("option", { value: "" }, "the preset's"), ...platforms.map((p) => h("option", { value: p }, p))]);
     platform.value = values.platform ?? "";
-    const noise = h("input", { type: "number", min: 0, max: 1, step: 0.01, class: "short", placeholder: "the preset's", "data-field": "noise" });
+    const noise = h("input", { type: "number", min: 0, max: 1, step: 0.01, placeholder: "the preset's", "data-field": "noise" });
     if (values.noise !== undefined) noise.value = String(values.noise);
     const other = h("textarea", { rows: 2, cols: 40, placeholder: '{"arena": {...}}', "data-field": "changes" });
     if (values.changes && Object.keys(values.changes).length) other.value = JSON.stringify(values.changes);

@@ -48,7 +48,7 @@ export async function mount(root, { params, signal }) {
           h("a", { href: `/studies/${study.id}` }, study.name),
           ` (${Object.entries(study.values).map(([p, v]) => `${p} = ${typeof v === "string" ? v : JSON.stringify(v)}`).join(", ")}); it is cancelled and deleted with its study.`,
         )
-      : null,
+      : "", // not null: append() would write "null"
   );
   const panels = PANELS.map((panel) => panel.create({ id, signal }));
   for (const p of panels) root.append(p.el);

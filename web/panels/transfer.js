@@ -26,7 +26,7 @@ const diff = (d, digits = 2) =>
     : d.ci95_low === null
       ? fmtNumber(d.difference, digits)
       : `${fmtNumber(d.difference, digits)} [${fmtNumber(d.ci95_low, digits)}, ${fmtNumber(d.ci95_high, digits)}]`;
-const pct = (x) => (x === null || x === undefined ? "" : ` (${x >= 0 ? "" : "−"}${fmtNumber(Math.abs(100 * x), 0)}% ${x >= 0 ? "less" : "more"})`);
+const pct = (x) => (x === null || x === undefined ? "" : ` (${fmtNumber(Math.abs(100 * x), 0)}% ${x >= 0 ? "less" : "more"})`);
 
 export function create({ id, signal }) {
   const threshold = h("input", { type: "number", id: "transfer-threshold", min: 0.05, max: 1, step: 0.05, value: 0.9, class: "short" });
