@@ -201,7 +201,12 @@ def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path,
 
     summary = summarise(config, outcomes, elapsed_s)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plot_curves(outcomes, out / "curves.png", title=f"{config.scenario.name}: {config.runs} runs")
+    boundaries = []
+    if config.stages is not None:
+        firsts = first_episodes(config.stages)
+        boundaries = [(firsts[i], f"stage {i + 1}: {st.scenario.name}") for i, st in enumerate(config.stages) if i]
+    title = " then ".join(st.scenario.name for st in config.stages or [RunStage(episodes=1, scenario=config.scenario)])
+    plot_curves(outcomes, out / "curves.png", title=f"{title}: {config.runs} runs", boundaries=boundaries)
     return summary
 
 

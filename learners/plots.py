@@ -23,7 +23,10 @@ def curve_matrix(outcomes, learner: str) -> np.ndarray:
     return np.array([r[:n] for r in rows], dtype=np.float64)
 
 
-def plot_curves(outcomes, path: Path, title: str = "", window: int | None = None) -> None:
+def plot_curves(
+    outcomes, path: Path, title: str = "", window: int | None = None, boundaries: list[tuple[int, str]] = ()
+) -> None:
+    """`boundaries`: a staged experiment's (first episode, name) of each stage after the first, drawn as lines."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -40,6 +43,10 @@ def plot_curves(outcomes, path: Path, title: str = "", window: int | None = None
         colour = COLOURS.get(kind)
         ax.plot(x, mean, color=colour, lw=1.6, label=f"{kind} ({m.shape[0]} runs)")
         ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
+    for first, name in boundaries:
+        ax.axvline(first + 0.5, color="#555", ls=":", lw=1.2)
+        ax.annotate(name, (first + 0.5, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
+                    textcoords="offset points", fontsize=8, color="#555")  # fmt: skip
     ax.set_xlabel("episode")
     ax.set_ylabel("objective R(s) (eq. 1), moving average")
     ax.set_title(title)
