@@ -53,15 +53,18 @@ def is_transfer(study: StudyRecord) -> bool:
     if len(axes) != 1 or axes[0]["path"] != "stages" or len(axes[0]["values"]) != 2:
         return False
     staged, scratch = axes[0]["values"]
+    # A study posted by hand may have that shape with a from-scratch side shorter than the target stage: it
+    # cannot be compared at equal target episodes, so it is not one.
     return (isinstance(staged, list) and isinstance(scratch, list) and len(staged) >= 2 and len(scratch) == 1
-            and staged[-1]["scenario"] == scratch[0]["scenario"])  # fmt: skip
+            and staged[-1]["scenario"] == scratch[0]["scenario"]
+            and scratch[0]["episodes"] >= staged[-1]["episodes"])  # fmt: skip
 
 
 def report(s: Session, study: StudyRecord, threshold: float, points: int) -> dict[str, Any]:
     if not is_transfer(study):
         raise Conflict(
             f"study {study.id} is not a transfer comparison (one axis, `stages`, with the staged stages and the "
-            "target stage alone); POST /api/transfers makes one"
+            "target stage alone, for at least the target stage's episodes); POST /api/transfers makes one"
         )
     exps = {e.study_point: e for e in studies.point_experiments(s, study)}
     staged_exp, scratch_exp = exps[STAGED], exps[SCRATCH]

@@ -130,6 +130,18 @@ def test_a_transfer_comparison_reports_both_sides_at_equal_target_episodes(share
     other = shared_server.post("/api/studies", json={"name": "plain", "base": experiment_body(episodes=2),
                                "axes": [{"path": "seed", "values": [1, 2]}]}).json()  # fmt: skip
     assert shared_server.get(f"/api/studies/{other['id']}/transfer").status_code == 409
+    # The shape of a transfer posted by hand, its from-scratch side shorter than the target stage: not one.
+    target = {"episodes": 2, "scenario": STAGES[1]["scenario"]}
+    short = shared_server.post(
+        "/api/studies",
+        json={
+            "name": "short",
+            "base": staged_body(stages=[target]) | {"runs": 1},
+            "axes": [{"path": "stages", "values": [[STAGES[0], {**target, "episodes": 3}], [target]]}],
+        },
+    )
+    assert short.status_code == 201, short.text
+    assert shared_server.get(f"/api/studies/{short.json()['id']}/transfer").status_code == 409
     assert shared_server.get("/api/studies/999999/transfer").status_code == 404
     presets = shared_server.get("/api/transfer-presets").json()
     assert [p["name"] for p in presets] == ["obstacles", "noise", "sensors"]

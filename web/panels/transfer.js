@@ -11,7 +11,13 @@ export function isTransfer(study) {
   const axes = study.axes;
   if (axes.length !== 1 || axes[0].path !== "stages" || axes[0].values.length !== 2) return false;
   const [staged, scratch] = axes[0].values;
-  return Array.isArray(staged) && Array.isArray(scratch) && staged.length >= 2 && scratch.length === 1;
+  return (
+    Array.isArray(staged) &&
+    Array.isArray(scratch) &&
+    staged.length >= 2 &&
+    scratch.length === 1 &&
+    scratch[0].episodes >= staged[staged.length - 1].episodes
+  );
 }
 
 const ci = (s, digits = 2) =>
