@@ -56,3 +56,25 @@ def test_a_staged_experiment_from_the_form_to_its_transfer_report(server: LiveSe
     report = page.locator("#transfer-table")
     expect(report).to_contain_text("final performance in the target world", timeout=20_000)
     expect(report).to_contain_text("episodes to the threshold")
+
+
+def test_a_transfer_preset_fills_both_stages_and_launches_as_a_comparison(server: LiveServer, page) -> None:  # noqa: ANN001
+    page.goto(f"{server.url}/new")
+    page.get_by_label("or fill both stages with one of the follow-up's transfers").select_option("noise")
+    page.get_by_role("button", name="Use", exact=True).click()
+    stage = page.get_by_role("group", name="Stage 2")
+    expect(stage.get_by_label("preset")).to_have_value("dense")
+    expect(stage.get_by_label("noise level")).to_have_value("0.1")
+    expect(page.get_by_label("preset", exact=True).first).to_have_value("dense")
+    page.get_by_label("episodes", exact=True).first.fill("4")
+    stage.get_by_label("episodes").fill("4")
+    page.get_by_label("runs", exact=True).fill("1")
+    page.get_by_role("button", name="Launch as a transfer comparison").click()
+    page.wait_for_url(f"{server.url}/studies/*")
+    study = server.get(f"/api/studies/{int(page.url.rsplit('/', 1)[1])}").json()
+    staged, scratch = study["axes"][0]["values"]
+    target = {"preset": "dense", "parameters": {}, "noise": {"level": 0.1}}
+    assert staged[0]["scenario"]["preset"] == "dense" and "noise" not in staged[0]["scenario"]
+    assert staged[1]["scenario"] == target and staged[1]["episodes"] == 4
+    assert scratch == [{"episodes": 8, "scenario": target}]
+    expect(page.locator("#transfer-h")).to_be_visible()

@@ -22,11 +22,12 @@ function leaves(node, prefix, fn) {
 }
 
 export async function experimentForm({ query, signal, decorate = null, onChange = null }) {
-  const [presets, learnerKinds, scenarioSchema, openapi] = await Promise.all([
+  const [presets, learnerKinds, scenarioSchema, openapi, transfers] = await Promise.all([
     api.presets(),
     api.learners(),
     api.scenarioSchema(),
     api.get("/openapi.json"),
+    api.get("/api/transfer-presets"),
   ]);
   const from = query.get("from") ? await api.experiment(Number(query.get("from")), { signal }) : null;
   const createSchema = openapi.components.schemas.ExperimentCreate;
@@ -347,6 +348,23 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
       h("button", { type: "button", class: "small", onclick: () => addLearner(addKind.value) }, "Add learner"),
     ),
   );
+  // One of the follow-up's transfers (GET /api/transfer-presets): its source world becomes the form's scenario
+  // (stage 1, 500 episodes), its target world stage 2 (1500 episodes), as in docs/transfer.md.
+  const transferSelect = h("select", { id: "transfer-preset" }, transfers.map((t) => h("option", { value: t.name }, `${t.name}: ${t.description}`)));
+  async function useTransfer(name) {
+    const t = transfers.find((x) => x.name === name);
+    presetSelect.value = t.source.preset;
+    showParameters(presetOf(presetSelect.value), t.source.parameters);
+    await rebase(false);
+    const { preset: _p, parameters: _q, ...sourceChanges } = t.source;
+    if (Object.keys(sourceChanges).length) scenarioNode.set(merge(base, sourceChanges));
+    top.episodes.set(500);
+    for (const e of stageEntries) e.el.remove();
+    stageEntries = [];
+    const { preset, parameters, platform, noise, ...changes } = t.target;
+    addStage({ preset, parameters, platform, noise: noise?.level, changes, episodes: 1500 });
+  }
+
   const stagesGroup = h(
     "fieldset",
     { class: "group stages" },
@@ -355,6 +373,14 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     h("div", { class: "field" }, h("label", { for: "start-kind" }, "stage 1 starts from "), startKind, " ", startId, startError),
     stageList,
     h("div", { class: "add-stage" }, h("button", { type: "button", class: "small", id: "add-stage", onclick: () => addStage() }, "Add a stage")),
+    h(
+      "div",
+      { class: "field" },
+      h("label", { for: "transfer-preset" }, "or fill both stages with one of the follow-up's transfers "),
+      transferSelect,
+      " ",
+      h("button", { type: "button", class: "small", onclick: () => useTransfer(transferSelect.value).catch(report) }, "Use"),
+    ),
   );
   const scenarioDetails = h(
     "details",
