@@ -23,7 +23,14 @@ const CURVE_METRICS = [
 ];
 
 const key = (v) => JSON.stringify(v);
-const show = (v) => (typeof v === "string" ? v : JSON.stringify(v));
+// A list of stages (a transfer's axis) reads as its worlds in order: "density (obstacles 5) × 500 → dense × 1500".
+const isStages = (v) => Array.isArray(v) && v.length > 0 && v.every((s) => s && typeof s === "object" && "scenario" in s && "episodes" in s);
+const stageText = (s) => {
+  const { preset, parameters, ...changes } = s.scenario;
+  const extra = [...Object.entries(parameters ?? {}), ...Object.entries(changes)].map(([k, v]) => `${k} ${typeof v === "object" ? JSON.stringify(v) : v}`);
+  return `${preset}${extra.length ? ` (${extra.join(", ")})` : ""} × ${s.episodes}`;
+};
+const show = (v) => (typeof v === "string" ? v : isStages(v) ? v.map(stageText).join(" → ") : JSON.stringify(v));
 const shortPath = (p) => {
   const parts = p.split(".");
   const rest = ["scenario", "learners"].includes(parts[0]) && parts.length > 1 ? parts.slice(1) : parts;
