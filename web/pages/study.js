@@ -9,6 +9,7 @@ import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 import { smallMultiples } from "../lib/small-multiples.js";
+import * as transfer from "../panels/transfer.js";
 
 const EVERY_MS = 2000;
 const CURVES_EVERY_MS = 4000;
@@ -22,7 +23,14 @@ const CURVE_METRICS = [
 ];
 
 const key = (v) => JSON.stringify(v);
-const show = (v) => (typeof v === "string" ? v : JSON.stringify(v));
+// A list of stages (a transfer's axis) reads as its worlds in order: "density (obstacles 5) × 500 → dense × 1500".
+const isStages = (v) => Array.isArray(v) && v.length > 0 && v.every((s) => s && typeof s === "object" && "scenario" in s && "episodes" in s);
+const stageText = (s) => {
+  const { preset, parameters, ...changes } = s.scenario;
+  const extra = [...Object.entries(parameters ?? {}), ...Object.entries(changes)].map(([k, v]) => `${k} ${typeof v === "object" ? JSON.stringify(v) : v}`);
+  return `${preset}${extra.length ? ` (${extra.join(", ")})` : ""} × ${s.episodes}`;
+};
+const show = (v) => (typeof v === "string" ? v : isStages(v) ? v.map(stageText).join(" → ") : JSON.stringify(v));
 const shortPath = (p) => {
   const parts = p.split(".");
   const rest = ["scenario", "learners"].includes(parts[0]) && parts.length > 1 ? parts.slice(1) : parts;
@@ -74,6 +82,10 @@ export async function mount(root, { params, signal }) {
     ),
     h("section", { class: "panel", "aria-labelledby": "study-progress-h" }, h("h2", { id: "study-progress-h" }, "Progress"), progress.el),
   );
+
+  // -- a transfer comparison's own report -------------------------------------------------------------------
+  const transferPanel = transfer.isTransfer(study) ? transfer.create({ id, signal }) : null;
+  if (transferPanel) root.append(transferPanel.el);
 
   // -- results against an axis ------------------------------------------------------------------------------
   const metric = select("study-metric", "metric", [["final_performance", "final performance"]], "final_performance");
@@ -321,7 +333,7 @@ export async function mount(root, { params, signal }) {
     clear(status, statusBadge(study.status));
     cancel.disabled = !ACTIVE.has(study.status);
     progress.update(study.progress, study.status);
-    await Promise.all([refreshResults(), refreshVerdicts(), refreshCurves(!curvesKey)]);
+    await Promise.all([refreshResults(), refreshVerdicts(), refreshCurves(!curvesKey), transferPanel?.update(study)]);
     if (ACTIVE.has(study.status)) return true;
     const more = finalRound;
     finalRound = false;
