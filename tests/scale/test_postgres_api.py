@@ -34,6 +34,7 @@ def test_no_input_breaks_the_api_on_postgresql(case: schemathesis.Case, pg_api: 
         ("POST", "/api/scenario-preview"),
         ("POST", "/api/studies"),
         ("POST", "/api/study-estimate"),
+        ("POST", "/api/transfers"),
         ("GET", "/api/networks/{network_id}/replay"),
     ):
         excluded.append(positive_data_acceptance)  # cross-field rules beyond JSON schema: see test_schemathesis.py

@@ -326,7 +326,10 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     live_server: Callable[..., LiveServer],
 ) -> None:
     server = live_server()
-    episodes = 600  # long enough on the native engine (about 500 episodes/s) for the kills to land mid-run
+    # Long enough on the native engine (about 500 episodes/s) for the kills to land mid-run: a run's progress is
+    # stored up to half a second late, so at 600 episodes a run seen early could be over (its worker idle, so the
+    # kill killed no run) by the time the signal landed on a loaded machine with PostgreSQL (CI, once).
+    episodes = 1500
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
     points = [p["experiment_id"] for p in created["points"]]
