@@ -15,7 +15,7 @@ import anyio
 from fastapi import APIRouter, Depends, FastAPI
 
 from learners.version import evonav_version
-from server import errors
+from server import api_docs, errors
 from server.db import migrate
 from server.db.engine import Database
 from server.db.lock import InstanceLock, instance_lock
@@ -118,6 +118,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=evonav_version(),
         description=DESCRIPTION,
         lifespan=lifespan,
+        docs_url=None,  # served by server/api_docs.py from this machine, not from a CDN
+        redoc_url=None,
         openapi_tags=[
             {"name": "experiments", "description": "experiments and their runs"},
             {"name": "studies", "description": "sweeps over any setting: points, results with confidence intervals"},
@@ -152,5 +154,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(api)
     app.include_router(relay.router)
     app.include_router(pages.router)
+    api_docs.install(app)
     web.install(app)
     return app

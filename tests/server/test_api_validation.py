@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -159,7 +160,15 @@ def test_catalog(server: LiveServer) -> None:
     assert ne["uses_network"] and ne["parameters"]["properties"]["epsilon"]["default"] == 0.1
     assert "properties" in server.get("/api/scenario-schema").json()
     assert "/api/experiments" in server.get("/openapi.json").json()["paths"]
-    assert server.get("/docs").status_code == 200
+    # The API docs work offline: nothing on the page comes from another host, and what it loads is served here.
+    docs = server.get("/docs")
+    assert docs.status_code == 200
+    loaded = re.findall(r'(?:src|href)="([^"]+)"', docs.text)
+    assert loaded and all(url.startswith("/") for url in loaded), loaded
+    assert "https://" not in docs.text and "http://" not in docs.text
+    for url in loaded:
+        assert server.get(url).status_code == 200, url
+    assert server.get("/redoc").status_code == 404
 
 
 def test_listing_is_newest_first_filtered_and_paginated(server: LiveServer, tmp_path: Path) -> None:
