@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from sim.noise import NoiseSchedule
 from sim.objective import ObjectiveWeights
-from sim.platform import PLATFORMS, Platform, SpeedMap
+from sim.platform import PLATFORMS, Platform, SpeedMap, get_platform
 
 # A start leaves this much free space around the body, so that the first step is not already a collision.
 START_MARGIN_M = 0.05
@@ -152,8 +152,6 @@ class Scenario(_Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
-        from sim.platform import get_platform
-
         if self.platform not in PLATFORMS:
             raise ValueError(f"platform: unknown platform {self.platform!r}; allowed: {', '.join(sorted(PLATFORMS))}")
         if self.speed_map is None:  # written out, so a stored scenario says which map it drove with
@@ -204,8 +202,6 @@ class Scenario(_Model):
 
     def robot(self) -> Platform:
         """The platform that drives: the named one, with this scenario's sonar cone when it sets one."""
-        from sim.platform import get_platform
-
         platform = get_platform(self.platform)
         if self.sonar_cone_deg is None:
             return platform

@@ -104,6 +104,20 @@ class StageChoice(BaseModel):
     )
 
 
+# A staged experiment (and, as a transfer comparison, its body too): 500 episodes among 5 obstacles, then 1500
+# among 15.
+STAGED_EXAMPLE = {
+    "name": "transfer: 5 obstacles, then 15",
+    "stages": [
+        {"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}},
+        {"episodes": 1500, "scenario": {"preset": "density", "parameters": {"obstacles": 15}}},
+    ],
+    "learners": [{"kind": "neuroevolution"}],
+    "runs": 10,
+    "seed": 0,
+}
+
+
 class ExperimentCreate(BaseModel):
     # Strict: `false` is not 0 episodes and "10" is not 10 runs; what the schema says is what is accepted.
     model_config = ConfigDict(
@@ -119,16 +133,7 @@ class ExperimentCreate(BaseModel):
                     "runs": 10,
                     "seed": 0,
                 },
-                {
-                    "name": "transfer: 5 obstacles, then 15",
-                    "stages": [
-                        {"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}},
-                        {"episodes": 1500, "scenario": {"preset": "density", "parameters": {"obstacles": 15}}},
-                    ],
-                    "learners": [{"kind": "neuroevolution"}],
-                    "runs": 10,
-                    "seed": 0,
-                },
+                STAGED_EXAMPLE,
             ]
         },
     )
@@ -309,22 +314,7 @@ class TransferCreate(ExperimentCreate):
     its last stage's world from scratch. It is stored as a study of two points (0: staged, 1: from scratch),
     whose report is GET /api/studies/{id}/transfer."""
 
-    model_config = ConfigDict(
-        json_schema_extra={
-            "examples": [
-                {
-                    "name": "more obstacles: 5 -> 15",
-                    "stages": [
-                        {"episodes": 500, "scenario": {"preset": "density", "parameters": {"obstacles": 5}}},
-                        {"episodes": 1500, "scenario": {"preset": "density", "parameters": {"obstacles": 15}}},
-                    ],
-                    "learners": [{"kind": "neuroevolution"}],
-                    "runs": 10,
-                    "seed": 0,
-                }
-            ]
-        }
-    )
+    model_config = ConfigDict(json_schema_extra={"examples": [{**STAGED_EXAMPLE, "name": "more obstacles: 5 -> 15"}]})
 
     scratch_episodes: int | None = Field(
         None,
