@@ -124,6 +124,7 @@ class Simulator:
         self._map_speed = self._max_speed * speed_map.top_speed_fraction  # F's full speed
         gains = scenario.noise  # each signal's noise as a multiple of the level (sim/noise.py)
         self._sonar_gain, self._actuator_gain, self._odometry_gain = gains.sonar, gains.actuators, gains.odometry
+        self._odometry_accumulates = gains.odometry_accumulates
         self._native = native.NativeEngine(self) if engine == "native" else None
         self._sonar_kind = sonar
         self._reference: _ReferenceParts | None = None
@@ -223,7 +224,10 @@ class Simulator:
         after = self.world.advance(v, omega, self.dt, self._free)
         self.pose = after
         self.path_length += math.hypot(after[0] - before[0], after[1] - before[1])
-        self.odometry.update(before, after, odo_noise)
+        if self._odometry_accumulates:
+            self.odometry.update(before, after, odo_noise)
+        else:
+            self.odometry.read(after, self.destination, odo_noise)
 
         # The clearance here decides whether to ask pymunk about contact now, and how finely to step
         # from here next time: one query serves both.

@@ -4,8 +4,11 @@ The paper (section 4.6) injects random noise into the sonar, the inertial (odome
 the actuators: 5% from the start, phased up to 10% over the 200 episodes around the 1000th. Here a noise level
 L means zero-mean Gaussian noise with standard deviation L x the value it disturbs. How the paper applied its
 noise it does not say; which signals carry it, and how much, are settings (`sonar`, `actuators`, `odometry`:
-each a multiple of the level, 0 for none), so a finding that hangs on the choice can be tested. The draws are
-the same whatever the multiples, so two noise models meet the same random numbers.
+each a multiple of the level, 0 for none), so a finding that hangs on the choice can be tested. Whether the
+odometry's noise accumulates is one too (`odometry_accumulates`, sim/odometry.py): by default it disturbs each
+step's measured motion and builds up in the dead-reckoned pose, as real dead reckoning does; turned off, the robot
+reads its pose afresh each step and only that reading is disturbed. The draws are the same whatever the
+multiples and the odometry model, so two noise models meet the same random numbers.
 """
 
 from __future__ import annotations
@@ -35,6 +38,14 @@ class NoiseSchedule(BaseModel):
     )
     odometry: float = Field(
         1.0, ge=0, le=10, description="the noise on each odometry increment, as a multiple of the level"
+    )
+    odometry_accumulates: bool = Field(
+        True,
+        description=(
+            "true: the odometry noise disturbs each step's measured motion and builds up in the dead-reckoned "
+            "pose (a random walk); false: the pose is read afresh each step, and the destination's distance and "
+            "bearing read from it carry relative errors that do not build up"
+        ),
     )
 
     @model_validator(mode="after")

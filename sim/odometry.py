@@ -4,6 +4,10 @@ The robot knows its initial pose (it must, to know where the destination is: pap
 what its inertial sensing measures of each step's motion: the forward and sideways displacement and the turn,
 in its own frame. Noise on those measurements makes the estimate drift like a random walk, and the
 destination heading the policy sees is taken from this estimate, never from the true pose.
+
+The paper does not say whether its inertial noise accumulated, so the other model is here too (`read`): the
+robot reads its pose afresh every step, and the noise disturbs that reading only, in what the policy takes from
+it, the destination's distance and bearing, each by a relative error. It never builds up.
 """
 
 from __future__ import annotations
@@ -42,6 +46,30 @@ class Odometry:
         self.x += c * forward - s * side
         self.y += s * forward + c * side
         self.heading += turn
+
+    def read(
+        self,
+        true_pose: tuple[float, float, float],
+        destination: tuple[float, float],
+        noise: tuple[float, float, float] | None = None,
+    ) -> None:
+        """Read the pose afresh: the true pose, or, with `noise`, the pose from which the destination lies at
+        (1 + noise[0]) x its true distance and (1 + noise[1]) x its true bearing (noise[2] is not used).
+
+        Scaling the offset to the destination scales the distance and keeps its direction; turning the heading
+        by -bearing x noise[1] turns the bearing seen from it by +bearing x noise[1].
+        """
+        x, y, h = true_pose
+        if noise is None:
+            self.x, self.y, self.heading = x, y, h
+            return
+        gx, gy = destination
+        dx, dy = gx - x, gy - y
+        bearing = (math.atan2(dy, dx) - h + math.pi) % (2.0 * math.pi) - math.pi
+        k = 1.0 + noise[0]
+        self.x = gx - k * dx
+        self.y = gy - k * dy
+        self.heading = h - bearing * noise[1]
 
     def pose(self) -> tuple[float, float, float]:
         return self.x, self.y, self.heading

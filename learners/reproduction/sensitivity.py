@@ -15,6 +15,10 @@ a study per choice (at least 10 runs x 2000 episodes), and the finding's own num
   4, the way a cautious or a reckless network pays; figure 9's paths are driven with each variant's networks.
 - the sonar cone (F8b, F9): 45 degrees by default on `compact` (8 sonars at 45 degree spacing, no gaps); 30
   (the Pioneer's, gaps between cones) and 60 (overlapping cones).
+- whether the odometry's noise accumulates (F12b, F12c, F14, A1): by default it disturbs each step's measured
+  motion and builds up in dead reckoning; here the pose is read afresh each step and only that reading is
+  disturbed (sim/odometry.py), on figure 12's schedule (every signal, and the odometry alone) and on figure 14's
+  sweep at 10%, 20% and 30% (every signal).
 - the Pioneer's speed map (T1a-T1d): no training; figure 8's networks and the tuned navigator driven in the lab
   under four maps (report.py).
 """
@@ -77,6 +81,8 @@ SWEEP_MODELS = {
     "actuators and odometry only": {"sonar": 0.0, "actuators": 1.0, "odometry": 1.0},
 }
 SWEEP_LEVELS = (0.10, 0.20, 0.30)
+EVERY_SIGNAL = {"sonar": 1.0, "actuators": 1.0, "odometry": 1.0}
+READ_AFRESH = {"odometry_accumulates": False}
 COLLISION_WEIGHTS = (0.25, 4.0)
 SONAR_CONES = (30.0, 60.0)
 
@@ -114,6 +120,31 @@ SENSITIVITIES: dict[str, Sensitivity] = {
                 {"preset": "dense"},
                 RB_NE,
                 ("scenario.noise", [{"level": lv, **gains} for gains in SWEEP_MODELS.values() for lv in SWEEP_LEVELS]),
+            ),  # fmt: skip
+        ),
+        Sensitivity(
+            "odometry-accumulation",
+            "whether the odometry's noise accumulates (figure 12's schedule, the pose read afresh each step)",
+            ("F12b", "F12c"),
+            _body(
+                "sensitivity: odometry noise that does not accumulate",
+                {"preset": "dense-noise"},
+                RB_NE,
+                (
+                    "scenario.noise",
+                    [{**RAMP, **gains, **READ_AFRESH} for gains in (EVERY_SIGNAL, ONE_SIGNAL["odometry only"])],
+                ),
+            ),  # fmt: skip
+        ),
+        Sensitivity(
+            "odometry-accumulation-sweep",
+            "whether the odometry's noise accumulates, on figure 14's sweep at 10%, 20% and 30%",
+            ("F14", "A1"),
+            _body(
+                "sensitivity: odometry noise that does not accumulate, on figure 14's sweep",
+                {"preset": "dense"},
+                RB_NE,
+                ("scenario.noise", [{"level": lv, **EVERY_SIGNAL, **READ_AFRESH} for lv in SWEEP_LEVELS]),
             ),  # fmt: skip
         ),
         Sensitivity(

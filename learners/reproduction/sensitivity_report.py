@@ -37,11 +37,18 @@ def _judge(finding: str, ev: fd.Evidence) -> str:
     return f"**{j.verdict}**: {j.measured}"
 
 
+def _noise_model(noise: dict[str, Any]) -> str:
+    """A noise model by its signals' gains (those it sets) and whether the odometry's noise accumulates."""
+    parts = [f"{k}={noise[k]}" for k in ("sonar", "actuators", "odometry") if k in noise]
+    if noise.get("odometry_accumulates") is False:
+        parts.append("odometry read afresh")
+    return ", ".join(parts)
+
+
 def _value(values: dict[str, Any]) -> str:
     (v,) = values.values()
     if isinstance(v, dict):  # a noise model names its signals; other changes every field they set
-        signals = [k for k in ("sonar", "actuators", "odometry") if k in v]
-        return ", ".join(f"{k}={v[k]}" for k in (signals or v))
+        return _noise_model(v) or ", ".join(f"{k}={v[k]}" for k in v)
     return str(v)
 
 
@@ -64,7 +71,7 @@ def _per_point(
     return md + [""]
 
 
-def _noise_sweep(base: fd.Evidence, study: StudyRuns | None) -> list[str]:
+def _noise_sweep(base: fd.Evidence, study: StudyRuns | None, title: str, note: str) -> list[str]:
     """F14 and A1 with figure 14's sweep run under another noise model: per model, its points at 10-30% and
     figure 14's own 0% point (rule-based and neuro-evolution: the study runs no random driver)."""
     fig14 = base.studies.get("fig14")
@@ -74,14 +81,11 @@ def _noise_sweep(base: fd.Evidence, study: StudyRuns | None) -> list[str]:
     models: dict[str, list[Point]] = {}
     for p in study.points:
         (noise,) = p.values.values()
-        name = ", ".join(f"{k}={noise[k]}" for k in ("sonar", "actuators", "odometry"))
+        name = _noise_model(noise)
         models.setdefault(name, [Point(0, {"scenario.noise.level": 0.0}, zero.scenario,
                                        {k: zero.curves[k] for k in (fd.RB, fd.NE) if k in zero.curves})])  # fmt: skip
         models[name].append(Point(len(models[name]), {"scenario.noise.level": noise["level"]}, p.scenario, p.curves))
-    md = ["### Noise model on figure 14's sweep (F14, A1): which signals carry the noise", "",
-          "Figure 14 (every signal) is above. Each row is the sweep at 10%, 20% and 30% with the noise on some "
-          "signals only, and figure 14's own 0% point; the best other learner is rule-based (no random driver).",
-          "", "| signals | F14 | A1 |", "|---|---|---|"]  # fmt: skip
+    md = [title, "", note, "", "| noise model | F14 | A1 |", "|---|---|---|"]
     for name, points in models.items():
         ev = fd.Evidence({**base.studies, "fig14": StudyRuns("fig14", "fig14", points)}, base.table1, base.paths)
         md.append(f"| {name} | {_judge('F14', ev)} | {_judge('A1', ev)} |")
@@ -119,7 +123,22 @@ def _variants(out: Path, base: fd.Evidence, seed: int) -> list[str]:
                      "The default (every signal) is figure 12 above.")  # fmt: skip
     md += _per_point(base, load(d, "fence-gap"), "fig7", ("F7a", "F7b", "F7c"), "gap m",
                      "### The fence's gap width (F7a, F7b, F7c)", "0.5 m (the default) is figure 7 above.")  # fmt: skip
-    md += _noise_sweep(base, load(d, "noise-model-sweep"))
+    md += _noise_sweep(base, load(d, "noise-model-sweep"),
+                       "### Noise model on figure 14's sweep (F14, A1): which signals carry the noise",
+                       "Figure 14 (every signal) is above. Each row is the sweep at 10%, 20% and 30% with the noise "
+                       "on some signals only, and figure 14's own 0% point; the best other learner is rule-based "
+                       "(no random driver).")  # fmt: skip
+    md += _per_point(base, load(d, "odometry-accumulation"), "fig12", ("F12b", "F12c"), "noise model",
+                     "### Odometry noise that does not accumulate (F12b, F12c): figure 12's schedule",
+                     "By default the odometry's noise disturbs each step's measured motion and builds up in dead "
+                     "reckoning (figure 12 above; the noise-model study's odometry-only row). Here the pose is "
+                     "read afresh each step and only that reading is disturbed: the destination's distance and "
+                     "bearing each by a relative error of the level.")  # fmt: skip
+    md += _noise_sweep(base, load(d, "odometry-accumulation-sweep"),
+                       "### Odometry noise that does not accumulate, on figure 14's sweep (F14, A1)",
+                       "Every signal carries the noise, as in figure 14, with the pose read afresh each step; "
+                       "the sweep at 10%, 20% and 30% and figure 14's own 0% point (without noise the odometry "
+                       "models agree); the best other learner is rule-based (no random driver).")  # fmt: skip
     md += _paths_and_f8b(base, load(d, "objective-weights"), out, seed, "objective weights",
                          "### The objective's weights (F8b, F9): the weight of a second in collision recovery",
                          "gamma 1 (the default) is figures 8 and 9 above. F8b's second part (rule-based on dense "

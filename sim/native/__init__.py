@@ -119,6 +119,7 @@ class NativeEngine:
             sim._sonar_gain,
             sim._actuator_gain,
             sim._odometry_gain,
+            int(sim._odometry_accumulates),
         )
         ob = sim.obstacles
         self._sim = sim

@@ -85,6 +85,7 @@ typedef struct {
     double dest_x, dest_y, goal_radius;
     int64_t max_steps;
     double sonar_gain, actuator_gain, odometry_gain; /* each signal's noise as a multiple of the level */
+    int odometry_accumulates;                        /* 1: odometry_update (dead reckoning), 0: odometry_read */
 } Robot;
 
 /* ---- the parts of one control step (geometry.c, navigation.c, physics.c) -------------------------- */
@@ -119,6 +120,7 @@ int recovery_override(const Robot *r, Recovery *rec, const double *readings, dou
 
 typedef struct { double x, y, heading; } Pose;
 void odometry_update(Pose *odo, Pose before, Pose after, const double *noise /* 3 or NULL */);
+void odometry_read(Pose *odo, Pose truth, double dest_x, double dest_y, const double *noise /* 3 or NULL */);
 
 typedef struct {
     const Chipmunk *cp;

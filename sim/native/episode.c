@@ -114,7 +114,10 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         double moved;
         if (py_hypot(hypot, after.x - before.x, after.y - before.y, &moved) < 0) return -1;
         path_length += moved;
-        odometry_update(&odo, before, after, odo_noise);
+        if (r->odometry_accumulates)
+            odometry_update(&odo, before, after, odo_noise);
+        else
+            odometry_read(&odo, after, r->dest_x, r->dest_y, odo_noise);
 
         double clearance = nearest_parts(g, after.x, after.y, &nearest, &second);
         free_space = clearance - r->reach;

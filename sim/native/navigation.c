@@ -161,3 +161,18 @@ void odometry_update(Pose *odo, Pose before, Pose after, const double *noise) {
     odo->y += s * forward + c * side;
     odo->heading += turn;
 }
+
+/* sim.odometry.Odometry.read: the pose read afresh, its destination distance and bearing disturbed */
+void odometry_read(Pose *odo, Pose truth, double dest_x, double dest_y, const double *noise) {
+    if (!noise) {
+        *odo = truth;
+        return;
+    }
+    double dx = dest_x - truth.x, dy = dest_y - truth.y;
+    const double pi = 3.141592653589793; /* Python's math.pi; -std=c11 has no M_PI */
+    double bearing = py_mod(atan2(dy, dx) - truth.heading + pi, 2.0 * pi) - pi;
+    double k = 1.0 + noise[0];
+    odo->x = dest_x - k * dx;
+    odo->y = dest_y - k * dy;
+    odo->heading = truth.heading - bearing * noise[1];
+}
