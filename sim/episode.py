@@ -24,6 +24,7 @@ import numpy as np
 from sim import native
 from sim.drive import Drive, speed_from_quality
 from sim.geometry import obstacle_arrays
+from sim.noise import SQRT3
 from sim.objective import ObjectiveTerms, episode_objective
 from sim.odometry import Odometry
 from sim.physics import World
@@ -116,7 +117,6 @@ class Simulator:
         self.world = World(scenario, self.platform)
         self.drive = Drive(self.platform, self.dt)
         self.recovery = CollisionRecovery(self.platform, self.dt)
-        self.odometry = Odometry()
         self.engine = engine
         self._max_speed = self.platform.max_speed_mps
         speed_map = scenario.speed_map or self.platform.speed_map
@@ -125,6 +125,10 @@ class Simulator:
         gains = scenario.noise  # each signal's noise as a multiple of the level (sim/noise.py)
         self._sonar_gain, self._actuator_gain, self._odometry_gain = gains.sonar, gains.actuators, gains.odometry
         self._odometry_accumulates = gains.odometry_accumulates
+        self._relative = gains.relative
+        self._uniform = gains.distribution == "uniform"
+        step_m, step_rad = self._max_speed * self.dt, self.drive.max_turn * self.dt  # a step at full speed, turn
+        self.odometry = Odometry(None if self._relative else (step_m, step_m, step_rad))
         self._native = native.NativeEngine(self) if engine == "native" else None
         self._sonar_kind = sonar
         self._reference: _ReferenceParts | None = None
@@ -189,16 +193,30 @@ class Simulator:
         m = self._measured
         if self.noise > 0.0:
             self.sonar.read(x, y, h, self._true)
-            # m = true * (1 + noise * N(0, 1)), in place: the draws land in a buffer (the same stream
-            # as standard_normal(n)), so nothing is allocated per step.
-            factor = self._rng.standard_normal(out=self._factor)
-            factor *= self.noise * self._sonar_gain
-            factor += 1.0
-            np.multiply(self._true, factor, out=m)
+            # m = true * (1 + noise * N(0, 1)) (or true + noise * range * N(0, 1)), in place: the draws land in
+            # a buffer (the same stream as standard_normal(n)), so nothing is allocated per step.
+            factor = self._unit_draws(self._factor)
+            if self._relative:
+                factor *= self.noise * self._sonar_gain
+                factor += 1.0
+                np.multiply(self._true, factor, out=m)
+            else:
+                factor *= self.noise * self._sonar_gain * self._range
+                np.add(self._true, factor, out=m)
             np.clip(m, 0.0, self._range, out=m)
         else:  # without noise the measurement is the true reading: read it in place
             self.sonar.read(x, y, h, m)
         return self.states.update(m, self.odometry.pose(), self.destination)
+
+    def _unit_draws(self, out: np.ndarray) -> np.ndarray:
+        """Fill `out` with draws of mean 0 and standard deviation 1 from the episode's generator."""
+        if not self._uniform:
+            return self._rng.standard_normal(out=out)
+        self._rng.random(out=out)  # [0, 1) -> [-sqrt(3), sqrt(3))
+        out *= 2.0
+        out -= 1.0
+        out *= SQRT3
+        return out
 
     def step(self, path: int, quality: float, qualities: np.ndarray | None = None) -> PathState:
         """Drive along `path` (index of the chosen path, degrees CCW from the nose) for one control step."""
@@ -214,10 +232,14 @@ class Simulator:
         odo_noise = None
         if self.noise > 0.0:
             # Python floats, not numpy scalars: the same values, cheaper arithmetic downstream.
-            e = (self.noise * self._rng.standard_normal(5)).tolist()
+            e = (self.noise * self._unit_draws(np.empty(5))).tolist()
             a, g = self._actuator_gain, self._odometry_gain
-            v *= 1.0 + e[0] * a
-            omega *= 1.0 + e[1] * a
+            if self._relative:
+                v *= 1.0 + e[0] * a
+                omega *= 1.0 + e[1] * a
+            else:
+                v += e[0] * a * self._max_speed
+                omega += e[1] * a * self.drive.max_turn
             odo_noise = (e[2] * g, e[3] * g, e[4] * g)
 
         before = self.pose

@@ -7,15 +7,21 @@ noise it does not say; which signals carry it, and how much, are settings (`sona
 each a multiple of the level, 0 for none), so a finding that hangs on the choice can be tested. Whether the
 odometry's noise accumulates is one too (`odometry_accumulates`, sim/odometry.py): by default it disturbs each
 step's measured motion and builds up in the dead-reckoned pose, as real dead reckoning does; turned off, the robot
-reads its pose afresh each step and only that reading is disturbed. The draws are the same whatever the
-multiples and the odometry model, so two noise models meet the same random numbers.
+reads its pose afresh each step and only that reading is disturbed. So are whether the noise is relative
+(`relative`: by default L x the value disturbed; off, L x the signal's full scale, so a standing robot's odometry
+drifts and a near reading is as uncertain as a far one) and its distribution (`distribution`: Gaussian, or
+uniform of the same standard deviation). The draws are the same whatever the multiples, the odometry model and
+relative or absolute, so two such noise models meet the same random numbers; the uniform draws are others.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+SQRT3 = math.sqrt(3.0)  # a uniform draw on [-sqrt(3), sqrt(3)] has standard deviation 1
 
 
 class NoiseSchedule(BaseModel):
@@ -48,10 +54,27 @@ class NoiseSchedule(BaseModel):
         ),
     )
 
+    relative: bool = Field(
+        True,
+        description=(
+            "true: each draw's standard deviation is the level x the value it disturbs; false: the level x the "
+            "signal's full scale (the sonar's range, the top speed and turn rate, a step's travel and turn at "
+            "them); absolute noise needs odometry_accumulates true"
+        ),
+    )
+    distribution: Literal["gaussian", "uniform"] = Field(
+        "gaussian", description="the draws' distribution; uniform has the same standard deviation as gaussian"
+    )
+
     @model_validator(mode="after")
     def _ramp_ordered(self) -> NoiseSchedule:
         if self.kind == "ramp" and self.ramp_end <= self.ramp_start:
             raise ValueError("noise: a ramp needs ramp_end > ramp_start")
+        if not self.relative and not self.odometry_accumulates:
+            raise ValueError(
+                "noise: relative=false is defined for dead-reckoned odometry only; with odometry_accumulates=false "
+                "the odometry's noise is relative to the destination's distance and bearing (relative=true)"
+            )
         return self
 
     def level_at(self, episode: int) -> float:

@@ -16,8 +16,10 @@ import math
 
 
 class Odometry:
-    def __init__(self) -> None:
+    def __init__(self, scale: tuple[float, float, float] | None = None) -> None:
+        """`scale`: None for relative noise; else absolute noise's full scale of (forward, sideways, turn)."""
         self.x = self.y = self.heading = 0.0
+        self.scale = scale
 
     def reset(self, x: float, y: float, heading: float) -> None:
         self.x, self.y, self.heading = x, y, heading
@@ -28,9 +30,10 @@ class Odometry:
         after: tuple[float, float, float],
         noise: tuple[float, float, float] | None = None,
     ) -> None:
-        """Integrate one step of true motion `before` -> `after`, disturbed by relative `noise` factors.
+        """Integrate one step of true motion `before` -> `after`, disturbed by `noise`.
 
-        `noise` holds (forward, sideways, turn) multipliers minus one, i.e. sigma * N(0, 1) draws.
+        `noise` holds (forward, sideways, turn) draws of standard deviation sigma: relative errors (multipliers
+        minus one), or with a `scale`, errors in units of it.
         """
         x0, y0, h0 = before
         dx, dy = after[0] - x0, after[1] - y0
@@ -38,10 +41,14 @@ class Odometry:
         forward = c * dx + s * dy
         side = -s * dx + c * dy
         turn = after[2] - h0
-        if noise is not None:
+        if noise is not None and self.scale is None:
             forward *= 1.0 + noise[0]
             side *= 1.0 + noise[1]
             turn *= 1.0 + noise[2]
+        elif noise is not None:
+            forward += noise[0] * self.scale[0]
+            side += noise[1] * self.scale[1]
+            turn += noise[2] * self.scale[2]
         c, s = math.cos(self.heading), math.sin(self.heading)
         self.x += c * forward - s * side
         self.y += s * forward + c * side

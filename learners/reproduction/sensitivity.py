@@ -15,10 +15,12 @@ a study per choice (at least 10 runs x 2000 episodes), and the finding's own num
   4, the way a cautious or a reckless network pays; figure 9's paths are driven with each variant's networks.
 - the sonar cone (F8b, F9): 45 degrees by default on `compact` (8 sonars at 45 degree spacing, no gaps); 30
   (the Pioneer's, gaps between cones) and 60 (overlapping cones).
-- whether the odometry's noise accumulates (F12b, F12c, F14, A1): by default it disturbs each step's measured
-  motion and builds up in dead reckoning; here the pose is read afresh each step and only that reading is
-  disturbed (sim/odometry.py), on figure 12's schedule (every signal, and the odometry alone) and on figure 14's
-  sweep at 10%, 20% and 30% (every signal).
+- how the noise is drawn and applied (F12b, F12c, F14, A1), each on figure 12's schedule and on figure 14's sweep
+  at 10%, 20% and 30%, every signal carrying it: whether the odometry's noise accumulates (by default it disturbs
+  each step's measured motion and builds up in dead reckoning; here the pose is read afresh each step and only
+  that reading is disturbed, sim/odometry.py; figure 12's schedule also with the odometry alone), relative or
+  absolute (the level x the value, or x the signal's full scale) and the distribution (Gaussian, or uniform of the
+  same standard deviation).
 - the Pioneer's speed map (T1a-T1d): no training; figure 8's networks and the tuned navigator driven in the lab
   under four maps (report.py).
 """
@@ -82,7 +84,36 @@ SWEEP_MODELS = {
 }
 SWEEP_LEVELS = (0.10, 0.20, 0.30)
 EVERY_SIGNAL = {"sonar": 1.0, "actuators": 1.0, "odometry": 1.0}
-READ_AFRESH = {"odometry_accumulates": False}
+
+
+@dataclass(frozen=True)
+class NoiseVariant:
+    """A way of drawing or applying the noise, run on figure 12's schedule and on figure 14's sweep."""
+
+    name: str
+    choice: str
+    change: dict[str, Any]  # the fields of sim.noise.NoiseSchedule it sets
+    ramp_gains: tuple[dict[str, float], ...] = (EVERY_SIGNAL,)  # figure 12's noise models it runs
+
+    def studies(self) -> list[Sensitivity]:
+        ramp = [{**RAMP, **gains, **self.change} for gains in self.ramp_gains]
+        sweep = [{"level": lv, **EVERY_SIGNAL, **self.change} for lv in SWEEP_LEVELS]
+        on_ramp = _body(f"sensitivity: {self.choice}", {"preset": "dense-noise"}, RB_NE, ("scenario.noise", ramp))
+        on_sweep = _body(f"sensitivity: {self.choice}, on figure 14's sweep", {"preset": "dense"}, RB_NE,
+                         ("scenario.noise", sweep))  # fmt: skip
+        return [
+            Sensitivity(self.name, f"{self.choice} (figure 12's schedule)", ("F12b", "F12c"), on_ramp),
+            Sensitivity(f"{self.name}-sweep", f"{self.choice}, on figure 14's sweep at 10%, 20% and 30%",
+                        ("F14", "A1"), on_sweep),
+        ]  # fmt: skip
+
+
+NOISE_VARIANTS = (
+    NoiseVariant("odometry-accumulation", "odometry noise that does not accumulate", {"odometry_accumulates": False},
+                 (EVERY_SIGNAL, ONE_SIGNAL["odometry only"])),
+    NoiseVariant("noise-scale", "absolute noise (the level x each signal's full scale)", {"relative": False}),
+    NoiseVariant("noise-distribution", "uniform noise of the same standard deviation", {"distribution": "uniform"}),
+)  # fmt: skip
 COLLISION_WEIGHTS = (0.25, 4.0)
 SONAR_CONES = (30.0, 60.0)
 
@@ -123,31 +154,6 @@ SENSITIVITIES: dict[str, Sensitivity] = {
             ),  # fmt: skip
         ),
         Sensitivity(
-            "odometry-accumulation",
-            "whether the odometry's noise accumulates (figure 12's schedule, the pose read afresh each step)",
-            ("F12b", "F12c"),
-            _body(
-                "sensitivity: odometry noise that does not accumulate",
-                {"preset": "dense-noise"},
-                RB_NE,
-                (
-                    "scenario.noise",
-                    [{**RAMP, **gains, **READ_AFRESH} for gains in (EVERY_SIGNAL, ONE_SIGNAL["odometry only"])],
-                ),
-            ),  # fmt: skip
-        ),
-        Sensitivity(
-            "odometry-accumulation-sweep",
-            "whether the odometry's noise accumulates, on figure 14's sweep at 10%, 20% and 30%",
-            ("F14", "A1"),
-            _body(
-                "sensitivity: odometry noise that does not accumulate, on figure 14's sweep",
-                {"preset": "dense"},
-                RB_NE,
-                ("scenario.noise", [{"level": lv, **EVERY_SIGNAL, **READ_AFRESH} for lv in SWEEP_LEVELS]),
-            ),  # fmt: skip
-        ),
-        Sensitivity(
             "objective-weights",
             "the objective's weight of a second in collision recovery (gamma)",
             ("F8b", "F9"),
@@ -169,6 +175,7 @@ SENSITIVITIES: dict[str, Sensitivity] = {
                 ("scenario.sonar_cone_deg", list(SONAR_CONES)),
             ),  # fmt: skip
         ),
+        *(study for variant in NOISE_VARIANTS for study in variant.studies()),
         Sensitivity(
             "neuroevolution-settings",
             "neuro-evolution's mutation scale, epsilon, hidden units and parent credit, on dense",

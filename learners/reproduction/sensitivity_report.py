@@ -10,6 +10,7 @@ from learners.reproduction import findings as fd
 from learners.reproduction import paths, transfer
 from learners.reproduction.items import TUNED_RULE_BASED
 from learners.reproduction.runs import Curves, Point, StudyRuns, load
+from learners.reproduction.sensitivity import NOISE_VARIANTS
 from learners.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim.scenario import Scenario
 
@@ -20,6 +21,18 @@ PIONEER_MAPS = [
     {"full_speed_quality": 0.9, "top_speed_fraction": 0.6},
     {"full_speed_quality": 0.75, "top_speed_fraction": 0.6},
 ]
+
+NOISE_NOTES = {
+    "odometry-accumulation": "By default the odometry's noise disturbs each step's measured motion and builds up in "
+    "dead reckoning (the noise-model study's odometry-only row is that alone). Here the pose is read afresh each "
+    "step and only that reading is disturbed: the destination's distance and bearing each by a relative error of "
+    "the level.",
+    "noise-scale": "By default each draw's standard deviation is the level x the value it disturbs. Here it is the "
+    "level x the signal's full scale: the sonar's 4 m range, the top speed and turn rate, a step's travel and turn "
+    "at them (so a standing robot's odometry drifts).",
+    "noise-distribution": "By default the draws are Gaussian. Here they are uniform with the same standard "
+    "deviation (no tails: bounded by 1.73 x the level).",
+}
 
 
 def _study(item: str, curves: dict[str, Curves], like: Point | None = None) -> StudyRuns:
@@ -42,6 +55,10 @@ def _noise_model(noise: dict[str, Any]) -> str:
     parts = [f"{k}={noise[k]}" for k in ("sonar", "actuators", "odometry") if k in noise]
     if noise.get("odometry_accumulates") is False:
         parts.append("odometry read afresh")
+    if noise.get("relative") is False:
+        parts.append("absolute")
+    if noise.get("distribution", "gaussian") != "gaussian":
+        parts.append(noise["distribution"])
     return ", ".join(parts)
 
 
@@ -128,17 +145,15 @@ def _variants(out: Path, base: fd.Evidence, seed: int) -> list[str]:
                        "Figure 14 (every signal) is above. Each row is the sweep at 10%, 20% and 30% with the noise "
                        "on some signals only, and figure 14's own 0% point; the best other learner is rule-based "
                        "(no random driver).")  # fmt: skip
-    md += _per_point(base, load(d, "odometry-accumulation"), "fig12", ("F12b", "F12c"), "noise model",
-                     "### Odometry noise that does not accumulate (F12b, F12c): figure 12's schedule",
-                     "By default the odometry's noise disturbs each step's measured motion and builds up in dead "
-                     "reckoning (figure 12 above; the noise-model study's odometry-only row). Here the pose is "
-                     "read afresh each step and only that reading is disturbed: the destination's distance and "
-                     "bearing each by a relative error of the level.")  # fmt: skip
-    md += _noise_sweep(base, load(d, "odometry-accumulation-sweep"),
-                       "### Odometry noise that does not accumulate, on figure 14's sweep (F14, A1)",
-                       "Every signal carries the noise, as in figure 14, with the pose read afresh each step; "
-                       "the sweep at 10%, 20% and 30% and figure 14's own 0% point (without noise the odometry "
-                       "models agree); the best other learner is rule-based (no random driver).")  # fmt: skip
+    for v in NOISE_VARIANTS:
+        md += _per_point(base, load(d, v.name), "fig12", ("F12b", "F12c"), "noise model",
+                         f"### {v.choice.capitalize()} (F12b, F12c): figure 12's schedule",
+                         NOISE_NOTES[v.name] + " Figure 12 above is the default.")  # fmt: skip
+        md += _noise_sweep(base, load(d, f"{v.name}-sweep"),
+                           f"### {v.choice.capitalize()}, on figure 14's sweep (F14, A1)",
+                           f"{NOISE_NOTES[v.name]} Every signal carries the noise, as in figure 14; the sweep at "
+                           "10%, 20% and 30% and figure 14's own 0% point (without noise the models agree); the "
+                           "best other learner is rule-based (no random driver).")  # fmt: skip
     md += _paths_and_f8b(base, load(d, "objective-weights"), out, seed, "objective weights",
                          "### The objective's weights (F8b, F9): the weight of a second in collision recovery",
                          "gamma 1 (the default) is figures 8 and 9 above. F8b's second part (rule-based on dense "

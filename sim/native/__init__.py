@@ -120,6 +120,8 @@ class NativeEngine:
             sim._actuator_gain,
             sim._odometry_gain,
             int(sim._odometry_accumulates),
+            int(sim._relative),
+            int(sim._uniform),
         )
         ob = sim.obstacles
         self._sim = sim

@@ -86,6 +86,8 @@ typedef struct {
     int64_t max_steps;
     double sonar_gain, actuator_gain, odometry_gain; /* each signal's noise as a multiple of the level */
     int odometry_accumulates;                        /* 1: odometry_update (dead reckoning), 0: odometry_read */
+    int relative;                                    /* 1: noise x the value, 0: noise x the signal's full scale */
+    int uniform;                                     /* 1: uniform draws of unit variance, 0: Gaussian */
 } Robot;
 
 /* ---- the parts of one control step (geometry.c, navigation.c, physics.c) -------------------------- */
@@ -119,7 +121,8 @@ int recovery_override(const Robot *r, Recovery *rec, const double *readings, dou
                       double contact, double *turn);
 
 typedef struct { double x, y, heading; } Pose;
-void odometry_update(Pose *odo, Pose before, Pose after, const double *noise /* 3 or NULL */);
+void odometry_update(Pose *odo, Pose before, Pose after, const double *noise /* 3 or NULL */,
+                     const double *scale /* 3: absolute noise's full scale, or NULL: relative */);
 void odometry_read(Pose *odo, Pose truth, double dest_x, double dest_y, const double *noise /* 3 or NULL */);
 
 typedef struct {

@@ -20,6 +20,16 @@ typedef struct {
     PathState state;
 } Observer;
 
+/* sim.episode.Simulator._unit_draws: mean 0, standard deviation 1, as numpy's generator draws them */
+static double unit_draw(bitgen_t *rng, int uniform) {
+    if (!uniform) return random_standard_normal(rng);
+    const double sqrt3 = 1.7320508075688772; /* sim.noise.SQRT3, math.sqrt(3.0) */
+    double u = random_standard_uniform(rng);  /* Generator.random: next_double */
+    u *= 2.0;
+    u -= 1.0;
+    return u * sqrt3;
+}
+
 /* sim.episode.Simulator._observe */
 static void observe(Observer *o, Pose pose, Pose estimate) {
     const Geometry *g = o->g;
@@ -27,10 +37,16 @@ static void observe(Observer *o, Pose pose, Pose estimate) {
     if (o->noise > 0.0) {
         sonar_read(g, pose.x, pose.y, pose.heading, o->true_reading);
         for (int k = 0; k < g->n_sonars; k++) {
-            double factor = random_standard_normal(o->noise_rng);
-            factor *= o->noise * o->r->sonar_gain;
-            factor += 1.0;
-            double v = o->true_reading[k] * factor;
+            double factor = unit_draw(o->noise_rng, o->r->uniform);
+            double v;
+            if (o->r->relative) {
+                factor *= o->noise * o->r->sonar_gain;
+                factor += 1.0;
+                v = o->true_reading[k] * factor;
+            } else {
+                factor *= o->noise * o->r->sonar_gain * g->range_m;
+                v = o->true_reading[k] + factor;
+            }
             /* np.clip(m, 0.0, range): the NaN-propagating max, then min */
             v = isnan(v) ? v : (v > 0.0 ? v : 0.0);
             m[k] = isnan(v) ? v : (v < g->range_m ? v : g->range_m);
@@ -80,6 +96,8 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         record_pose(rec->est_pose, odo);
     }
     double qualities[N_PATHS];
+    /* sim.odometry.Odometry's scale: a step at full speed and full turn rate */
+    const double odo_scale[3] = {r->max_speed * r->dt, r->max_speed * r->dt, r->max_turn * r->dt};
 
     while (!done) {
         double quality;
@@ -101,9 +119,14 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         double e[5];
         const double *odo_noise = NULL;
         if (noise > 0.0) {
-            for (int k = 0; k < 5; k++) e[k] = noise * random_standard_normal(noise_rng);
-            v *= 1.0 + e[0] * r->actuator_gain;
-            omega *= 1.0 + e[1] * r->actuator_gain;
+            for (int k = 0; k < 5; k++) e[k] = noise * unit_draw(noise_rng, r->uniform);
+            if (r->relative) {
+                v *= 1.0 + e[0] * r->actuator_gain;
+                omega *= 1.0 + e[1] * r->actuator_gain;
+            } else {
+                v += e[0] * r->actuator_gain * r->max_speed;
+                omega += e[1] * r->actuator_gain * r->max_turn;
+            }
             for (int k = 2; k < 5; k++) e[k] *= r->odometry_gain;
             odo_noise = e + 2;
         }
@@ -115,7 +138,7 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         if (py_hypot(hypot, after.x - before.x, after.y - before.y, &moved) < 0) return -1;
         path_length += moved;
         if (r->odometry_accumulates)
-            odometry_update(&odo, before, after, odo_noise);
+            odometry_update(&odo, before, after, odo_noise, r->relative ? NULL : odo_scale);
         else
             odometry_read(&odo, after, r->dest_x, r->dest_y, odo_noise);
 

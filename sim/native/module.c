@@ -132,7 +132,7 @@ static int copy_rows(PyObject *obj, Py_ssize_t columns, double **out, Py_ssize_t
  * robot: (dt, max_speed, max_turn, half_axle, accel_step, decel_step, turn_time_s, forward_cone_rad,
  *         full_speed_quality, map_speed, stop, half_over_decel, release, turn, recovery_max_steps, reach, turn_sweep,
  *         substep_travel_m, max_substeps, contact_check_m, dest_x, dest_y, goal_radius, max_steps,
- *         sonar_gain, actuator_gain, odometry_gain, odometry_accumulates)
+ *         sonar_gain, actuator_gain, odometry_gain, odometry_accumulates, relative, uniform)
  * chipmunk: the addresses of cpSpaceStep, cpBodyGetAngle, cpBodySetVelocity, cpBodySetAngularVelocity,
  *           cpBodyGetPosition, cpShapesCollide, cpSpaceShapeQuery, cpShapeGetCollisionType */
 static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
@@ -177,13 +177,13 @@ static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
     }
 
     Robot *r = &self->r;
-    if (!PyArg_ParseTuple(robot, "ddddddddddddddLdddLddddLdddi", &r->dt, &r->max_speed, &r->max_turn, &r->half_axle,
+    if (!PyArg_ParseTuple(robot, "ddddddddddddddLdddLddddLdddiii", &r->dt, &r->max_speed, &r->max_turn, &r->half_axle,
                           &r->accel_step, &r->decel_step, &r->turn_time_s, &r->forward_cone_rad,
                           &r->full_speed_quality, &r->map_speed, &r->stop, &r->half_over_decel, &r->release, &r->turn,
                           &r->recovery_max_steps, &r->reach, &r->turn_sweep, &r->substep_travel_m,
                           &r->max_substeps, &r->contact_check_m, &r->dest_x, &r->dest_y, &r->goal_radius,
                           &r->max_steps, &r->sonar_gain, &r->actuator_gain, &r->odometry_gain,
-                          &r->odometry_accumulates))
+                          &r->odometry_accumulates, &r->relative, &r->uniform))
         return -1;
     if (tuple_of_ints(front, r->front, MAX_SONARS, &r->n_front, "front") < 0) return -1;
     if (tuple_of_ints(left, r->left, MAX_SONARS, &r->n_left, "left") < 0) return -1;

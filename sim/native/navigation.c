@@ -144,16 +144,20 @@ int recovery_override(const Robot *r, Recovery *rec, const double *readings, dou
 }
 
 /* sim.odometry.Odometry.update */
-void odometry_update(Pose *odo, Pose before, Pose after, const double *noise) {
+void odometry_update(Pose *odo, Pose before, Pose after, const double *noise, const double *scale) {
     double dx = after.x - before.x, dy = after.y - before.y;
     double c = cos(before.heading), s = sin(before.heading);
     double forward = c * dx + s * dy;
     double side = -s * dx + c * dy;
     double turn = after.heading - before.heading;
-    if (noise) {
+    if (noise && !scale) {
         forward *= 1.0 + noise[0];
         side *= 1.0 + noise[1];
         turn *= 1.0 + noise[2];
+    } else if (noise) {
+        forward += noise[0] * scale[0];
+        side += noise[1] * scale[1];
+        turn += noise[2] * scale[2];
     }
     c = cos(odo->heading);
     s = sin(odo->heading);

@@ -11,8 +11,9 @@ from learners.reproduction import measures as m
 from learners.reproduction.findings import FINDINGS, Evidence, judge_all
 from learners.reproduction.items import ITEMS, item_names, trained_items
 from learners.reproduction.runs import METRICS, Curves, Point, StudyRuns
-from learners.reproduction.sensitivity import SENSITIVITIES
+from learners.reproduction.sensitivity import NOISE_VARIANTS, SENSITIVITIES
 from server.cli.study import check, plan_of
+from sim.noise import NoiseSchedule
 from sim.scenario import Scenario
 
 EPISODES = 2000
@@ -179,25 +180,29 @@ def test_every_item_and_sensitivity_study_is_a_valid_study_the_service_would_tak
         check(s.study(10, 2000, 0))
 
 
-def test_the_odometry_studies_change_only_whether_the_odometry_noise_accumulates() -> None:
-    """Figure 12's and figure 14's worlds, the pose read afresh: the rest of each noise model as the item's."""
+@pytest.mark.parametrize("variant", NOISE_VARIANTS, ids=lambda v: v.name)
+def test_a_noise_variants_studies_change_only_what_it_says(variant) -> None:
+    """Figure 12's and figure 14's worlds with the variant's noise fields: every other field as the item's."""
 
     def worlds(body: dict) -> list[tuple[dict, Scenario]]:
         return [(p.values, Scenario.model_validate(p.scenario)) for p in plan_of(check(body)).points]
 
     ((_, fig12),) = worlds(ITEMS["fig12"].study(2, 2000, 0))
     fig14 = {v["scenario.noise.level"]: sc for v, sc in worlds(ITEMS["fig14"].study(2, 2000, 0))}
-    ramp = [sc for _, sc in worlds(SENSITIVITIES["odometry-accumulation"].study(2, 2000, 0))]
-    sweep = [sc for _, sc in worlds(SENSITIVITIES["odometry-accumulation-sweep"].study(2, 2000, 0))]
-    assert [sc.noise.odometry_accumulates for sc in ramp + sweep] == [False] * 5
-    every, odometry_only = ramp
+    ramp = [sc for _, sc in worlds(SENSITIVITIES[variant.name].study(2, 2000, 0))]
+    sweep = [sc for _, sc in worlds(SENSITIVITIES[f"{variant.name}-sweep"].study(2, 2000, 0))]
+    for sc in ramp + sweep:
+        assert {k: getattr(sc.noise, k) for k in variant.change} == variant.change
+        assert sc.noise != NoiseSchedule(**sc.noise.model_dump(exclude=set(variant.change)))
+    every = ramp[0]
+    assert every.noise.model_copy(update=NoiseSchedule().model_dump(include=set(variant.change))) == fig12.noise
     assert every.model_copy(update={"noise": fig12.noise}) == fig12
-    assert every.noise.model_copy(update={"odometry_accumulates": True}) == fig12.noise
-    assert (odometry_only.noise.sonar, odometry_only.noise.actuators, odometry_only.noise.odometry) == (0, 0, 1)
+    for sc, gains in zip(ramp[1:], variant.ramp_gains[1:], strict=True):
+        assert {k: getattr(sc.noise, k) for k in gains} == gains
     assert sorted(sc.noise.level for sc in sweep) == [0.1, 0.2, 0.3]
     for sc in sweep:
         same = fig14[sc.noise.level]
-        assert sc.noise.model_copy(update={"odometry_accumulates": True}) == same.noise
+        assert sc.noise.model_copy(update=NoiseSchedule().model_dump(include=set(variant.change))) == same.noise
         assert sc.model_copy(update={"noise": same.noise}) == same
 
 
