@@ -173,17 +173,23 @@ def evaluation_curves(s: Session, exp: ExperimentRecord, per_run: bool) -> dict[
 
 
 def to_csv(result: dict[str, Any], columns: tuple[str, ...]) -> bytes:
-    """One row per learner and point; with per-run values, one more column per run (run_<index>).
+    """One row per learner and point; with per-run values, one more column per run (run_<index>). A staged
+    experiment's rows say their stage (the stage of the row's first episode), after the kind.
 
     Labels and kinds are [a-z0-9._-] (the schema says so), so no cell needs quoting.
     """
     run_indices = sorted({rv["index"] for c in result["learners"] for rv in c["run_values"] or ()})
-    header = ["learner", "kind", *columns, *(f"run_{i}" for i in run_indices)]
+    stages = result.get("stages")
+    first_episodes = np.array([st["first_episode"] for st in stages or ()], dtype=np.int64)
+    header = ["learner", "kind", *(["stage"] if stages else []), *columns, *(f"run_{i}" for i in run_indices)]
     lines = [",".join(header).encode()]
     for c in result["learners"]:
         n = len(c[columns[0]])
         per_run = {rv["index"]: rv["values"] for rv in c["run_values"] or ()}
         cells = [_cells(c[k]) for k in columns]
+        if stages:
+            episode = np.asarray(c["episode"], dtype=np.int64)
+            cells.insert(0, _cells(np.searchsorted(first_episodes, episode, side="right") - 1))
         cells += [_cells(per_run[i]) if i in per_run else [b""] * n for i in run_indices]
         lines.extend(b",".join(row) for row in zip([f"{c['learner']},{c['kind']}".encode()] * n, *cells, strict=True))
     return b"\n".join(lines) + b"\n"

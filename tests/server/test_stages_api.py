@@ -71,6 +71,23 @@ def test_a_staged_experiment_trains_every_stage_with_episodes_numbered_across_th
     assert {n["provenance"]["platform"] for n in listed} == {"pioneer-3dx"}  # trained last on the Pioneer
 
 
+def test_the_csv_of_a_staged_experiment_says_each_rows_stage(shared_server, staged) -> None:
+    for path, params in ((f"/api/experiments/{staged['id']}/curves", {"format": "csv", "runs": "true"}),
+                         (f"/api/experiments/{staged['id']}/curves", {"format": "csv", "points": "5"}),
+                         (f"/api/experiments/{staged['id']}/evaluations", {"format": "csv"})):  # fmt: skip
+        r = shared_server.get(path, params=params)
+        assert r.status_code == 200, r.text
+        header, *rows = [line.split(",") for line in r.text.strip().splitlines()]
+        assert header[:4] == ["learner", "kind", "stage", "episode"]
+        assert rows
+        for row in rows:
+            assert int(row[2]) == (0 if int(row[3]) < 12 else 1), row
+    plain = shared_server.create(experiment_body(name="one-world", learners=[{"kind": "random"}], episodes=3, runs=1))
+    shared_server.wait_status(plain["id"], {"done"}, timeout=60)
+    header = shared_server.get(f"/api/experiments/{plain['id']}/curves", params={"format": "csv"}).text.split("\n")[0]
+    assert header.split(",")[:3] == ["learner", "kind", "episode"]  # one scenario: no stage column
+
+
 def test_an_episode_of_the_second_stage_replays_in_the_second_stages_world(shared_server, staged) -> None:
     run = next(r for r in shared_server.runs(staged["id"]) if r["learner"] == "neuroevolution" and r["index"] == 0)
     curve = shared_server.get(f"/api/experiments/{staged['id']}/curves", params={"runs": "true"}).json()
