@@ -8,9 +8,19 @@ function value(v) {
   return String(v);
 }
 
+// How the noise is drawn and applied, where it is not the default (sim/noise.py): which signals carry it and
+// how much, whether the odometry's accumulates, relative or absolute, the distribution.
+function noiseModel(n) {
+  const gains = ["sonar", "actuators", "odometry"].filter((k) => (n[k] ?? 1) !== 1).map((k) => `${k} x${n[k]}`);
+  if (n.odometry_accumulates === false) gains.push("odometry read afresh each step");
+  if (n.relative === false) gains.push("absolute (x each signal's full scale)");
+  if (n.distribution && n.distribution !== "gaussian") gains.push(n.distribution);
+  return gains.length ? `; ${gains.join(", ")}` : "";
+}
+
 function noise(n) {
-  if (n.kind === "ramp") return `${n.level * 100}% ramped to ${n.ramp_to * 100}% over episodes ${n.ramp_start}-${n.ramp_end}`;
-  return n.level ? `${n.level * 100}% constant` : "none";
+  if (n.kind === "ramp") return `${n.level * 100}% ramped to ${n.ramp_to * 100}% over episodes ${n.ramp_start}-${n.ramp_end}${noiseModel(n)}`;
+  return n.level ? `${n.level * 100}% constant${noiseModel(n)}` : "none";
 }
 
 function params(p) {
