@@ -261,4 +261,4 @@ def test_the_networks_argmax_by_bounds_is_the_argmax_of_every_path(platform: str
         state = builder.update(readings, estimate, sim.destination)
         expected = policy.choose_path(state)
         assert sim._native.choose_at(policy.native(), readings, estimate) == expected, k
-        assert sim._native.choose_at(policy.native(), readings, estimate, every_path=True) == expected, k
+        assert sim._native.choose_at(policy.native(), readings, estimate, plain=True) == expected, k

@@ -51,6 +51,9 @@ _CHIPMUNK = (
 )
 
 
+PCG64_PROBE_SEED = 20261219
+
+
 def available() -> bool:
     """Whether the extension was built (`pip install` builds it; it needs a C compiler)."""
     return _engine is not None
@@ -123,6 +126,10 @@ class NativeEngine:
         ob = sim.obstacles
         self._sim = sim
         self._n_sonars = len(sim.platform.sonar.sonars)
+        # False: none of the engine's shortcuts (the network's and the rule-based argmax by bounds, the random
+        # driver's inline PCG64), every number computed as the reference computes it; for tests and benchmarks.
+        self.shortcuts = True
+        probe = np.random.PCG64(PCG64_PROBE_SEED)  # kept alive while the engine checks its inline draws on it
         self._engine = _engine.Engine(
             np.ascontiguousarray(ob.circles),
             np.ascontiguousarray(ob.squares),
@@ -142,6 +149,7 @@ class NativeEngine:
             np.cos,
             np.power,
             math.hypot,
+            probe.capsule,
         )
 
     # The parts of a step, each the number its reference computes (the tests pin them one by one).
@@ -174,12 +182,13 @@ class NativeEngine:
         readings: np.ndarray,
         estimate: tuple[float, float, float],
         qualities: np.ndarray | None = None,
-        every_path: bool = False,
+        plain: bool = False,
     ) -> tuple[int, float]:
         """The policy's choose_path on the state of `readings` at the estimated pose, as an episode chooses: a
-        network finds the argmax by bounds (sim/native/policies.c) unless `every_path`."""
+        network finds the argmax by bounds, the rule-based navigator from a few paths a sonar sector
+        (sim/native/policies.c), unless `plain`."""
         readings = np.ascontiguousarray(readings, dtype=np.float64)
-        return self._engine.choose_at(spec, readings, *estimate, qualities, every_path)
+        return self._engine.choose_at(spec, readings, *estimate, qualities, plain)
 
     def run(
         self, spec: NativeSpec, rng: np.random.Generator, noise: float, start: Start, heading: float, record: bool
@@ -198,6 +207,7 @@ class NativeEngine:
             _address(world.body._body),
             _address(world.shape._shape),
             buffers,
+            not self.shortcuts,
         )
         steps = out[0]
         trajectory = None

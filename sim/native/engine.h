@@ -51,6 +51,17 @@ typedef struct { Loop exp_f32, exp_f64, cos_f64, power_f64; } NumpyLoops;
 
 /* out[i] = f(in[i]) for n contiguous elements of `size` bytes (in == out allowed, as numpy allows). */
 void loop_unary(const Loop *loop, const void *in, void *out, Py_ssize_t n, Py_ssize_t size);
+/* x[i] = x[i] ** exponent over n float64, as np.power(array, python_float, out=array) calls its loop. */
+void loop_power_scalar(const Loop *loop, double *x, double exponent, Py_ssize_t n);
+
+/* np.radians of a float64: one product with pi / 180 */
+static inline double np_radians(double deg) { return deg * (3.141592653589793238462643383279502884 / 180.0); }
+
+/* numpy's clip of a float64 (the NaN-propagating max, then min) */
+static inline double np_clip(double x, double lo, double hi) {
+    double t = isnan(x) ? x : (x > lo ? x : lo);
+    return isnan(t) ? t : (t < hi ? t : hi);
+}
 
 /* ---- the world, the robot and the navigation layer: fixed for a Simulator ------------------------- */
 
@@ -137,7 +148,8 @@ typedef struct {
     enum PolicyKind kind;
     const NumpyLoops *np;
     int fused;       /* cpu_has_fma(): whether numba fused the network's hidden layer (see policies.c) */
-    int every_path;  /* evaluate all 360 paths, as the reference does, instead of bounding (for the tests) */
+    int plain;       /* 1: none of the shortcuts, every path evaluated and every draw made as the reference does
+                      * (the tests and benchmarks compare the two) */
     int n_sectors;   /* Geometry's sectors, for the bounds */
     const int16_t *sector_lo, *sector_hi;
     /* POLICY_MLP: learners.mlp.MLPPolicy's packed float32 parameters and work buffer */
@@ -146,8 +158,10 @@ typedef struct {
     float *work;         /* (H + 3, 360) */
     /* POLICY_RULE_BASED: learners.rule_based.RuleBasedParams */
     double direct_exponent, safe_min_m, safe_full_m;
+    int sector_loops_ok; /* numpy's cos and power loops (this exponent) are elementwise: sectors.c may shortcut */
     /* POLICY_UNIFORM, POLICY_SOFTMAX_MLP: the generator the policy draws from */
     bitgen_t *rng;
+    int rng_inline; /* POLICY_UNIFORM: rng is numpy's PCG64 as pcg64_probe found it, drawn inline (pcg64.c) */
     /* POLICY_SOFTMAX_MLP: learners.policy_gradient.StochasticPathPolicy */
     const double *params; /* 4H + 1, float64 */
     double *hidden_buf;   /* (360, H) */
@@ -165,6 +179,18 @@ void exp_array(const double *x, double *out, Py_ssize_t n);
 int exp_init(void);
 /* The chosen path and its quality; `qualities` (360 doubles or NULL) receives what the choice was made from. */
 int policy_choose(Policy *p, const PathState *s, double *quality, double *qualities);
+
+/* sectors.c: the rule-based navigator's argmax and quality from a few paths a sonar sector, exactly the
+ * reference's, or -1 when that cannot be shown (then every path is computed); and whether numpy's cos and
+ * power (this exponent; 1: cos alone) loops compute each element alike wherever it stands in the array. */
+int rule_based_by_sectors(Policy *p, const PathState *s, double *quality);
+int sector_loops_elementwise(const NumpyLoops *np, double exponent);
+void sector_counts(long long *answered, long long *declined, int reset);
+
+/* pcg64.c: whether `probe` (a PCG64) draws inline exactly as through its next_double; and the random driver's
+ * choice made from a generator that passed (its state advanced by N_PATHS draws, as next_double would). */
+int pcg64_probe(bitgen_t *probe);
+int pcg64_choose_uniform(bitgen_t *b, double *quality, double *qualities);
 
 /* ---- one episode (episode.c) ---------------------------------------------------------------------- */
 

@@ -15,6 +15,7 @@ typedef struct {
     const Physics *phys;
     bitgen_t *noise_rng;
     double noise;
+    int needs_state; /* 0: the policy reads no path state (the random driver's draws), so none is made */
     double true_reading[MAX_SONARS];
     double measured[MAX_SONARS];
     PathState state;
@@ -38,7 +39,8 @@ static void observe(Observer *o, Pose pose, Pose estimate) {
     } else {
         sonar_read(g, pose.x, pose.y, pose.heading, m);
     }
-    path_state(g, m, estimate.x, estimate.y, estimate.heading, o->r->dest_x, o->r->dest_y, &o->state);
+    if (o->needs_state)
+        path_state(g, m, estimate.x, estimate.y, estimate.heading, o->r->dest_x, o->r->dest_y, &o->state);
 }
 
 /* CPython's math.hypot, called as the reference calls it (its algorithm differs between Python versions). */
@@ -73,7 +75,7 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
     Py_ssize_t nearest;
     double second;
     double free_space = nearest_parts(g, start.x, start.y, &nearest, &second) - r->reach;
-    Observer o = {g, r, phys, noise_rng, noise};
+    Observer o = {g, r, phys, noise_rng, noise, policy->kind != POLICY_UNIFORM || policy->plain};
     observe(&o, pose, odo);
     if (rec) {
         record_pose(rec->true_pose, pose);

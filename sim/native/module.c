@@ -21,6 +21,9 @@ typedef struct {
     void *parts[4 + 4096];
     PyObject *hypot;
     int fused;
+    void *pcg64_next_double; /* the next_double of numpy's PCG64 when pcg64_probe passed, else NULL */
+    double checked_exponent; /* the last direct_exponent sector_loops_elementwise was asked about, and its answer */
+    int exponent_elementwise;
 } EngineObject;
 
 /* ---- small helpers ---------------------------------------------------------------------------------- */
@@ -128,20 +131,21 @@ static int copy_rows(PyObject *obj, Py_ssize_t columns, double **out, Py_ssize_t
 }
 
 /* Engine(circles, squares, width, height, ring, range_m, path_sonar, robot, front, left, right,
- *        space, parts, chipmunk, exp, cos, power, hypot)
+ *        space, parts, chipmunk, exp, cos, power, hypot, pcg64)
  * robot: (dt, max_speed, max_turn, half_axle, accel_step, decel_step, turn_time_s, forward_cone_rad,
  *         full_speed_quality, map_speed, stop, half_over_decel, release, turn, recovery_max_steps, reach, turn_sweep,
  *         substep_travel_m, max_substeps, contact_check_m, dest_x, dest_y, goal_radius, max_steps,
  *         sonar_gain, actuator_gain, odometry_gain)
  * chipmunk: the addresses of cpSpaceStep, cpBodyGetAngle, cpBodySetVelocity, cpBodySetAngularVelocity,
- *           cpBodyGetPosition, cpShapesCollide, cpSpaceShapeQuery, cpShapeGetCollisionType */
+ *           cpBodyGetPosition, cpShapesCollide, cpSpaceShapeQuery, cpShapeGetCollisionType
+ * pcg64: the capsule of a seeded numpy PCG64 (kept alive by the caller), the probe of pcg64.c */
 static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
     PyObject *circles, *squares, *ring, *path_sonar, *robot, *front, *left, *right, *space, *parts, *chipmunk;
-    PyObject *np_exp, *np_cos, *np_power, *hypot;
+    PyObject *np_exp, *np_cos, *np_power, *hypot, *pcg64;
     double width, height, range_m;
-    if (!PyArg_ParseTuple(args, "OOddOdOOOOOOOOOOOO", &circles, &squares, &width, &height, &ring, &range_m,
+    if (!PyArg_ParseTuple(args, "OOddOdOOOOOOOOOOOOO", &circles, &squares, &width, &height, &ring, &range_m,
                           &path_sonar, &robot, &front, &left, &right, &space, &parts, &chipmunk, &np_exp,
-                          &np_cos, &np_power, &hypot))
+                          &np_cos, &np_power, &hypot, &pcg64))
         return -1;
     Geometry *g = &self->g;
     if (copy_rows(circles, 3, &g->circles, &g->n_circles, "circles") < 0) return -1;
@@ -234,6 +238,10 @@ static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
     Py_INCREF(hypot);
     Py_XSETREF(self->hypot, hypot);
     self->fused = cpu_has_fma();
+    bitgen_t *probe = as_bitgen(pcg64);
+    if (!probe) return -1;
+    self->pcg64_next_double = pcg64_probe(probe) ? (void *)probe->next_double : NULL;
+    self->checked_exponent = NAN;
     return 0;
 }
 
@@ -256,6 +264,16 @@ static int hold(HeldPolicy *hp, PyObject *obj, const char *what, Py_ssize_t item
     *out = hp->views[hp->n_views].buf;
     hp->n_views++;
     return 0;
+}
+
+/* Whether the rule-based navigator with this exponent may take sectors.c's shortcut (the answer of the check
+ * for the last exponent asked about is kept: a run asks about the same one every episode). */
+static int sector_shortcut(EngineObject *self, double exponent) {
+    if (!(exponent == self->checked_exponent)) {
+        self->checked_exponent = exponent;
+        self->exponent_elementwise = sector_loops_elementwise(&self->np, exponent);
+    }
+    return self->exponent_elementwise;
 }
 
 /* (0, hidden, packed f32, work f32) | (1, direct_exponent, safe_min_m, safe_full_m) | (2, bitgen capsule)
@@ -290,10 +308,12 @@ static int parse_policy(EngineObject *self, PyObject *spec, HeldPolicy *hp) {
         break;
     case POLICY_RULE_BASED:
         if (!PyArg_ParseTuple(spec, "lddd", &ignored, &p->direct_exponent, &p->safe_min_m, &p->safe_full_m)) return -1;
+        p->sector_loops_ok = sector_shortcut(self, p->direct_exponent);
         break;
     case POLICY_UNIFORM:
         if (!PyArg_ParseTuple(spec, "lO", &ignored, &cap)) return -1;
         if (!(p->rng = as_bitgen(cap))) return -1;
+        p->rng_inline = self->pcg64_next_double && (void *)p->rng->next_double == self->pcg64_next_double;
         break;
     case POLICY_GOAL_SEEKING:
         break;
@@ -330,15 +350,16 @@ fail:
 
 /* ---- Engine.run ------------------------------------------------------------------------------------- */
 
-/* run(policy, noise_rng, noise, x, y, heading, body, shape, recording or None) ->
+/* run(policy, noise_rng, noise, x, y, heading, body, shape, recording or None, plain=0) ->
  *     (steps, recovery_steps, contact_steps, collision_steps, path_length, reached,
- *      x, y, heading, estimate x, y, heading, drive speed) */
+ *      x, y, heading, estimate x, y, heading, drive speed); plain: none of the shortcuts (Policy.plain) */
 static PyObject *engine_run(EngineObject *self, PyObject *args) {
     PyObject *spec, *capsule, *body, *shape, *recording;
     double noise;
     Pose start;
-    if (!PyArg_ParseTuple(args, "OOddddOOO", &spec, &capsule, &noise, &start.x, &start.y, &start.heading, &body,
-                          &shape, &recording))
+    int plain = 0;
+    if (!PyArg_ParseTuple(args, "OOddddOOO|p", &spec, &capsule, &noise, &start.x, &start.y, &start.heading, &body,
+                          &shape, &recording, &plain))
         return NULL;
     bitgen_t *rng = as_bitgen(capsule);
     if (!rng) return NULL;
@@ -346,6 +367,7 @@ static PyObject *engine_run(EngineObject *self, PyObject *args) {
     if (as_pointer(body, &phys.body) < 0 || as_pointer(shape, &phys.shape) < 0) return NULL;
     HeldPolicy hp;
     if (parse_policy(self, spec, &hp) < 0) return NULL;
+    hp.p.plain = plain;
 
     Recording rec, *recp = NULL;
     Py_buffer views[8];
@@ -412,12 +434,12 @@ static PyObject *engine_nearest(EngineObject *self, PyObject *args) {
     return Py_BuildValue("(dnd)", best, part, second);
 }
 
-/* choose(policy, distance f64[360], heading_diff f64[360], qualities f64[360] or None, every_path=0)
- *     -> (path, quality); every_path: the network evaluates all paths, as the reference does */
+/* choose(policy, distance f64[360], heading_diff f64[360], qualities f64[360] or None, plain=0)
+ *     -> (path, quality); plain: none of the shortcuts (Policy.plain) */
 static PyObject *engine_choose(EngineObject *self, PyObject *args) {
     PyObject *spec, *dist, *hd, *qual;
-    int every_path = 0;
-    if (!PyArg_ParseTuple(args, "OOOO|p", &spec, &dist, &hd, &qual, &every_path)) return NULL;
+    int plain = 0;
+    if (!PyArg_ParseTuple(args, "OOOO|p", &spec, &dist, &hd, &qual, &plain)) return NULL;
     PathState st;
     st.from_bearing = 0; /* any arrays: nothing known of their shape */
     Py_buffer v;
@@ -436,7 +458,7 @@ static PyObject *engine_choose(EngineObject *self, PyObject *args) {
     HeldPolicy hp;
     PyObject *result = NULL;
     if (parse_policy(self, spec, &hp) == 0) {
-        hp.p.every_path = every_path;
+        hp.p.plain = plain;
         double quality;
         int i = policy_choose(&hp.p, &st, &quality, q);
         result = Py_BuildValue("(id)", i, quality);
@@ -446,13 +468,13 @@ static PyObject *engine_choose(EngineObject *self, PyObject *args) {
     return result;
 }
 
-/* choose_at(policy, readings f64[n_sonars], x, y, heading, qualities f64[360] or None, every_path=0)
+/* choose_at(policy, readings f64[n_sonars], x, y, heading, qualities f64[360] or None, plain=0)
  *     -> (path, quality): the state path_state makes of the readings and the estimated pose, then choose */
 static PyObject *engine_choose_at(EngineObject *self, PyObject *args) {
     PyObject *spec, *readings, *qual;
     double x, y, h;
-    int every_path = 0;
-    if (!PyArg_ParseTuple(args, "OOdddO|p", &spec, &readings, &x, &y, &h, &qual, &every_path)) return NULL;
+    int plain = 0;
+    if (!PyArg_ParseTuple(args, "OOdddO|p", &spec, &readings, &x, &y, &h, &qual, &plain)) return NULL;
     Py_buffer rv, qv;
     if (get_buffer(readings, &rv, "readings", 'f', 8, self->g.n_sonars, 0) < 0) return NULL;
     PathState st;
@@ -466,7 +488,7 @@ static PyObject *engine_choose_at(EngineObject *self, PyObject *args) {
     HeldPolicy hp;
     PyObject *result = NULL;
     if (parse_policy(self, spec, &hp) == 0) {
-        hp.p.every_path = every_path;
+        hp.p.plain = plain;
         double quality;
         int i = policy_choose(&hp.p, &st, &quality, q);
         result = Py_BuildValue("(id)", i, quality);
@@ -502,7 +524,23 @@ static PyObject *engine_path_state(EngineObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* draws_inline(bitgen capsule) -> whether the random driver draws from it inline (pcg64.c) */
+static PyObject *engine_draws_inline(EngineObject *self, PyObject *capsule) {
+    bitgen_t *b = as_bitgen(capsule);
+    if (!b) return NULL;
+    return PyBool_FromLong(self->pcg64_next_double && (void *)b->next_double == self->pcg64_next_double);
+}
+
+/* sector_shortcut(direct_exponent) -> whether the rule-based navigator may take sectors.c's shortcut */
+static PyObject *engine_sector_shortcut(EngineObject *self, PyObject *arg) {
+    double e = PyFloat_AsDouble(arg);
+    if (e == -1.0 && PyErr_Occurred()) return NULL;
+    return PyBool_FromLong(sector_shortcut(self, e));
+}
+
 static PyMethodDef engine_methods[] = {
+    {"sector_shortcut", (PyCFunction)engine_sector_shortcut, METH_O, "sector_shortcut(exponent) -> bool (sectors.c)"},
+    {"draws_inline", (PyCFunction)engine_draws_inline, METH_O, "draws_inline(capsule) -> bool (pcg64.c)"},
     {"run", (PyCFunction)engine_run, METH_VARARGS, "Drive one episode (see sim/native/__init__.py)."},
     {"sonar", (PyCFunction)engine_sonar, METH_VARARGS, "sonar(x, y, heading) -> the ring's readings"},
     {"clearance", (PyCFunction)engine_clearance, METH_VARARGS, "clearance(x, y) -> sim.sonar.nearest_clearance"},
@@ -549,7 +587,17 @@ static PyObject *module_exp(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* sector_counts(reset) -> (answered, declined): how often sectors.c's shortcut chose, and left it to every path */
+static PyObject *module_sector_counts(PyObject *self, PyObject *args) {
+    int reset = 0;
+    if (!PyArg_ParseTuple(args, "|p", &reset)) return NULL;
+    long long answered, declined;
+    sector_counts(&answered, &declined, reset);
+    return Py_BuildValue("(LL)", answered, declined);
+}
+
 static PyMethodDef module_methods[] = {
+    {"sector_counts", module_sector_counts, METH_VARARGS, "sector_counts(reset=False) -> (answered, declined)"},
     {"cpu_has_fma", module_cpu_has_fma, METH_NOARGS, "Whether the network kernel fuses (see policies.c)."},
     {"exp_mode", module_exp_mode, METH_NOARGS, "How the float64 network's exp is computed (see exp.c)."},
     {"exp", module_exp, METH_VARARGS, "exp(x, out): the C library's exp over an array (see exp.c)."},

@@ -1,8 +1,10 @@
 /* The path-quality policies the native engine drives: each the transcription of its Python policy.
  *
  * - POLICY_MLP: learners.mlp.MLPPolicy.choose_path (its two numba kernels around numpy's float32 exp);
- * - POLICY_RULE_BASED: learners.rule_based.RuleBasedPolicy (figure 2), argmax as PathQualityPolicy does;
- * - POLICY_UNIFORM: learners.random_driver.RandomPolicy (Generator.random(out=...));
+ * - POLICY_RULE_BASED: learners.rule_based.RuleBasedPolicy (figure 2), argmax as PathQualityPolicy does (from a
+ *   few paths a sonar sector when that is shown to give the same: sectors.c);
+ * - POLICY_UNIFORM: learners.random_driver.RandomPolicy (Generator.random(out=...); numpy's PCG64 drawn inline,
+ *   the same draws: pcg64.c);
  * - POLICY_GOAL_SEEKING: sim.goal_seeking.GoalSeekingPolicy;
  * - POLICY_SOFTMAX_MLP: learners.policy_gradient.StochasticPathPolicy (learners.policy_gradient._sample_and_trace).
  * Transcendental functions on whole arrays go through numpy's own ufunc loops (NumpyLoops).
@@ -19,7 +21,7 @@ void loop_unary(const Loop *loop, const void *in, void *out, Py_ssize_t n, Py_ss
 
 /* out[i] = in[i] ** exponent, as np.power(array, python_float, out=...) calls its loop: the scalar as a
  * stride-0 operand. */
-static void loop_power_scalar(const Loop *loop, double *inout, double exponent, Py_ssize_t n) {
+void loop_power_scalar(const Loop *loop, double *inout, double exponent, Py_ssize_t n) {
     char *args[3] = {(char *)inout, (char *)&exponent, (char *)inout};
     Py_ssize_t steps[3] = {sizeof(double), 0, sizeof(double)};
     loop->fn(args, &n, steps, loop->data);
@@ -360,7 +362,7 @@ static int argmax_by_bounds(Policy *p, const PathState *st, float *best_s_out) {
 
 static int choose_mlp(Policy *p, const PathState *s, double *quality, double *qualities) {
     int h = p->hidden;
-    if (!qualities && !p->every_path) {
+    if (!qualities && !p->plain) {
         float best_s;
         int i = argmax_by_bounds(p, s, &best_s);
         if (i >= 0) {
@@ -395,20 +397,18 @@ static int choose_mlp(Policy *p, const PathState *s, double *quality, double *qu
 /* learners.rule_based.RuleBasedPolicy.p_direct and sim.goal_seeking: ((1 + cos(radians(hd))) / 2) ** e */
 static void p_direct(Policy *p, const PathState *s, double exponent, double *out) {
     double *rad = p->scratch_a;
-    for (int i = 0; i < N_PATHS; i++) rad[i] = s->heading_diff[i] * (3.141592653589793238462643383279502884 / 180.0);
+    for (int i = 0; i < N_PATHS; i++) rad[i] = np_radians(s->heading_diff[i]);
     loop_unary(&p->np->cos_f64, rad, out, N_PATHS, sizeof(double));
     for (int i = 0; i < N_PATHS; i++) out[i] += 1.0;
     for (int i = 0; i < N_PATHS; i++) out[i] *= 0.5;
     if (exponent != 1.0) loop_power_scalar(&p->np->power_f64, out, exponent, N_PATHS);
 }
 
-/* numpy's clip of a float64 (the NaN-propagating max, then min) */
-static inline double np_clip(double x, double lo, double hi) {
-    double t = isnan(x) ? x : (x > lo ? x : lo);
-    return isnan(t) ? t : (t < hi ? t : hi);
-}
-
 static int choose_rule_based(Policy *p, const PathState *s, double *quality, double *qualities) {
+    if (!qualities && !p->plain && p->sector_loops_ok) {
+        int i = rule_based_by_sectors(p, s, quality);
+        if (i >= 0) return i;
+    }
     double *q = p->scratch_q, *safe = p->scratch_b;
     p_direct(p, s, p->direct_exponent, q);
     double scale = 1.0 / (p->safe_full_m - p->safe_min_m);
@@ -432,6 +432,7 @@ static int choose_goal_seeking(Policy *p, const PathState *s, double *quality, d
 }
 
 static int choose_uniform(Policy *p, double *quality, double *qualities) {
+    if (p->rng_inline && !p->plain) return pcg64_choose_uniform(p->rng, quality, qualities);
     double *q = p->scratch_q;
     for (int i = 0; i < N_PATHS; i++) q[i] = p->rng->next_double(p->rng->state);
     if (qualities) memcpy(qualities, q, sizeof(double) * N_PATHS);
