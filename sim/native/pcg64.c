@@ -3,8 +3,8 @@
  * learners.random_driver.RandomPolicy fills its qualities with Generator.random(out=q), which calls the bit
  * generator's next_double once per element: for PCG64, one step of its 128-bit LCG (state = state * M + inc),
  * the XSL-RR output of the new state, and (out >> 11) * 2^-53. An indirect call per draw is most of the random
- * driver's policy; here the same arithmetic runs in a loop, on four interleaved streams (the LCG jumped ahead
- * four steps at a time, exact in 128-bit arithmetic), and the argmax is taken on the 53-bit integers, which the
+ * driver's policy; here the same arithmetic runs in a loop, on two interleaved streams (the LCG jumped ahead
+ * two steps at a time, exact in 128-bit arithmetic), and the argmax is taken on the 53-bit integers, which the
  * conversion to double maps in order and exactly.
  *
  * Where numpy keeps the state is an implementation detail (numpy/random/src/pcg64/pcg64.h: bitgen_t.state ->
@@ -44,21 +44,20 @@ static void load(const bitgen_t *b, u128 *state, u128 *inc) {
 static void store_state(bitgen_t *b, u128 state) { memcpy(((Pcg64State *)b->state)->pcg_state, &state, sizeof state); }
 
 /* The N_PATHS draws as 53-bit integers (next_double is draw * 2^-53), from `*state` on, leaving in `*state` the
- * state after the last: draw k is the output of the state after k + 1 steps; lane j makes draws j, j + 4, ... */
-_Static_assert(N_PATHS % 4 == 0, "the draws are made four at a time");
+ * state after the last: draw k is the output of the state after k + 1 steps. Two streams, one making the even
+ * draws and one the odd, each jumping two steps at a time, so that one's multiplication overlaps the other's
+ * (more streams measured no faster: the multiplications' throughput, not their latency, is then the limit). */
+_Static_assert(N_PATHS % 2 == 0, "the draws are made two at a time");
 static void draws53(u128 *state, u128 inc, uint64_t *out) {
-    const u128 m2 = PCG_MULT * PCG_MULT, m4 = m2 * m2;
-    const u128 inc4 = inc * (1 + PCG_MULT + m2 + m2 * PCG_MULT); /* four steps: s M^4 + inc (1 + M + M^2 + M^3) */
-    u128 lane[4], s = *state;
-    for (int j = 0; j < 4; j++) lane[j] = s = s * PCG_MULT + inc;
-    for (int k = 0; k < N_PATHS; k += 4) {
-        s = lane[3]; /* the state after draw k + 3 */
-        for (int j = 0; j < 4; j++) {
-            out[k + j] = xsl_rr(lane[j]) >> 11;
-            lane[j] = lane[j] * m4 + inc4;
-        }
+    const u128 m2 = PCG_MULT * PCG_MULT, inc2 = inc * (1 + PCG_MULT); /* two steps: s M^2 + inc (1 + M) */
+    u128 even = *state * PCG_MULT + inc, odd = even * PCG_MULT + inc;
+    for (int k = 0; k < N_PATHS; k += 2) {
+        *state = odd; /* the state after draw k + 1 */
+        out[k] = xsl_rr(even) >> 11;
+        out[k + 1] = xsl_rr(odd) >> 11;
+        even = even * m2 + inc2;
+        odd = odd * m2 + inc2;
     }
-    *state = s;
 }
 
 /* np.argmax of the doubles draw * 2^-53: the first greatest draw (the conversion is exact and in order). */
