@@ -8,15 +8,19 @@ and the script checks that every episode ran all its steps.
 Configurations (the issue's table): `dense` with a network policy (a small population of random 2-10-1
 networks taking turns: a step's cost depends on what the robot does, pressed against an obstacle pymunk works
 harder, and random networks differ a lot in that), the rule-based navigator, the policy gradient's stochastic
-policy, the Pioneer 3-DX (16 sonars) with a network, and `dense-noise` (5% noise) with a network.
+policy, the Pioneer 3-DX (16 sonars) with a network, `dense-noise` (5% noise) with a network, and the random
+driver (the paper's baseline, which never arrives: most of a paper-scale experiment's steps).
 
-The two engines alternate repetition by repetition (native, reference, native, ...) so that a change in the
-machine's speed hits both; the ratio is the median of the per-pair ratios of CPU time. Both engines drive the
-same episodes and give the same numbers (tests/test_native_engine.py); this only times them.
+The engines alternate repetition by repetition (native, reference, native, ...) so that a change in the
+machine's speed hits both; the ratio is the median of the per-pair ratios of CPU time. With `--plain`, the
+native engine with its shortcuts off (`NativeEngine.shortcuts = False`: every path evaluated and every draw
+made as the reference does) is timed too, in the same rotation, and the shortcuts' speed-up printed. All of
+them drive the same episodes and give the same numbers (tests/test_native_engine.py,
+tests/test_native_shortcuts.py); this only times them.
 
 Run by hand (prints, asserts nothing; timings depend on the machine):
 
-    .venv/bin/python benchmarks/episode_throughput.py [--episodes N] [--repeats R] [--only NAME,...]
+    .venv/bin/python benchmarks/episode_throughput.py [--episodes N] [--repeats R] [--only NAME,...] [--plain]
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ import numpy as np  # noqa: E402
 
 from learners.mlp import MLPArchitecture, MLPPolicy, init_params  # noqa: E402
 from learners.policy_gradient import StochasticPathPolicy  # noqa: E402
+from learners.random_driver import RandomPolicy  # noqa: E402
 from learners.rule_based import RuleBasedPolicy  # noqa: E402
 from sim.episode import Simulator  # noqa: E402
 from sim.policy import PathQualityPolicy  # noqa: E402
@@ -77,6 +82,7 @@ CONFIGS = [
     Config("policy-gradient", "dense", None, 0.0, stochastic),
     Config("pioneer-3dx", "dense", "pioneer-3dx", 0.0, networks),
     Config("dense-noise", "dense-noise", None, 0.05, networks),
+    Config("random", "dense", None, 0.0, lambda: [RandomPolicy(np.random.default_rng(PARAMS_SEED + 2))]),
 ]
 
 
@@ -85,10 +91,14 @@ def peak_rss_mb() -> float:
 
 
 def simulator(config: Config, engine: str) -> Simulator:
+    """`engine`: native, reference, or plain (the native engine without its shortcuts)."""
     overrides: dict = {"goal_radius_m": GOAL_RADIUS_M}
     if config.platform:
         overrides["platform"] = config.platform
-    return Simulator(load_preset(config.preset, overrides), engine=engine)
+    sim = Simulator(load_preset(config.preset, overrides), engine="native" if engine == "plain" else engine)
+    if engine == "plain":
+        sim._native.shortcuts = False
+    return sim
 
 
 def run_batch(sim: Simulator, policies: list[PathQualityPolicy], episodes: int, noise: float) -> tuple[float, int]:
@@ -103,23 +113,31 @@ def run_batch(sim: Simulator, policies: list[PathQualityPolicy], episodes: int, 
     return time.process_time() - t0, steps
 
 
-def measure(config: Config, episodes: int, reference_episodes: int, repeats: int) -> dict:
-    sims = {engine: simulator(config, engine) for engine in ("native", "reference")}
-    counts = {"native": episodes, "reference": reference_episodes}
+def measure(config: Config, episodes: int, reference_episodes: int, repeats: int, plain: bool) -> dict:
+    engines = ("native", "plain", "reference") if plain else ("native", "reference")
+    sims = {engine: simulator(config, engine) for engine in engines}
+    counts = {"native": episodes, "plain": episodes, "reference": reference_episodes}
     for sim in sims.values():  # warm up: numba compile or cache load
         run_batch(sim, config.policies(), 1, config.noise)
-    per_step: dict[str, list[float]] = {"native": [], "reference": []}
+    per_step: dict[str, list[float]] = {engine: [] for engine in engines}
     for _ in range(repeats):
         for engine, sim in sims.items():
             seconds, steps = run_batch(sim, config.policies(), counts[engine], config.noise)
             per_step[engine].append(seconds / steps)
-    ratios = [r / n for n, r in zip(per_step["native"], per_step["reference"], strict=True)]
-    return {
+
+    def ratios(slow: str) -> list[float]:
+        return [s / n for n, s in zip(per_step["native"], per_step[slow], strict=True)]
+
+    out = {
         "us_per_step": {e: statistics.median(v) * 1e6 for e, v in per_step.items()},
         "episodes_per_s": {e: 1.0 / (statistics.median(v) * sims[e].max_steps) for e, v in per_step.items()},
-        "ratio": statistics.median(ratios),
-        "ratio_range": (min(ratios), max(ratios)),
+        "ratio": statistics.median(ratios("reference")),
+        "ratio_range": (min(ratios("reference")), max(ratios("reference"))),
     }
+    if plain:
+        out["plain_ratio"] = statistics.median(ratios("plain"))
+        out["plain_range"] = (min(ratios("plain")), max(ratios("plain")))
+    return out
 
 
 def main() -> None:
@@ -129,6 +147,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5, help="repetitions (medians reported)")
     ap.add_argument("--only", default="", help=f"comma-separated configurations of {[c.name for c in CONFIGS]}")
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this CPU (default: the first allowed)")
+    ap.add_argument("--plain", action="store_true", help="also time the native engine with its shortcuts off")
     args = ap.parse_args()
 
     cpu = args.cpu if args.cpu is not None else min(os.sched_getaffinity(0))
@@ -143,7 +162,7 @@ def main() -> None:
     for config in CONFIGS:
         if wanted and config.name not in wanted:
             continue
-        m = measure(config, args.episodes, args.reference_episodes, args.repeats)
+        m = measure(config, args.episodes, args.reference_episodes, args.repeats, args.plain)
         target = TARGET_RATIO.get(config.name, 4.0)
         verdict = "meets" if m["ratio"] >= target else "misses"
         lo, hi = m["ratio_range"]
@@ -155,6 +174,13 @@ def main() -> None:
         if config.name == "network":
             ok = "meets" if m["episodes_per_s"]["native"] >= TARGET_EPISODES_PER_S else "misses"
             print(f"{'':<16} target >= {TARGET_EPISODES_PER_S:.0f} episodes/s on one core: {ok}")
+        if args.plain:
+            lo, hi = m["plain_range"]
+            print(
+                f"{'':<16} shortcuts off: {m['episodes_per_s']['plain']:.1f} eps/s, "
+                f"{m['us_per_step']['plain']:.2f} us/step; shortcuts' speed-up {m['plain_ratio']:.2f}x "
+                f"({lo:.2f}-{hi:.2f})"
+            )
     print(f"peak RSS (ru_maxrss) {peak_rss_mb():.1f} MB, load {os.getloadavg()[0]:.1f}")
 
 
