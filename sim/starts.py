@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -48,6 +49,7 @@ class StartSampler:
         self.needed = reach + START_MARGIN_M
         areas = np.array([r.area for r in self.regions], dtype=np.float64)
         self.weights = areas / areas.sum() if self.regions and areas.sum() > 0 else None
+        self._cdf = _choice_cdf(self.weights) if self.weights is not None else None
         self.positions: list[tuple[float, float]] | None = None
         if self.regions and scenario.starts.count is not None:
             layout = np.random.default_rng(scenario.starts.layout_seed)
@@ -73,12 +75,33 @@ class StartSampler:
             return Start(x, y, float(rng.uniform(-180.0, 180.0)))
         return self._draw(rng)
 
+    def _region(self, rng: np.random.Generator) -> int:
+        """rng.choice(len(self.regions), p=self.weights), the same draw and the same index (see _choice_cdf)."""
+        if self._cdf is None:
+            return int(rng.choice(len(self.regions), p=self.weights))
+        return bisect_right(self._cdf, rng.random())
+
     def _draw(self, rng: np.random.Generator) -> Start:
         for _ in range(MAX_TRIES):
-            r = self.regions[int(rng.choice(len(self.regions), p=self.weights))]
+            r = self.regions[self._region(rng)]
             x = float(rng.uniform(r.x_min, r.x_max))
             y = float(rng.uniform(r.y_min, r.y_max))
             if self.clearance(x, y) >= self.needed:
                 return Start(x, y, float(rng.uniform(-180.0, 180.0)))
         # Scenario validation checks each region has room, so only a sliver of room gets here.
         raise ValueError(f"starts.regions: no free start position found in {MAX_TRIES} draws")
+
+
+def _choice_cdf(weights: np.ndarray) -> list[float] | None:
+    """The cumulative distribution Generator.choice(n, p=weights) builds on every call, built once.
+
+    choice(n, p=p) with no size draws one rng.random() and returns the number of cdf entries at or below it
+    (cdf = p.cumsum(); cdf /= cdf[-1]; cdf.searchsorted(u, side="right")), after checks of p that draw
+    nothing; bisect_right on the same cdf gives the same index from the same draw, without the call's some
+    20 us of checks. None (keep calling choice) for weights choice would refuse.
+    """
+    if weights.ndim != 1 or not np.all(weights >= 0) or abs(float(weights.sum()) - 1.0) > 1e-8:
+        return None
+    cdf = weights.cumsum()
+    cdf /= cdf[-1]
+    return cdf.tolist()

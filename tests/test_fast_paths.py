@@ -19,7 +19,9 @@ from sim.physics import World
 from sim.platform import COMPACT, PIONEER_3DX
 from sim.presets import load_preset
 from sim.recovery import _mean
+from sim.scenario import START_MARGIN_M, Starts
 from sim.sonar import ClearanceQuery, _part_clearance, nearest_clearance
+from sim.starts import StartSampler
 from sim.state import _fill
 
 PRESETS = ["dense", "fence", "lab", "no-obstacles"]
@@ -135,3 +137,28 @@ def test_the_recovery_mean_is_ndarray_mean() -> None:
             indices = np.sort(rng.choice(16, size=n, replace=False))
             expected = readings[indices].mean() if n else 0.0
             assert _mean(readings, indices) == expected
+
+
+@pytest.mark.parametrize("n_regions", [1, 2, 3, 7])
+def test_the_start_regions_draw_is_generator_choice(n_regions: int) -> None:
+    """StartSampler draws its region with one rng.random() and a cumulative distribution built once: the same
+    region and the same generator state after as rng.choice(n, p=weights), which builds it on every call."""
+    rng = np.random.default_rng(n_regions)
+    edges = np.sort(rng.uniform(0.4, 4.6, size=(n_regions, 2)), axis=1)
+    regions = [
+        {"x_min": float(a), "x_max": float(b), "y_min": 0.4, "y_max": 0.4 + float(rng.choice([1e-3, 0.5, 1.7]))}
+        for a, b in edges
+    ]
+    scenario = load_preset("no-obstacles").model_copy(update={"starts": Starts(regions=regions)})
+    sampler = Simulator(scenario, engine="reference").starts
+    assert sampler._cdf is not None
+    for seed in range(3000):
+        mine, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        assert sampler._region(mine) == int(theirs.choice(n_regions, p=sampler.weights))
+        assert mine.bit_generator.state == theirs.bit_generator.state
+    for seed in range(200):  # whole draws, and the tries after a start too close to a wall
+        mine, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        plain = StartSampler(scenario, sampler.obstacles, sampler.needed - START_MARGIN_M)
+        plain._cdf = None
+        assert sampler.sample(mine) == plain.sample(theirs)
+        assert mine.bit_generator.state == theirs.bit_generator.state
