@@ -38,19 +38,42 @@ typedef struct {
     int bound;
 } SectorPlan;
 
-/* The PER_SECTOR paths of least |hd| in lo..hi into idx (all of them when there are no more), the one of
- * greatest |hd| last; returns how many. */
-static int least_hd(const double *abs_hd, int lo, int hi, int16_t *idx) {
-    int n = 0;
-    for (int i = lo; i <= hi; i++) {
-        if (n == PER_SECTOR && abs_hd[i] >= abs_hd[idx[n - 1]]) continue;
-        int k = n < PER_SECTOR ? n++ : n - 1; /* insert, dropping the greatest when full */
-        while (k > 0 && abs_hd[idx[k - 1]] > abs_hd[i]) {
-            idx[k] = idx[k - 1];
-            k--;
-        }
-        idx[k] = (int16_t)i;
+/* Insert path i into idx[0..*n) (ordered by |hd|, at most PER_SECTOR kept, the greatest dropped when full). */
+static void keep_least(const double *hd, int i, int16_t *idx, int *n) {
+    double a = fabs(hd[i]);
+    for (int k = 0; k < *n; k++)
+        if (idx[k] == i) return;
+    if (*n == PER_SECTOR && a >= fabs(hd[idx[*n - 1]])) return;
+    int k = *n < PER_SECTOR ? (*n)++ : *n - 1;
+    while (k > 0 && fabs(hd[idx[k - 1]]) > a) {
+        idx[k] = idx[k - 1];
+        k--;
     }
+    idx[k] = (int16_t)i;
+}
+
+/* The PER_SECTOR paths of least |hd| in lo..hi into idx (all of them when there are no more), the one of
+ * greatest |hd| last; returns how many. They are looked for where they should be (|hd| is the distance round
+ * the circle from the bearing b, least at the paths next to b or at the sector's ends), then checked: no
+ * other path of the sector may have a |hd| below the last's. Where that fails, every path is looked at. */
+static int least_hd(const double *hd, int lo, int hi, double bearing, int16_t *idx) {
+    int n = 0;
+    if (hi - lo + 1 <= PER_SECTOR) {
+        for (int i = lo; i <= hi; i++) keep_least(hd, i, idx, &n);
+        return n;
+    }
+    int near = (int)floor(bearing);
+    near = ((near % N_PATHS) + N_PATHS) % N_PATHS;
+    int guess[10] = {lo, lo + 1, lo + 2, hi - 2, hi - 1, hi, near - 1, near, near + 1, near + 2};
+    for (int k = 0; k < 10; k++)
+        if (guess[k] >= lo && guess[k] <= hi) keep_least(hd, guess[k], idx, &n);
+    double third = fabs(hd[idx[n - 1]]);
+    int below = 0; /* paths of the sector with |hd| below the third's: must be the two kept before it */
+    for (int i = lo; i <= hi; i++) below += fabs(hd[i]) < third;
+    int kept_below = (fabs(hd[idx[0]]) < third) + (fabs(hd[idx[1]]) < third);
+    if (below == kept_below) return n;
+    n = 0;
+    for (int i = lo; i <= hi; i++) keep_least(hd, i, idx, &n);
     return n;
 }
 
@@ -74,8 +97,6 @@ int rule_based_by_sectors(Policy *p, const PathState *s, double *quality) {
 
 static int by_sectors(Policy *p, const PathState *s, double *quality) {
     if (!s->from_bearing || !isfinite(s->bearing)) return -1;
-    double abs_hd[N_PATHS];
-    for (int i = 0; i < N_PATHS; i++) abs_hd[i] = fabs(s->heading_diff[i]);
     double scale = 1.0 / (p->safe_full_m - p->safe_min_m);
 
     /* The exact paths of every sector that can hold a positive quality, then the bounds' slots. */
@@ -91,7 +112,7 @@ static int by_sectors(Policy *p, const PathState *s, double *quality) {
         SectorPlan *sp = &plan[n_plan++];
         sp->safe = safe;
         sp->first = m;
-        sp->n = least_hd(abs_hd, lo, hi, idx + m);
+        sp->n = least_hd(s->heading_diff, lo, hi, s->bearing, idx + m);
         sp->bounded = sp->n < hi - lo + 1;
         m += sp->n;
     }
