@@ -228,3 +228,23 @@ def test_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platf
                     assert p_fast.rng.bit_generator.state == p_plain.rng.bit_generator.state, where
     answered, declined = counts()
     assert answered > 1000 and declined <= answered // 100
+
+
+def test_the_arrival_test_is_math_hypots_answer() -> None:
+    """episode.c asks math.hypot only when the C library's hypot cannot settle `distance <= goal radius`."""
+    from sim.native import _engine
+
+    calls = []
+
+    def counted(x: float, y: float) -> float:
+        calls.append((x, y))
+        return math.hypot(x, y)
+
+    rng = np.random.default_rng(9)
+    for _ in range(20000):
+        dx, dy = (float(v) for v in rng.uniform(-6.0, 6.0, 2) * 10.0 ** rng.integers(-8, 2, 2))
+        d = math.hypot(dx, dy)
+        for radius in (d, math.nextafter(d, 0.0), math.nextafter(d, 1.0), d * (1 + 1e-12), d * 0.5, 0.2, 0.0):
+            assert _engine.arrived(counted, dx, dy, radius) == (math.hypot(dx, dy) <= radius)
+    assert _engine.arrived(counted, 0.0, 0.0, 0.0) and not _engine.arrived(counted, math.nan, 0.0, 0.2)
+    assert 0 < len(calls) < 20000 * 7 // 2  # the exact one asked near the radius only

@@ -213,6 +213,10 @@ typedef struct {
     double drive_v;
 } EpisodeOutcome;
 
+/* math.hypot(dx, dy) <= goal_radius (math.hypot only when the C library's hypot cannot settle it): 0 or 1, or
+ * -1 with a Python exception set. */
+int arrived(PyObject *py_hypot_fn, double dx, double dy, double goal_radius);
+
 /* Returns 0, or -1 with a Python exception set (a failing math.hypot call). */
 int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *policy, bitgen_t *noise_rng,
                 double noise, Pose start, Recording *rec, PyObject *hypot, EpisodeOutcome *out);

@@ -56,6 +56,19 @@ static int py_hypot(PyObject *hypot, double x, double y, double *out) {
     return 0;
 }
 
+/* Whether the robot has arrived: math.hypot(dx, dy) <= goal_radius, as the reference asks it. Only the answer is
+ * used, so the C library's hypot (within an ulp of the true distance, as CPython's is) settles it when the two
+ * sides are apart by far more than their errors; only a distance within 2^-40 (relative) of the radius is
+ * asked of math.hypot itself. Returns 0 or 1, or -1 with a Python exception set. */
+int arrived(PyObject *py_hypot_fn, double dx, double dy, double goal_radius) {
+    double approx = hypot(dx, dy), margin = (approx > goal_radius ? approx : goal_radius) * 0x1p-40;
+    if (approx > goal_radius + margin) return 0;
+    if (approx < goal_radius - margin) return 1;
+    double to_goal;
+    if (py_hypot(py_hypot_fn, dx, dy, &to_goal) < 0) return -1;
+    return to_goal <= goal_radius;
+}
+
 static void record_pose(double *row, Pose p) {
     row[0] = p.x;
     row[1] = p.y;
@@ -132,9 +145,8 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         contact_steps += touching;
         collision_steps += recovering || touching;
 
-        double to_goal;
-        if (py_hypot(hypot, after.x - r->dest_x, after.y - r->dest_y, &to_goal) < 0) return -1;
-        reached = to_goal <= r->goal_radius;
+        reached = arrived(hypot, after.x - r->dest_x, after.y - r->dest_y, r->goal_radius);
+        if (reached < 0) return -1;
         done = reached || t_steps >= r->max_steps;
         observe(&o, pose, odo);
         if (rec) {

@@ -596,7 +596,18 @@ static PyObject *module_sector_counts(PyObject *self, PyObject *args) {
     return Py_BuildValue("(LL)", answered, declined);
 }
 
+/* arrived(hypot, dx, dy, goal_radius) -> episode.c's arrival test, for the tests that hold it to math.hypot */
+static PyObject *module_arrived(PyObject *self, PyObject *args) {
+    PyObject *fn;
+    double dx, dy, radius;
+    if (!PyArg_ParseTuple(args, "Oddd", &fn, &dx, &dy, &radius)) return NULL;
+    int r = arrived(fn, dx, dy, radius);
+    if (r < 0) return NULL;
+    return PyBool_FromLong(r);
+}
+
 static PyMethodDef module_methods[] = {
+    {"arrived", module_arrived, METH_VARARGS, "arrived(hypot, dx, dy, goal_radius) -> bool (episode.c)"},
     {"sector_counts", module_sector_counts, METH_VARARGS, "sector_counts(reset=False) -> (answered, declined)"},
     {"cpu_has_fma", module_cpu_has_fma, METH_NOARGS, "Whether the network kernel fuses (see policies.c)."},
     {"exp_mode", module_exp_mode, METH_NOARGS, "How the float64 network's exp is computed (see exp.c)."},
