@@ -127,7 +127,8 @@ class NativeEngine:
         self._sim = sim
         self._n_sonars = len(sim.platform.sonar.sonars)
         # False: none of the engine's shortcuts (the network's and the rule-based argmax by bounds, the random
-        # driver's inline PCG64), every number computed as the reference computes it; for tests and benchmarks.
+        # driver's inline PCG64, the arrival test by the C library's hypot), every number computed as the
+        # reference computes it; for tests and benchmarks.
         self.shortcuts = True
         probe = np.random.PCG64(PCG64_PROBE_SEED)  # kept alive while the engine checks its inline draws on it
         self._engine = _engine.Engine(

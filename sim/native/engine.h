@@ -148,8 +148,8 @@ typedef struct {
     enum PolicyKind kind;
     const NumpyLoops *np;
     int fused;       /* cpu_has_fma(): whether numba fused the network's hidden layer (see policies.c) */
-    int plain;       /* 1: none of the shortcuts, every path evaluated and every draw made as the reference does
-                      * (the tests and benchmarks compare the two) */
+    int plain;       /* 1: none of the shortcuts, every path evaluated, every draw and every math.hypot made as
+                      * the reference does (the tests and benchmarks compare the two) */
     int n_sectors;   /* Geometry's sectors, for the bounds */
     const int16_t *sector_lo, *sector_hi;
     /* POLICY_MLP: learners.mlp.MLPPolicy's packed float32 parameters and work buffer */

@@ -145,8 +145,14 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         contact_steps += touching;
         collision_steps += recovering || touching;
 
-        reached = arrived(hypot, after.x - r->dest_x, after.y - r->dest_y, r->goal_radius);
-        if (reached < 0) return -1;
+        if (policy->plain) { /* every shortcut off: math.hypot asked every step, as the reference asks it */
+            double to_goal;
+            if (py_hypot(hypot, after.x - r->dest_x, after.y - r->dest_y, &to_goal) < 0) return -1;
+            reached = to_goal <= r->goal_radius;
+        } else {
+            reached = arrived(hypot, after.x - r->dest_x, after.y - r->dest_y, r->goal_radius);
+            if (reached < 0) return -1;
+        }
         done = reached || t_steps >= r->max_steps;
         observe(&o, pose, odo);
         if (rec) {
