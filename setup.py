@@ -16,7 +16,17 @@ from setuptools import Extension, setup
 # No fusing (-ffp-contract=off) and no reordering (no -ffast-math); errno and FP traps are never observed, so
 # the compiler may vectorise sqrt and speculate arithmetic, which changes no result.
 FLAGS = ["-O3", "-std=c11", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno", "-fno-trapping-math", "-Wall"]
-SOURCES = ["module.c", "episode.c", "exp.c", "geometry.c", "navigation.c", "pcg64.c", "physics.c", "policies.c", "sectors.c"]
+SOURCES = [
+    "module.c",
+    "episode.c",
+    "exp.c",
+    "geometry.c",
+    "navigation.c",
+    "pcg64.c",
+    "physics.c",
+    "policies.c",
+    "sectors.c",
+]
 
 extensions = []
 if os.environ.get("EVONAV_NO_NATIVE") != "1":
