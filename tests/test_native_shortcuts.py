@@ -248,3 +248,14 @@ def test_the_arrival_test_is_math_hypots_answer() -> None:
             assert _engine.arrived(counted, dx, dy, radius) == (math.hypot(dx, dy) <= radius)
     assert _engine.arrived(counted, 0.0, 0.0, 0.0) and not _engine.arrived(counted, math.nan, 0.0, 0.2)
     assert 0 < len(calls) < 20000 * 7 // 2  # the exact one asked near the radius only
+
+
+def test_a_random_driver_drawing_from_the_episodes_own_generator() -> None:
+    """The policy's inline draws and the noise's draws through numpy interleave on one generator's state."""
+    fast, plain = simulator(), simulator()
+    plain._native.shortcuts = False
+    for seed in range(6):
+        a_rng, b_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+        a = fast.run_episode(RandomPolicy(a_rng), a_rng, noise_level=0.05 * (seed % 3), record=seed % 2 == 0)
+        b = plain.run_episode(RandomPolicy(b_rng), b_rng, noise_level=0.05 * (seed % 3), record=seed % 2 == 0)
+        assert a == b and a_rng.bit_generator.state == b_rng.bit_generator.state
