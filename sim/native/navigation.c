@@ -34,7 +34,12 @@ void path_state(const Geometry *g, const double *readings, double ex, double ey,
     bearing = py_mod(bearing + 180.0, 360.0) - 180.0;
     st->bearing = bearing;
     st->from_bearing = 1;
-    for (int i = 0; i < N_PATHS; i++) st->distance[i] = readings[g->path_sonar[i]];
+    /* distance[i] = readings[path_sonar[i]], a sector (a run of paths on one sonar) at a time: a fill the
+     * compiler vectorises, where the gather path by path stalled on its loads */
+    for (int k = 0; k < g->n_sectors; k++) {
+        double d = readings[g->path_sonar[g->sector_lo[k]]];
+        for (int i = g->sector_lo[k]; i <= g->sector_hi[k]; i++) st->distance[i] = d;
+    }
     if (-180.0 <= bearing && bearing <= 180.0) {
         for (int i = 0; i < N_PATHS; i++) {
             double a = (double)i - bearing + 180.0;

@@ -39,7 +39,7 @@ typedef struct {
 } SectorPlan;
 
 /* Insert path i into idx[0..*n) (ordered by |hd|, at most PER_SECTOR kept, the greatest dropped when full). */
-static void keep_least(const double *hd, int i, int16_t *idx, int *n) {
+static inline void keep_least(const double *hd, int i, int16_t *idx, int *n) {
     double a = fabs(hd[i]);
     for (int k = 0; k < *n; k++)
         if (idx[k] == i) return;
@@ -50,6 +50,16 @@ static void keep_least(const double *hd, int i, int16_t *idx, int *n) {
         k--;
     }
     idx[k] = (int16_t)i;
+}
+
+/* How many of the paths lo..hi have |hd| below `third` (a loop the compiler vectorises). */
+#if defined(__x86_64__)
+__attribute__((target("avx2")))
+#endif
+static int count_below(const double *hd, int lo, int hi, double third) {
+    long long below = 0;
+    for (int i = lo; i <= hi; i++) below += fabs(hd[i]) < third;
+    return (int)below;
 }
 
 /* The PER_SECTOR paths of least |hd| in lo..hi into idx (all of them when there are no more), the one of
@@ -68,8 +78,7 @@ static int least_hd(const double *hd, int lo, int hi, double bearing, int16_t *i
     for (int k = 0; k < 10; k++)
         if (guess[k] >= lo && guess[k] <= hi) keep_least(hd, guess[k], idx, &n);
     double third = fabs(hd[idx[n - 1]]);
-    int below = 0; /* paths of the sector with |hd| below the third's: must be the two kept before it */
-    for (int i = lo; i <= hi; i++) below += fabs(hd[i]) < third;
+    int below = count_below(hd, lo, hi, third); /* must be the two kept before the third, if they are below */
     int kept_below = (fabs(hd[idx[0]]) < third) + (fabs(hd[idx[1]]) < third);
     if (below == kept_below) return n;
     n = 0;
