@@ -50,14 +50,15 @@ static void store_state(bitgen_t *b, u128 state) { memcpy(((Pcg64State *)b->stat
 _Static_assert(N_PATHS % 2 == 0, "the draws are made two at a time");
 static void draws53(u128 *state, u128 inc, uint64_t *out) {
     const u128 m2 = PCG_MULT * PCG_MULT, inc2 = inc * (1 + PCG_MULT); /* two steps: s M^2 + inc (1 + M) */
-    u128 even = *state * PCG_MULT + inc, odd = even * PCG_MULT + inc;
+    u128 even = *state * PCG_MULT + inc, odd = even * PCG_MULT + inc, last = odd;
     for (int k = 0; k < N_PATHS; k += 2) {
-        *state = odd; /* the state after draw k + 1 */
+        last = odd; /* the state after draw k + 1 */
         out[k] = xsl_rr(even) >> 11;
         out[k + 1] = xsl_rr(odd) >> 11;
         even = even * m2 + inc2;
         odd = odd * m2 + inc2;
     }
+    *state = last;
 }
 
 /* np.argmax of the doubles draw * 2^-53: the first greatest draw (the conversion is exact and in order). */
