@@ -15,6 +15,7 @@ typedef struct {
     const Physics *phys;
     bitgen_t *noise_rng;
     double noise;
+    int needs_state; /* 0: the policy reads no path state (the random driver's draws), so none is made */
     double true_reading[MAX_SONARS];
     double measured[MAX_SONARS];
     PathState state;
@@ -54,7 +55,8 @@ static void observe(Observer *o, Pose pose, Pose estimate) {
     } else {
         sonar_read(g, pose.x, pose.y, pose.heading, m);
     }
-    path_state(g, m, estimate.x, estimate.y, estimate.heading, o->r->dest_x, o->r->dest_y, &o->state);
+    if (o->needs_state)
+        path_state(g, m, estimate.x, estimate.y, estimate.heading, o->r->dest_x, o->r->dest_y, &o->state);
 }
 
 /* CPython's math.hypot, called as the reference calls it (its algorithm differs between Python versions). */
@@ -68,6 +70,19 @@ static int py_hypot(PyObject *hypot, double x, double y, double *out) {
     *out = PyFloat_AsDouble(r);
     Py_DECREF(r);
     return 0;
+}
+
+/* Whether the robot has arrived: math.hypot(dx, dy) <= goal_radius, as the reference asks it. Only the answer is
+ * used, so the C library's hypot (within an ulp of the true distance, as CPython's is) settles it when the two
+ * sides are apart by far more than their errors; only a distance within 2^-40 (relative) of the radius is
+ * asked of math.hypot itself. Returns 0 or 1, or -1 with a Python exception set. */
+int arrived(PyObject *py_hypot_fn, double dx, double dy, double goal_radius) {
+    double approx = hypot(dx, dy), margin = (approx > goal_radius ? approx : goal_radius) * 0x1p-40;
+    if (approx > goal_radius + margin) return 0;
+    if (approx < goal_radius - margin) return 1;
+    double to_goal;
+    if (py_hypot(py_hypot_fn, dx, dy, &to_goal) < 0) return -1;
+    return to_goal <= goal_radius;
 }
 
 static void record_pose(double *row, Pose p) {
@@ -89,7 +104,7 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
     Py_ssize_t nearest;
     double second;
     double free_space = nearest_parts(g, start.x, start.y, &nearest, &second) - r->reach;
-    Observer o = {g, r, phys, noise_rng, noise};
+    Observer o = {g, r, phys, noise_rng, noise, policy->kind != POLICY_UNIFORM || policy->plain};
     observe(&o, pose, odo);
     if (rec) {
         record_pose(rec->true_pose, pose);
@@ -156,9 +171,14 @@ int run_episode(const Geometry *g, const Robot *r, const Physics *phys, Policy *
         contact_steps += touching;
         collision_steps += recovering || touching;
 
-        double to_goal;
-        if (py_hypot(hypot, after.x - r->dest_x, after.y - r->dest_y, &to_goal) < 0) return -1;
-        reached = to_goal <= r->goal_radius;
+        if (policy->plain) { /* every shortcut off: math.hypot asked every step, as the reference asks it */
+            double to_goal;
+            if (py_hypot(hypot, after.x - r->dest_x, after.y - r->dest_y, &to_goal) < 0) return -1;
+            reached = to_goal <= r->goal_radius;
+        } else {
+            reached = arrived(hypot, after.x - r->dest_x, after.y - r->dest_y, r->goal_radius);
+            if (reached < 0) return -1;
+        }
         done = reached || t_steps >= r->max_steps;
         observe(&o, pose, odo);
         if (rec) {
