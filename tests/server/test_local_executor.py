@@ -7,6 +7,7 @@ import signal
 import time
 
 import pytest
+from server_harness import pid_alive
 
 from learners.training import RunSpec
 from server.executor.events import Done, ExecutorEvent, Exited, RunEvent, Started, Stopped
@@ -115,16 +116,6 @@ def test_an_idle_warm_worker_leaves_after_its_idle_time(make_executor) -> None:
     executor.submit(1, spec_json(), None)
     pid = started_pid(until(executor, 1, Exited))
     deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and _alive(pid):
+    while time.monotonic() < deadline and pid_alive(pid):
         executor.poll(0.2)
-    assert not _alive(pid)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # A zombie still answers kill(0); its state in /proc says it has ended.
-    with open(f"/proc/{pid}/stat") as f:
-        return f.read().split(")")[-1].split()[0] != "Z"
+    assert not pid_alive(pid)
