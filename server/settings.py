@@ -8,6 +8,8 @@ from typing import Literal
 from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from learners.worker_start import default_start_method, start_method
+
 SUPPORTED_DATABASES = (
     "use sqlite:///path/to/evonav.db (the default) or postgresql+psycopg://user:password@host:5432/database"
 )
@@ -35,6 +37,11 @@ class Settings(BaseSettings):
     )
     worker_idle_s: float = Field(
         120.0, ge=0, le=86_400, description="a warm worker process left idle this many seconds exits"
+    )
+    worker_start: Literal["forkserver", "spawn"] = Field(
+        default_factory=default_start_method,
+        description="how a local worker process starts: forked from a forkserver that imported the simulator once "
+        "(the default on Linux), or spawned as a fresh interpreter that imports it (the default elsewhere)",
     )
     live_port: int = Field(
         0, ge=0, le=65535, description="the live view's internal viser port on 127.0.0.1 (0: any free port)"
@@ -83,6 +90,11 @@ class Settings(BaseSettings):
         if backend in ("postgresql", "postgres") and driver in ("", "psycopg"):
             return parsed.set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
         raise ValueError(f"{parsed.drivername!r} databases are not supported; {SUPPORTED_DATABASES}")
+
+    @field_validator("worker_start")
+    @classmethod
+    def _available_start(cls, method: str) -> str:
+        return start_method(method)  # forkserver where the platform has none is an error that says what to use
 
     @model_validator(mode="after")
     def _default_database(self) -> Settings:

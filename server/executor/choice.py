@@ -46,4 +46,5 @@ def build(settings: Settings) -> Executor:
         nice=settings.worker_nice,
         reuse_runs=settings.worker_reuse_runs,
         idle_s=settings.worker_idle_s,
+        start=settings.worker_start,
     )

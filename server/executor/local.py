@@ -1,4 +1,4 @@
-"""The local executor: `spawn` worker processes, one run at a time each, at most `workers` at once, one pipe each.
+"""The local executor: worker processes, one run at a time each, at most `workers` at once, one pipe each.
 
 The contract is the Executor protocol (protocol.py) and its events (events.py): `submit`, `cancel` (a
 cooperative flag, then a hard kill after a grace period), `poll() -> events`, `shutdown`. `poll` also reports
@@ -15,8 +15,10 @@ view. A run that starts while watched is told at once (the supervisor calls `wat
 Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
 would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
 
-Starting a Python process that imports the simulator and loads numba's cache costs about 0.7 s of CPU, which
-on a machine whose cores all train is wall time too. So a worker whose run ended with `Done` is kept warm and
+How a worker starts (learners/worker_start.py): by default, forked from a forkserver that imported the
+simulator, the learners and worker.py's modules once, so a new worker costs milliseconds; with `start="spawn"`
+(EVONAV_WORKER_START=spawn) a fresh interpreter that imports them itself, about 0.4-0.6 s of CPU, which on a
+machine whose cores all train is wall time too. Either way a worker whose run ended with `Done` is kept warm and
 given the next run, up to `reuse_runs` runs (1: a fresh process for every run); `poll` reports such a release
 as an `Exited` too (finished, no exit code), so for the supervisor a run's end looks the same either way. A
 warm worker left idle for `idle_s` seconds exits, so an idle server gives its memory back. A run that stopped
@@ -28,8 +30,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import multiprocessing as mp
-import os
 import signal
 import time
 from collections.abc import Sequence
@@ -39,6 +39,7 @@ from multiprocessing.process import BaseProcess
 from multiprocessing.synchronize import Event
 from typing import Any
 
+from learners import worker_start
 from server.executor import worker
 from server.executor.events import Done, ExecutorEvent, Exited, Frame, RunEvent, ends_run
 from server.executor.worker import Assign, SetWatched
@@ -65,11 +66,22 @@ class _Worker:
 
 class LocalExecutor:
     def __init__(
-        self, *, batch: int = 25, grace_s: float = 5.0, nice: int = 0, reuse_runs: int = 25, idle_s: float = 120.0
+        self,
+        *,
+        batch: int = 25,
+        grace_s: float = 5.0,
+        nice: int = 0,
+        reuse_runs: int = 25,
+        idle_s: float = 120.0,
+        start: str | None = None,
     ) -> None:
         if reuse_runs < 1:
             raise ValueError(f"reuse_runs must be at least 1, got {reuse_runs}")
-        self._ctx = mp.get_context("spawn")  # never fork a threaded server
+        # Never a plain fork of this process, which holds threads (uvicorn's, the supervisor's): a forkserver is a
+        # fresh interpreter of its own, started now, so the first run does not wait for its imports.
+        modules = (*worker_start.TRAINING_MODULES, *worker.MODULES)
+        self._ctx = worker_start.context(worker_start.start_method(start), modules)
+        worker_start.warm_up(self._ctx)
         self._batch = batch
         self._grace_s = grace_s
         self._nice = nice
@@ -159,6 +171,8 @@ class LocalExecutor:
             w.process.kill()
             events.extend(self._read(w, limit=None))
             events.extend(self._reap(w))
+        if self._ctx.get_start_method() == "forkserver":
+            worker_start.stop_forkserver()  # reaped here, so its CPU time and its workers' count as this process's
         return events
 
     # -- state ----------------------------------------------------------------------------------------------
@@ -190,7 +204,7 @@ class LocalExecutor:
         stop = self._ctx.Event()
         process = self._ctx.Process(
             target=worker.main,
-            args=(child_conn, stop, os.getpid(), self._nice, frames_out),
+            args=(child_conn, stop, self._nice, frames_out),
             name="evonav-worker",
             daemon=True,
         )

@@ -14,13 +14,17 @@ While its run is watched (the executor says so on the same pipe with `SetWatched
 episode now and then and sends it as a `Frame` on a second pipe of its own, from a thread, latest wins
 (server/executor/watching.py): training never waits for a viewer.
 
-It stops cooperatively when its stop flag is set, and by itself when the server has gone away (its parent pid
-changes, or the pipe breaks): an orphaned worker must not keep burning a core.
+It stops cooperatively when its stop flag is set, and by itself when the server has gone away: an orphaned worker
+must not keep burning a core. "Gone" is multiprocessing's parent sentinel, a pipe whose other end only the server
+holds, so it reaches end-of-file when the server dies however it dies. Not the parent pid: a worker forked by the
+forkserver (learners/worker_start.py) has the forkserver as its parent, and a forkserver outlives the server
+for as long as any worker it forked runs. (A pipe that breaks while sending or receiving says the same.)
 """
 
 from __future__ import annotations
 
 import contextlib
+import multiprocessing as mp
 import os
 import signal
 import traceback
@@ -79,7 +83,11 @@ class Inbox:
         return False
 
 
-def main(conn: Connection, stop: Event, parent_pid: int, nice: int, frames: Connection | None = None) -> None:
+# What a worker imports before its first run; a forkserver preloads it (server/executor/local.py).
+MODULES = ("server.executor.events", "server.executor.watching")
+
+
+def main(conn: Connection, stop: Event, nice: int, frames: Connection | None = None) -> None:
     # Ctrl-C in the server's terminal reaches the whole process group; the server decides how its workers stop.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Training is batch work and the API is interactive: on a machine whose cores all train, a request should
@@ -90,8 +98,10 @@ def main(conn: Connection, stop: Event, parent_pid: int, nice: int, frames: Conn
         from server.executor.events import Started, Stopped
         from server.executor.watching import FrameSender, RunWatcher
 
+        server = mp.parent_process()  # the server that started this worker, whichever process forked it
+
         def should_stop() -> bool:
-            return stop.is_set() or os.getppid() != parent_pid
+            return stop.is_set() or (server is not None and not server.is_alive())
 
         inbox = Inbox(conn)
         sender = None if frames is None else FrameSender(frames)
