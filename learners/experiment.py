@@ -1,15 +1,16 @@
 """An experiment from the command line: several learners x several runs of one scenario, in worker processes.
 
 Run r of every learner gets the same run seed, so all learners meet the same sequence of episode starts.
-Workers are `spawn` processes (never fork a process that may hold threads); each runs whole runs and sends
-its progress back through a queue so the parent can draw one progress bar per learner.
+Workers are forked from a forkserver that imported the simulator once, or `spawn` processes
+(EVONAV_WORKER_START, learners/worker_start.py); never a plain fork of this process, which may hold threads.
+Each runs whole runs and sends its progress back through a queue so the parent can draw one progress bar per
+learner.
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import multiprocessing as mp
 import queue
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from learners import worker_start
 from learners.events import ConvergedNetwork, CurvePoints, Done, TrainingEvent
 from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
@@ -125,7 +127,7 @@ def run_experiment(config: ExperimentSpec, *, show_progress: bool = True) -> lis
     totals: dict[str, int] = {}
     for kind, _, spec in specs:
         totals[kind] = totals.get(kind, 0) + spec.episodes
-    ctx = mp.get_context("spawn")
+    ctx = worker_start.context(worker_start.start_method(), (*worker_start.TRAINING_MODULES, "learners.experiment"))
     with ctx.Manager() as manager:
         progress = manager.Queue()
         bars = {

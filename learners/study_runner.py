@@ -18,7 +18,6 @@ this module only runs it. Issue 13's reproduction of the paper's figures runs na
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
 import queue
 import time
@@ -27,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from learners import worker_start
 from learners.events import Checkpoint, CurvePoints, Done, TrainingEvent
 from learners.experiment import run_seed
 from learners.finals import FINAL_METRICS, final_metrics_of_points
@@ -222,7 +222,7 @@ def run_study(plan: StudyPlan, out: Path, *, workers: int = 1, show_progress: bo
     total = sum(p.episodes for p, _, _ in units)
     done = sum(_episodes_done(runs_dir, run_key(p, le, r), p.episodes) for p, le, r in units)
     started = time.perf_counter()
-    ctx = mp.get_context("spawn")
+    ctx = worker_start.context(worker_start.start_method(), (*worker_start.TRAINING_MODULES, "learners.study_runner"))
     bar = tqdm(total=total, initial=done, unit="ep", desc=f"{plan.name[:30]}", disable=not show_progress)
     bar.set_postfix_str(f"{len(units) - len(todo)}/{len(units)} runs")
     if todo:
