@@ -1,8 +1,8 @@
 """The executor contract (design notes section 5): what the supervisor drives, whichever backend trains the runs.
 
-Two implementations: local.py (a `spawn` worker process per run, on this machine) and ray_backend.py (a Ray task
-per run, on this machine or a cluster); choice.py builds the one the settings name. The supervisor is the only
-caller, from its one thread, so an executor need not be thread-safe towards it.
+Two implementations: local.py (worker processes on this machine, one run at a time each) and ray_backend.py (a
+Ray task per run, on this machine or a cluster); choice.py builds the one the settings name. The supervisor is
+the only caller, from its one thread, so an executor need not be thread-safe towards it.
 
 - `submit` starts a run from its spec (and checkpoint, when it resumes).
 - `cancel` asks a run to stop (it checkpoints and says Stopped); after the grace period it is killed.
