@@ -19,7 +19,7 @@ from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Text, case, cast, delete, func, select, update
+from sqlalchemy import Text, case, cast, delete, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from learners.finals import EPISODE_FINALS, final_metrics
@@ -255,17 +255,13 @@ class Recorder:
             case Started(pid=pid):
                 run.worker_pid = pid
             case EvaluationPoint():
-                s.merge(
-                    EvaluationRecord(
-                        run_id=run.id,
-                        episode=event.episode,
-                        objective_mean=event.objective_mean,
-                        objective_std=event.objective_std,
-                        reached_fraction=event.reached_fraction,
-                    )
-                )
+                key = {"run_id": run.id, "episode": event.episode}
+                values = {"objective_mean": event.objective_mean, "objective_std": event.objective_std,
+                          "reached_fraction": event.reached_fraction}  # fmt: skip
+                _replace(s, EvaluationRecord, key, [{**key, **values}])
             case Checkpoint(episode=episode, state=state):
-                s.merge(CheckpointRecord(run_id=run.id, episode=episode, state=state, created_at=now))
+                key = {"run_id": run.id}
+                _replace(s, CheckpointRecord, key, [{**key, "episode": episode, "state": state, "created_at": now}])
             case Done():
                 self._finish(s, run, event, now)
             case Failed(error=error):
@@ -374,18 +370,28 @@ def note(run: RunRecord, now: datetime, episode: int | None, what: str) -> None:
 
 def _write_replays(s: Session, run_id: int, replays: list[EpisodeReplay]) -> None:
     # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
-    episodes = [r.episode for r in replays]
-    s.execute(
-        delete(EpisodeReplayRecord).where(
-            EpisodeReplayRecord.run_id == run_id, EpisodeReplayRecord.episode.in_(episodes)
-        )
-    )
-    s.add_all(
-        EpisodeReplayRecord(
-            run_id=run_id,
-            episode=r.episode,
-            network=None if r.network is None else np.asarray(r.network, dtype="<f8").tobytes(),
-            rng=r.rng,
-        )
+    rows = [
+        {
+            "run_id": run_id,
+            "episode": r.episode,
+            "network": None if r.network is None else np.asarray(r.network, dtype="<f8").tobytes(),
+            "rng": r.rng,
+        }
         for r in replays
-    )
+    ]
+    _replace(s, EpisodeReplayRecord, {"run_id": run_id, "episode": [r.episode for r in replays]}, rows)
+
+
+def _replace(s: Session, model: type, key: dict[str, Any], rows: list[dict[str, Any]]) -> None:
+    """Delete the rows matching `key` (a list value: any of them), insert `rows`: an upsert any database does.
+
+    As plain SQL on the table, not ORM objects: a replay every episode, an evaluation and a checkpoint every few
+    dozen, where the ORM's unit of work (objects, identity map, a SELECT per merge) cost the server about two
+    thirds of what recording an episode took. Nothing in the session holds these tables' rows as objects, and
+    they depend on nothing pending in it, so the pending changes need not be flushed first.
+    """
+    table = model.__table__
+    match = [table.c[k].in_(v) if isinstance(v, list) else table.c[k] == v for k, v in key.items()]
+    with s.no_autoflush:
+        s.execute(delete(table).where(*match))
+        s.execute(insert(table), rows)
