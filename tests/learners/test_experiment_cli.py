@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
 from learners.network_file import load
 
 
-def _evonav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, timeout=timeout)
+def _evonav(*args: str, timeout: float = 240, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, timeout=timeout, env=env
+    )
 
 
 def test_train_writes_curves_summary_networks_and_figure(tmp_path):
@@ -54,12 +57,18 @@ def test_train_writes_curves_summary_networks_and_figure(tmp_path):
     assert all(r["trials"] == 2 and r["objective_mean"] <= 0 for r in table["starts"])
 
 
-def test_train_identical_seeds_give_identical_curves(tmp_path):
-    for name in ("a", "b"):
+def test_train_identical_seeds_give_identical_curves_whichever_way_workers_start(tmp_path):
+    # The same seed, the same curves: twice with workers forked from a forkserver, and once spawned.
+    for name, start in (("a", "forkserver"), ("b", "forkserver"), ("spawn", "spawn")):
         p = _evonav("train", "--scenario", "dense", "--learners", "neuroevolution", "--episodes", "15", "--runs",
-                    "2", "--workers", "2", "--seed", "9", "--out", str(tmp_path / name), "--quiet")  # fmt: skip
+                    "2", "--workers", "2", "--seed", "9", "--out", str(tmp_path / name), "--quiet",
+                    env={**os.environ, "EVONAV_WORKER_START": start})  # fmt: skip
         assert p.returncode == 0, p.stderr
-    assert (tmp_path / "a" / "curves.csv").read_text() == (tmp_path / "b" / "curves.csv").read_text()
+    curves = {name: (tmp_path / name / "curves.csv").read_text() for name in ("a", "b", "spawn")}
+    assert curves["a"] == curves["b"] == curves["spawn"]
+    bad = _evonav("train", "--scenario", "dense", "--episodes", "2", "--out", str(tmp_path / "bad"),
+                  env={**os.environ, "EVONAV_WORKER_START": "fork"})  # fmt: skip
+    assert bad.returncode == 2 and "unknown worker start method 'fork'" in bad.stderr
 
 
 def test_bad_arguments_are_refused_with_what_is_allowed(tmp_path):

@@ -66,8 +66,12 @@ def running_run(server: LiveServer, experiment_id: int, past_episode: int) -> di
     return None
 
 
-def test_a_worker_killed_mid_run_resumes_from_its_checkpoint(live_server: Callable[..., LiveServer]) -> None:
-    server = live_server(workers=1)
+# Both ways a worker starts (EVONAV_WORKER_START): forked from the forkserver (the default on Linux), or spawned.
+@pytest.mark.parametrize("start", ["forkserver", "spawn"])
+def test_a_worker_killed_mid_run_resumes_from_its_checkpoint(
+    live_server: Callable[..., LiveServer], start: str
+) -> None:
+    server = live_server(workers=1, worker_start=start)
     exp = server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
                                         runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
     victim = wait_until(lambda: running_run(server, exp["id"], past_episode=45), 60, "the run to get going")
