@@ -1,8 +1,9 @@
 """What the service costs: one experiment through `evonav serve` vs the same runs through `evonav train` (target <= 5%).
 
 Both run the same learners, runs, episodes, seed and greedy evaluations with the same number of worker
-processes. `evonav train` runs them in a process pool that lives for the whole experiment; the service starts
-one process per run (so a kill -9 takes down one run only), checkpoints, and stores every point in SQLite.
+processes. `evonav train` runs them in a process pool that lives for the whole experiment; the service trains one
+run at a time per worker process (so a kill -9 takes down one run only; a process trains up to
+EVONAV_WORKER_REUSE_RUNS runs), checkpoints, and stores every point in SQLite.
 Wall time: for train, the training time it prints (without writing its output files); for the service, the
 experiment's created_at -> finished_at, measured by the server. CPU time: everything each way costs, start to
 exit, every process included (for train: its pool and writing its files and plot; for the service: the server,
@@ -12,14 +13,22 @@ wall times swing with the neighbours' load. Prints, never asserts.
 
     .venv/bin/python benchmarks/service_overhead.py [--scenario dense] [--learners neuroevolution,rule-based]
         [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--worker-nice N] [--worker-reuse-runs N]
+        [--worker-start forkserver,spawn]
 
 The service's workers run at nice 10 by default (so the API stays responsive); `evonav train` does not. On a
 machine shared with other work, that alone slows the service: compare with --worker-nice 0.
+
+--worker-start runs the service once per start method (EVONAV_WORKER_START) in each repeat, beside one
+`evonav train` (whose workers start the platform's default way), so their ratios come from the same run. The
+service's CPU is also split: the server process itself (its threads: API, supervisor, database writes) and
+everything it started (workers, the forkserver). This process makes itself the reaper of orphans, so a process
+that outlived the server still has its CPU counted (and is reported).
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import os
 import re
 import resource
@@ -35,6 +44,27 @@ import httpx
 from service_common import Server
 
 
+def become_subreaper() -> None:
+    """Orphaned descendants (a forkserver or worker outliving the server) are reparented here, not to init."""
+    PR_SET_CHILD_SUBREAPER = 36
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
+
+
+def reap_orphans(timeout_s: float = 30.0) -> int:
+    """Wait for orphans reparented here, so RUSAGE_CHILDREN counts them; returns how many there were."""
+    reaped, deadline = 0, time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return reaped
+        if pid:
+            reaped += 1
+        else:
+            time.sleep(0.05)
+    return reaped
+
+
 def children_cpu_s() -> float:
     """CPU seconds of every finished child process (and their finished children) so far."""
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -46,6 +76,8 @@ def through_train(args: argparse.Namespace, out: Path) -> float:
            "--episodes", str(args.episodes), "--runs", str(args.runs), "--workers", str(args.workers),
            "--seed", "1", "--eval-every", "50", "--quiet", "--out", str(out)]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    if orphans := reap_orphans():
+        print(f"  ({orphans} processes outlived evonav train; counted)")
     match = re.search(r"in ([0-9.]+) s", done.stdout)
     assert match, done.stdout
     return float(match.group(1))
@@ -57,10 +89,13 @@ def process_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int, float]:
+def through_service(args: argparse.Namespace, data: Path, start: str | None) -> tuple[float, int, float, float]:
+    """(wall s, episodes, the server's CPU s at its start, the server process's own CPU s at the end)."""
     settings = {} if args.worker_nice is None else {"worker_nice": args.worker_nice}
     if args.worker_reuse_runs is not None:
         settings["worker_reuse_runs"] = args.worker_reuse_runs
+    if start is not None:
+        settings["worker_start"] = start
     server = Server(data, workers=args.workers, **settings)
     try:
         body = {"name": "overhead", "scenario": {"preset": args.scenario},
@@ -74,9 +109,12 @@ def through_service(args: argparse.Namespace, data: Path) -> tuple[float, int, f
             time.sleep(0.5)
         assert detail["status"] == "done", detail
         seconds = datetime.fromisoformat(detail["finished_at"]) - datetime.fromisoformat(detail["created_at"])
-        return seconds.total_seconds(), detail["progress"]["episodes_done"], start_cpu
+        own_cpu = process_cpu_s(server.process.pid)
+        return seconds.total_seconds(), detail["progress"]["episodes_done"], start_cpu, own_cpu
     finally:
         server.close()
+        if orphans := reap_orphans():
+            print(f"  ({orphans} processes outlived the server; counted)")
 
 
 def main() -> None:
@@ -89,28 +127,39 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=1, help="alternate train and service this many times")
     p.add_argument("--worker-nice", type=int, help="EVONAV_WORKER_NICE for the service (default: its default, 10)")
     p.add_argument("--worker-reuse-runs", type=int, help="EVONAV_WORKER_REUSE_RUNS (1: a fresh process per run)")
+    p.add_argument("--worker-start", help="EVONAV_WORKER_START, comma-separated: the service once per method")
     args = p.parse_args()
+    become_subreaper()
+    starts: list[str | None] = args.worker_start.split(",") if args.worker_start else [None]
     n_runs = args.runs * len(args.learners.split(","))
     print(f"{args.scenario}: {args.learners} x {args.runs} runs x {args.episodes} episodes = {n_runs} runs, "
           f"{args.workers} workers")  # fmt: skip
-    train, service, train_cpu, service_cpu, experiment_cpu = [], [], [], [], []
+    train, train_cpu = [], []
+    service: dict[str | None, list[float]] = {m: [] for m in starts}
+    service_cpu: dict[str | None, list[float]] = {m: [] for m in starts}
+    experiment_cpu: dict[str | None, list[float]] = {m: [] for m in starts}
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory() as tmp:
             cpu = children_cpu_s()
             train.append(through_train(args, Path(tmp) / "out"))
             train_cpu.append(children_cpu_s() - cpu)
             print(f"  evonav train   {train[-1]:7.1f} s wall   {train_cpu[-1]:7.1f} s CPU")
-            cpu = children_cpu_s()
-            seconds, episodes, start_cpu = through_service(args, Path(tmp) / "data")
-            service.append(seconds)
-            service_cpu.append(children_cpu_s() - cpu)
-            experiment_cpu.append(service_cpu[-1] - start_cpu)
-            print(f"  evonav serve   {service[-1]:7.1f} s wall   {service_cpu[-1]:7.1f} s CPU   "
-                  f"({experiment_cpu[-1]:.1f} s without the server's start-up; {episodes} episodes)")  # fmt: skip
-    for name, pick in (("best", min), ("median", statistics.median)):
-        t, s, tc, sc, ec = (pick(v) for v in (train, service, train_cpu, service_cpu, experiment_cpu))
-        print(f"overhead of the service, {name} of {args.repeats} each: wall {100 * (s - t) / t:+.1f}%, "
-              f"CPU {100 * (sc - tc) / tc:+.1f}% ({100 * (ec - tc) / tc:+.1f}% without server start)")  # fmt: skip
+            for m in starts:
+                cpu = children_cpu_s()
+                seconds, episodes, start_cpu, own_cpu = through_service(args, Path(tmp) / f"data-{m}", m)
+                service[m].append(seconds)
+                service_cpu[m].append(children_cpu_s() - cpu)
+                experiment_cpu[m].append(service_cpu[m][-1] - start_cpu)
+                print(f"  evonav serve   {service[m][-1]:7.1f} s wall   {service_cpu[m][-1]:7.1f} s CPU   "
+                      f"({experiment_cpu[m][-1]:.1f} s without the server's start-up; the server process itself "
+                      f"{own_cpu:.1f} s, its workers {service_cpu[m][-1] - own_cpu:.1f} s; {episodes} episodes; "
+                      f"worker start: {m or 'default'})")  # fmt: skip
+    for m in starts:
+        for name, pick in (("best", min), ("median", statistics.median)):
+            t, s, tc, sc, ec = (pick(v) for v in (train, service[m], train_cpu, service_cpu[m], experiment_cpu[m]))
+            print(f"overhead of the service (worker start: {m or 'default'}), {name} of {args.repeats} each: wall "
+                  f"{100 * (s - t) / t:+.1f}%, CPU {100 * (sc - tc) / tc:+.1f}% "
+                  f"({100 * (ec - tc) / tc:+.1f}% without server start)")  # fmt: skip
 
 
 if __name__ == "__main__":

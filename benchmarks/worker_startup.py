@@ -1,10 +1,18 @@
-"""A worker's start-up: from spawning a process to the end of its first episode, and its peak memory.
+"""A worker's start-up: from starting a process to the end of its first episode, and its memory.
 
-The service and `evonav train` start each worker with multiprocessing's "spawn" (a fresh interpreter), which
-then imports the simulator and the learners and trains. This times that, as the issue's target asks ("worker
-start-up (imports, compiled-code cache) before its first episode"), for both engines: the native engine
-imports no numba; the reference engine imports numba and loads its compiled kernels from numba's cache. The
-peak memory (ru_maxrss) is the worker's after 200 episodes of neuro-evolution on `dense`.
+The service and `evonav train` start their workers from a forkserver by default (learners/worker_start.py): one
+fresh interpreter that imports the simulator and the learners once, forked for each worker; or, with
+EVONAV_WORKER_START=spawn (and before the forkserver), as "spawn" processes, fresh interpreters that import
+everything themselves. This times both, as the issue's target asks ("worker start-up (imports, compiled-code
+cache) before its first episode"), in one run:
+
+- spawn, native engine: a fresh interpreter, no numba;
+- spawn, reference engine: the same plus numba, loading its compiled kernels from numba's cache;
+- forkserver, native engine: a fork of the warm forkserver (what a worker costs once the forkserver runs);
+- and, once, the forkserver's first worker, which waits for its imports (paid once per server or `evonav train`).
+
+Memory: the worker's peak resident set (ru_maxrss) after 200 episodes of neuro-evolution on `dense`, and its
+proportional share (Pss: a page shared by n processes counts 1/n; forked workers share the forkserver's imports).
 
 Run by hand:  .venv/bin/python benchmarks/worker_startup.py [--repeats 7]
 """
@@ -15,6 +23,16 @@ import argparse
 import multiprocessing as mp
 import statistics
 import time
+
+from learners import worker_start
+from server.executor import worker as service_worker
+
+MODULES = (*worker_start.TRAINING_MODULES, *service_worker.MODULES)  # what the service's forkserver preloads
+
+
+def pss_mb() -> float:
+    with open("/proc/self/smaps_rollup") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
 
 
 def worker(engine: str, started: float, out) -> None:
@@ -31,11 +49,10 @@ def worker(engine: str, started: float, out) -> None:
     first = time.time() - started
     while not run.done:
         run.step()
-    out.send((first, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
+    out.send((first, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, pss_mb()))
 
 
-def once(engine: str) -> tuple[float, float]:
-    ctx = mp.get_context("spawn")
+def once(ctx, engine: str) -> tuple[float, float, float]:
     parent, child = ctx.Pipe()
     started = time.time()
     p = ctx.Process(target=worker, args=(engine, started, child))
@@ -49,18 +66,31 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
-    once("reference")  # numba's cache written, the file system warm
-    results: dict[str, list[tuple[float, float]]] = {"native": [], "reference": []}
+    spawn = mp.get_context("spawn")
+    once(spawn, "reference")  # numba's cache written, the file system warm
+
+    forkserver = worker_start.context("forkserver", MODULES)
+    worker_start.warm_up(forkserver)
+    # The first fork waits for the forkserver's own imports; the service starts its forkserver at start-up, so
+    # its first run rarely waits this long.
+    print(f"the forkserver's first worker (waits for its imports, once): {once(forkserver, 'native')[0]:.3f} s")
+
+    cases = {"spawn, native": (spawn, "native"), "spawn, reference": (spawn, "reference"),
+             "forkserver, native": (forkserver, "native")}  # fmt: skip
+    results: dict[str, list[tuple[float, float, float]]] = {name: [] for name in cases}
     for _ in range(args.repeats):
-        for engine in results:
-            results[engine].append(once(engine))
-    for engine, rows in results.items():
+        for name, (ctx, engine) in cases.items():
+            results[name].append(once(ctx, engine))
+    for name, rows in results.items():
         first = [r[0] for r in rows]
-        memory = [r[1] for r in rows]
         print(
-            f"{engine:>9}: spawn to the end of the first episode {statistics.median(first):.3f} s "
-            f"(min {min(first):.3f}, max {max(first):.3f}); peak memory {statistics.median(memory):.0f} MB"
+            f"{name:>18}: start to the end of the first episode {statistics.median(first):.3f} s "
+            f"(min {min(first):.3f}, max {max(first):.3f}); peak memory {statistics.median(r[1] for r in rows):.0f} "
+            f"MB (Pss {statistics.median(r[2] for r in rows):.0f} MB)"
         )
+    spawned, forked = (statistics.median(r[0] for r in results[k]) for k in ("spawn, native", "forkserver, native"))
+    print(f"forkserver / spawn, native: {forked / spawned:.3f}")
+    worker_start.stop_forkserver()
 
 
 if __name__ == "__main__":
