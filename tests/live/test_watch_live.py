@@ -15,7 +15,9 @@ from server_harness import LiveServer, wait_until
 from viser_client import run as arun
 from viser_client import watch
 
-EPISODES = 2500
+# Long enough that the viewer connects and sees 20 frames while the run still trains: with workers forked
+# from a warm forkserver and the native engine, 2500 episodes could end first (seen once in a full suite).
+EPISODES = 8000
 
 
 def body(name: str) -> dict:
