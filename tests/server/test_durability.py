@@ -124,10 +124,13 @@ def test_a_server_stopped_mid_experiment_finishes_it_after_a_restart(
     assert done["status"] == "done", server.runs(exp["id"])
     runs = server.runs(exp["id"])
     assert all(r["episodes_done"] == EPISODES and r["deaths"] == 0 for r in runs), runs
+    # A run seen running just before the stop may still have finished before the stop landed (on the native
+    # engine a rule-based run ends within a second or two): every resumed run was interrupted, and at least one.
     resumed = {(r["learner"], r["index"]) for r in runs if r["attempts"] == 2}
-    assert resumed == interrupted
+    assert resumed and resumed <= interrupted, (resumed, interrupted)
+    assert all(r["attempts"] == 1 for r in runs if (r["learner"], r["index"]) not in resumed), runs
     assert_complete(server, exp["id"], runs=2)
-    label, index = sorted(interrupted)[0]
+    label, index = sorted(resumed)[0]
     assert per_run_curves(server, exp["id"])[(label, index)] == direct_objectives(done["config"], label, index)
     nets = server.get("/api/networks", params={"experiment": exp["id"]}).json()
     assert nets["total"] == 2 and np.all([n["kind"] == "neuroevolution" for n in nets["items"]])

@@ -184,7 +184,7 @@ def test_a_run_whose_checkpoint_is_cut_short_starts_over_says_so_and_ends_as_an_
     live_server: Callable[..., LiveServer],
 ) -> None:
     server = live_server(workers=1)
-    episodes = 1500  # so that the server's death lands mid-run
+    episodes = 6000  # so that the server's death lands mid-run (1500 were sometimes over first on the native engine)
     exp = server.create(experiment_body(learners=[{"kind": "neuroevolution"}], runs=1, episodes=episodes))
 
     def early() -> bool:

@@ -20,7 +20,8 @@ def test_a_stalled_experiment_says_why_and_its_runs_show_their_incidents(page, t
         server = LiveServer(tmp_path / "data", database_url=f"sqlite:///{disk / 'evonav.db'}", workers=1)
         server.start()
         try:
-            exp = server.create(experiment_body(learners=[{"kind": "neuroevolution"}], runs=1, episodes=3000))
+            # Long enough to be still training when the disk fills (3000 episodes were sometimes over first).
+            exp = server.create(experiment_body(learners=[{"kind": "neuroevolution"}], runs=1, episodes=12000))
 
             def worker() -> int | None:
                 (run,) = server.runs(exp["id"])
