@@ -328,8 +328,9 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     server = live_server()
     # Long enough on the native engine (about 500 episodes/s) for the kills to land mid-run: a run's progress is
     # stored up to half a second late, so at 600 episodes a run seen early could be over (its worker idle, so the
-    # kill killed no run) by the time the signal landed on a loaded machine with PostgreSQL (CI, once).
-    episodes = 1500
+    # kill killed no run) by the time the signal landed on a loaded machine with PostgreSQL (CI, once); 1500 were
+    # sometimes over first once the random driver and rule-based steps got faster.
+    episodes = 6000
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
     points = [p["experiment_id"] for p in created["points"]]
