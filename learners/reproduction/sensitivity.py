@@ -93,6 +93,7 @@ class NoiseVariant:
     name: str
     choice: str
     change: dict[str, Any]  # the fields of sim.noise.NoiseSchedule it sets
+    note: str  # what it changes, for the report
     ramp_gains: tuple[dict[str, float], ...] = (EVERY_SIGNAL,)  # figure 12's noise models it runs
 
     def studies(self) -> list[Sensitivity]:
@@ -110,10 +111,20 @@ class NoiseVariant:
 
 NOISE_VARIANTS = (
     NoiseVariant("odometry-accumulation", "odometry noise that does not accumulate", {"odometry_accumulates": False},
+                 "By default the odometry's noise disturbs each step's measured motion and builds up in dead "
+                 "reckoning (the noise-model study's odometry-only row is that alone). Here the pose is read afresh "
+                 "each step and only that reading is disturbed: the destination's distance and bearing each by a "
+                 "relative error of the level.",
                  (EVERY_SIGNAL, ONE_SIGNAL["odometry only"])),
-    NoiseVariant("noise-scale", "absolute noise (the level x each signal's full scale)", {"relative": False}),
-    NoiseVariant("noise-distribution", "uniform noise of the same standard deviation", {"distribution": "uniform"}),
+    NoiseVariant("noise-scale", "absolute noise (the level x each signal's full scale)", {"relative": False},
+                 "By default each draw's standard deviation is the level x the value it disturbs. Here it is the "
+                 "level x the signal's full scale: the sonar's 4 m range, the top speed and turn rate, a step's "
+                 "travel and turn at them (so a standing robot's odometry drifts)."),
+    NoiseVariant("noise-distribution", "uniform noise of the same standard deviation", {"distribution": "uniform"},
+                 "By default the draws are Gaussian. Here they are uniform with the same standard deviation (no "
+                 "tails: bounded by 1.73 x the level)."),
 )  # fmt: skip
+
 COLLISION_WEIGHTS = (0.25, 4.0)
 SONAR_CONES = (30.0, 60.0)
 

@@ -22,18 +22,6 @@ PIONEER_MAPS = [
     {"full_speed_quality": 0.75, "top_speed_fraction": 0.6},
 ]
 
-NOISE_NOTES = {
-    "odometry-accumulation": "By default the odometry's noise disturbs each step's measured motion and builds up in "
-    "dead reckoning (the noise-model study's odometry-only row is that alone). Here the pose is read afresh each "
-    "step and only that reading is disturbed: the destination's distance and bearing each by a relative error of "
-    "the level.",
-    "noise-scale": "By default each draw's standard deviation is the level x the value it disturbs. Here it is the "
-    "level x the signal's full scale: the sonar's 4 m range, the top speed and turn rate, a step's travel and turn "
-    "at them (so a standing robot's odometry drifts).",
-    "noise-distribution": "By default the draws are Gaussian. Here they are uniform with the same standard "
-    "deviation (no tails: bounded by 1.73 x the level).",
-}
-
 
 def _study(item: str, curves: dict[str, Curves], like: Point | None = None) -> StudyRuns:
     point = Point(0, {}, like.scenario if like else {}, curves)
@@ -148,10 +136,10 @@ def _variants(out: Path, base: fd.Evidence, seed: int) -> list[str]:
     for v in NOISE_VARIANTS:
         md += _per_point(base, load(d, v.name), "fig12", ("F12b", "F12c"), "noise model",
                          f"### {v.choice.capitalize()} (F12b, F12c): figure 12's schedule",
-                         NOISE_NOTES[v.name] + " Figure 12 above is the default.")  # fmt: skip
+                         v.note + " Figure 12 above is the default.")  # fmt: skip
         md += _noise_sweep(base, load(d, f"{v.name}-sweep"),
                            f"### {v.choice.capitalize()}, on figure 14's sweep (F14, A1)",
-                           f"{NOISE_NOTES[v.name]} Every signal carries the noise, as in figure 14; the sweep at "
+                           f"{v.note} Every signal carries the noise, as in figure 14; the sweep at "
                            "10%, 20% and 30% and figure 14's own 0% point (without noise the models agree); the "
                            "best other learner is rule-based (no random driver).")  # fmt: skip
     md += _paths_and_f8b(base, load(d, "objective-weights"), out, seed, "objective weights",
