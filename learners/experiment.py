@@ -13,7 +13,6 @@ import csv
 import json
 import queue
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,14 +52,14 @@ class RunOutcome:
         return final_mean([float(p.reached) for p in self.points])
 
 
-def _run_in_worker(spec_json: str, learner: str, run: int, progress: Any) -> RunOutcome:
+def _run_in_worker(spec_json: str, learner: str, run: int) -> RunOutcome:
     spec = RunSpec.model_validate_json(spec_json)
     outcome = RunOutcome(learner, run, spec.seed)
 
     def emit(event: TrainingEvent) -> None:
         if isinstance(event, CurvePoints):
             outcome.points.extend(event.points)
-            progress.put((learner, len(event.points)))
+            worker_start.report_progress((learner, len(event.points)))
         elif isinstance(event, EvaluationPoint):
             outcome.evaluations.append(event)
         elif isinstance(event, Done):
@@ -128,20 +127,19 @@ def run_experiment(config: ExperimentSpec, *, show_progress: bool = True) -> lis
     for kind, _, spec in specs:
         totals[kind] = totals.get(kind, 0) + spec.episodes
     ctx = worker_start.context(worker_start.start_method(), (*worker_start.TRAINING_MODULES, "learners.experiment"))
-    with ctx.Manager() as manager:
-        progress = manager.Queue()
-        bars = {
-            kind: tqdm(total=total, desc=f"{kind:>16}", unit="ep", position=i, disable=not show_progress)
-            for i, (kind, total) in enumerate(totals.items())
-        }
-        with ProcessPoolExecutor(max_workers=config.workers, mp_context=ctx) as pool:
-            futures = [pool.submit(_run_in_worker, s.model_dump_json(), kind, r, progress) for kind, r, s in specs]
-            while not all(f.done() for f in futures):
-                _drain(progress, bars, timeout=0.2)
-            _drain(progress, bars, timeout=0.0)
-            outcomes = [f.result() for f in futures]
-        for bar in bars.values():
-            bar.close()
+    progress = ctx.Queue()
+    bars = {
+        kind: tqdm(total=total, desc=f"{kind:>16}", unit="ep", position=i, disable=not show_progress)
+        for i, (kind, total) in enumerate(totals.items())
+    }
+    with worker_start.pool(ctx, config.workers, progress) as pool:
+        futures = [pool.submit(_run_in_worker, s.model_dump_json(), kind, r) for kind, r, s in specs]
+        while not all(f.done() for f in futures):
+            _drain(progress, bars, timeout=0.2)
+        _drain(progress, bars, timeout=0.0)
+        outcomes = [f.result() for f in futures]
+    for bar in bars.values():
+        bar.close()
     return outcomes
 
 

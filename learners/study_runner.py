@@ -21,7 +21,7 @@ import json
 import os
 import queue
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -114,7 +114,7 @@ def _read_json(path: Path) -> Any | None:
 # -- one run, in a worker --------------------------------------------------------------------------------------
 
 
-def _train(spec_json: str, runs_dir: str, key: str, progress: Any) -> str:
+def _train(spec_json: str, runs_dir: str, key: str) -> str:
     spec = RunSpec.model_validate_json(spec_json)
     final = Path(runs_dir) / f"{key}.json"
     partial = Path(runs_dir) / f"{key}.partial.json"
@@ -128,7 +128,7 @@ def _train(spec_json: str, runs_dir: str, key: str, progress: Any) -> str:
         nonlocal network
         if isinstance(event, CurvePoints):
             points.extend(asdict(p) for p in event.points)
-            progress.put(len(event.points))
+            worker_start.report_progress(len(event.points))
         elif isinstance(event, EvaluationPoint):
             evaluations.append(asdict(event))
         elif isinstance(event, Checkpoint):
@@ -226,22 +226,21 @@ def run_study(plan: StudyPlan, out: Path, *, workers: int = 1, show_progress: bo
     bar = tqdm(total=total, initial=done, unit="ep", desc=f"{plan.name[:30]}", disable=not show_progress)
     bar.set_postfix_str(f"{len(units) - len(todo)}/{len(units)} runs")
     if todo:
-        with ctx.Manager() as manager:
-            progress = manager.Queue()
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                pending = {
-                    pool.submit(_train, p.spec(le, r).model_dump_json(), str(runs_dir), run_key(p, le, r), progress)
-                    for p, le, r in todo
-                }
-                finished = len(units) - len(todo)
-                while pending:
-                    ready, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                    for future in ready:
-                        future.result()  # a run that failed stops the study (its files stay for a re-run)
-                        finished += 1
-                        bar.set_postfix_str(f"{finished}/{len(units)} runs")
-                    _drain(progress, bar)
+        progress = ctx.Queue()
+        with worker_start.pool(ctx, workers, progress) as pool:
+            pending = {
+                pool.submit(_train, p.spec(le, r).model_dump_json(), str(runs_dir), run_key(p, le, r))
+                for p, le, r in todo
+            }
+            finished = len(units) - len(todo)
+            while pending:
+                ready, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in ready:
+                    future.result()  # a run that failed stops the study (its files stay for a re-run)
+                    finished += 1
+                    bar.set_postfix_str(f"{finished}/{len(units)} runs")
                 _drain(progress, bar)
+            _drain(progress, bar)
     bar.close()
     return write_outputs(plan, out, time.perf_counter() - started)
 
