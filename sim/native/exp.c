@@ -84,22 +84,38 @@ static inline void exp_some(const double *x, double *out, Py_ssize_t n) {
         exp_plain(x, out, n);
 }
 
+/* Whether x[0..n) are all in the main range (no early exit: it vectorises). */
 #if defined(__x86_64__)
 __attribute__((target("avx2")))
 #endif
+static int all_in_main_range(const double *x, Py_ssize_t n) {
+    int outside = 0;
+    for (Py_ssize_t i = 0; i < n; i++) outside |= !in_main_range(x[i]);
+    return !outside;
+}
+
+/* An element outside the main range (the softmax's exp(0) at its greatest quality, every step) sends its block
+ * of EXP_BLOCK to the library one element at a time, not the whole array. */
+#define EXP_BLOCK 16
+
 void exp_array(const double *x, double *out, Py_ssize_t n) {
-    int outside = exp_mode == 0;
-    for (Py_ssize_t i = 0; i < n; i++) outside |= !in_main_range(x[i]); /* no early exit: it vectorises */
-    if (!outside) {
+    if (exp_mode != 0 && all_in_main_range(x, n)) {
         exp_some(x, out, n);
         return;
     }
-    for (Py_ssize_t i = 0; i < n; i++) { /* one at a time: out may be x */
-        double xi = x[i];
-        if (exp_mode != 0 && in_main_range(xi))
-            exp_some(&xi, &out[i], 1);
-        else
-            out[i] = exp(xi);
+    for (Py_ssize_t b = 0; b < n; b += EXP_BLOCK) {
+        Py_ssize_t m = n - b < EXP_BLOCK ? n - b : EXP_BLOCK;
+        if (exp_mode != 0 && all_in_main_range(x + b, m)) {
+            exp_some(x + b, out + b, m);
+            continue;
+        }
+        for (Py_ssize_t i = b; i < b + m; i++) { /* one at a time: out may be x */
+            double xi = x[i];
+            if (exp_mode != 0 && in_main_range(xi))
+                exp_some(&xi, &out[i], 1);
+            else
+                out[i] = exp(xi);
+        }
     }
 }
 
