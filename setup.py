@@ -25,6 +25,7 @@ SOURCES = [
     "pcg64.c",
     "physics.c",
     "policies.c",
+    "policy_gradient.c",
     "sectors.c",
 ]
 

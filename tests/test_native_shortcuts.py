@@ -6,6 +6,8 @@
 - The rule-based navigator's argmax comes from a few paths a sonar sector, the rest bounded (sim/native/
   sectors.c): the same path and quality as computing all 360 (ties, exponents, P_safe's limits), and where it
   cannot show that, it computes all 360.
+- The policy gradient's step keeps its hidden layer a row a unit (sim/native/policy_gradient.c): the same
+  choice, qualities, eligibility trace and generator state as the kernel's layout, a row a path.
 
 Each is compared with the engine's plain computation (`plain=True`, `NativeEngine.shortcuts = False`, which
 tests/test_native_engine.py holds to the reference engine) and with the Python policy itself. Equality is
@@ -21,6 +23,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from learners.mlp import MLPArchitecture, init_params
+from learners.policy_gradient import StochasticPathPolicy
 from learners.random_driver import RandomPolicy
 from learners.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim import native
@@ -259,3 +263,69 @@ def test_a_random_driver_drawing_from_the_episodes_own_generator() -> None:
         a = fast.run_episode(RandomPolicy(a_rng), a_rng, noise_level=0.05 * (seed % 3), record=seed % 2 == 0)
         b = plain.run_episode(RandomPolicy(b_rng), b_rng, noise_level=0.05 * (seed % 3), record=seed % 2 == 0)
         assert a == b and a_rng.bit_generator.state == b_rng.bit_generator.state
+
+
+# --- the policy gradient's step --------------------------------------------------------------------------
+
+
+def stochastic(rng: np.random.Generator, hidden: int, seed: int) -> tuple[list[StochasticPathPolicy], float]:
+    """Three policies alike (shortcut, plain, the numba kernel): scales that saturate the hidden units and the
+    qualities (q exactly 0 or 1: c_k == 0, skipped), temperatures from greedy to flat, a trace under way."""
+    arch = MLPArchitecture(hidden=hidden, distance_scale_m=float(rng.choice([1.0, 4.0, 5.5])))
+    params = init_params(arch, rng) * float(rng.choice([0.01, 1.0, 5.0, 30.0, 200.0]))
+    if seed % 9 == 0:
+        params[:hidden] = 0.0  # x0 ignored: paths tie with each other
+    temperature = float(rng.choice([0.05, 0.001, 1.0, 10.0]))
+    decay = float(rng.choice([0.995, 0.0, 1.0]))
+    trace = rng.normal(size=arch.n_params) * float(seed % 2)
+    made = []
+    for _ in range(3):
+        policy = StochasticPathPolicy(arch, params, temperature, decay, np.random.default_rng(seed))
+        policy.trace[:] = trace
+        made.append(policy)
+    return made, temperature
+
+
+@pytest.mark.parametrize("hidden", [1, 2, 3, 4, 5, 10, 17, 33])
+def test_the_policy_gradients_step_by_units_is_the_kernels_step(hidden: int) -> None:
+    sim = SIM_COMPACT
+    rng = np.random.default_rng(hidden + 70)
+    for k in range(60):
+        (fast, plain, kernel), _ = stochastic(rng, hidden, k)
+        for step in range(4):  # the trace accumulating over steps
+            state = PathState(distance=rng.uniform(0.0, 5.0, N_PATHS), heading_diff=rng.uniform(-180, 180, N_PATHS))
+            if (k + step) % 7 == 0:  # every path alike: every quality ties
+                state.distance[:] = float(rng.choice([0.0, 4.0]))
+                state.heading_diff[:] = 0.0
+            q_fast, q_plain, q_kernel = np.zeros(N_PATHS), np.zeros(N_PATHS), np.zeros(N_PATHS)
+            expected = kernel.choose_path(state, q_kernel)
+            assert sim._native.choose(fast.native(), state, q_fast) == expected, (k, step)
+            assert sim._native.choose(plain.native(), state, q_plain, plain=True) == expected, (k, step)
+            for got in (fast, plain):
+                assert np.array_equal(got.trace.view(np.uint64), kernel.trace.view(np.uint64)), (k, step)
+                assert np.array_equal(got._q.view(np.uint64), kernel._q.view(np.uint64)), (k, step)
+                assert got.rng.bit_generator.state == kernel.rng.bit_generator.state, (k, step)
+            assert np.array_equal(q_fast, q_kernel) and np.array_equal(q_plain, q_kernel), (k, step)
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("platform", PLATFORMS)
+def test_policy_gradient_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platform: str) -> None:
+    fast, plain = simulator(preset, platform), simulator(preset, platform)
+    plain._native.shortcuts = False
+    rng = np.random.default_rng(71)
+    for noise in (0.0, 0.05, 0.3):
+        for seed in range(3):
+            (p_fast, p_plain, _), _ = stochastic(rng, int(rng.choice([3, 10])), seed)
+            record = seed % 2 == 0
+            rng_fast, rng_plain = np.random.default_rng(seed), np.random.default_rng(seed)
+            a = fast.run_episode(p_fast, rng_fast, noise_level=noise, record=record)
+            b = plain.run_episode(p_plain, rng_plain, noise_level=noise, record=record)
+            where = (preset, platform, noise, seed)
+            assert a == b, where
+            if record:
+                for field in TRAJECTORY:
+                    assert np.array_equal(getattr(a.trajectory, field), getattr(b.trajectory, field)), where
+            assert rng_fast.bit_generator.state == rng_plain.bit_generator.state, where
+            assert p_fast.rng.bit_generator.state == p_plain.rng.bit_generator.state, where
+            assert np.array_equal(p_fast.trace.view(np.uint64), p_plain.trace.view(np.uint64)), where

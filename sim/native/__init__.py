@@ -130,8 +130,8 @@ class NativeEngine:
         self._sim = sim
         self._n_sonars = len(sim.platform.sonar.sonars)
         # False: none of the engine's shortcuts (the network's and the rule-based argmax by bounds, the random
-        # driver's inline PCG64, the arrival test by the C library's hypot), every number computed as the
-        # reference computes it; for tests and benchmarks.
+        # driver's inline PCG64, the arrival test by the C library's hypot, the policy gradient's step laid out
+        # by hidden units), every number computed as the reference computes it; for tests and benchmarks.
         self.shortcuts = True
         probe = np.random.PCG64(PCG64_PROBE_SEED)  # kept alive while the engine checks its inline draws on it
         self._engine = _engine.Engine(
@@ -176,9 +176,12 @@ class NativeEngine:
             np.ascontiguousarray(readings, dtype=np.float64), *estimate, state.distance, state.heading_diff
         )
 
-    def choose(self, spec: NativeSpec, state: PathState, qualities: np.ndarray | None = None) -> tuple[int, float]:
-        """The policy's choose_path on any `state` (a network evaluates all 360 paths, as the reference does)."""
-        return self._engine.choose(spec, state.distance, state.heading_diff, qualities)
+    def choose(
+        self, spec: NativeSpec, state: PathState, qualities: np.ndarray | None = None, plain: bool = False
+    ) -> tuple[int, float]:
+        """The policy's choose_path on any `state` (a network evaluates all 360 paths, as the reference does;
+        the policy gradient's step is laid out by units, sim/native/policy_gradient.c, unless `plain`)."""
+        return self._engine.choose(spec, state.distance, state.heading_diff, qualities, plain)
 
     def choose_at(
         self,

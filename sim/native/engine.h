@@ -173,6 +173,7 @@ typedef struct {
     double *q;            /* (360,) */
     double *trace;        /* (4H + 1,) */
     double inv_scale, temperature, trace_decay;
+    double *rows; /* policy_gradient.c's work buffer (its shortcut), or NULL: choose_softmax */
     /* scratch */
     double scratch_a[N_PATHS], scratch_b[N_PATHS], scratch_q[N_PATHS];
 } Policy;
@@ -182,6 +183,11 @@ int cpu_has_fma(void);
 /* exp.c: the C library's exp over an array (out may be x); exp_init picks the form that agrees with it. */
 void exp_array(const double *x, double *out, Py_ssize_t n);
 int exp_init(void);
+/* policy_gradient.c: the policy gradient's step with the hidden layer a row a unit (the same numbers as
+ * policies.c's choose_softmax), on x86-64 with AVX2; its work buffer's size in doubles for H hidden units. */
+int softmax_by_rows_available(void);
+Py_ssize_t softmax_rows_size(int hidden);
+int softmax_by_rows(Policy *p, const PathState *s, double *quality, double *qualities);
 /* The chosen path and its quality; `qualities` (360 doubles or NULL) receives what the choice was made from. */
 int policy_choose(Policy *p, const PathState *s, double *quality, double *qualities);
 

@@ -248,6 +248,8 @@ static int engine_init(EngineObject *self, PyObject *args, PyObject *kwds) {
 
 /* ---- policies from Python tuples ------------------------------------------------------------------- */
 
+static int softmax_rows_ok = 0; /* softmax_by_rows_available(), set when the module loads */
+
 typedef struct {
     Policy p;
     Py_buffer views[5];
@@ -257,6 +259,8 @@ typedef struct {
 static void release_policy(HeldPolicy *hp) {
     for (int k = 0; k < hp->n_views; k++) PyBuffer_Release(&hp->views[k]);
     hp->n_views = 0;
+    PyMem_Free(hp->p.rows);
+    hp->p.rows = NULL;
 }
 
 static int hold(HeldPolicy *hp, PyObject *obj, const char *what, Py_ssize_t itemsize, Py_ssize_t count,
@@ -333,6 +337,13 @@ static int parse_policy(EngineObject *self, PyObject *spec, HeldPolicy *hp) {
         if (hold(hp, d, "trace", 8, 4 * h + 1, 1, &ptr) < 0) goto fail;
         p->trace = ptr;
         if (!(p->rng = as_bitgen(cap))) goto fail;
+        if (softmax_rows_ok) { /* zeroed: the padding rows are read, never written */
+            p->rows = PyMem_Calloc((size_t)softmax_rows_size(h), sizeof(double));
+            if (!p->rows) {
+                PyErr_NoMemory();
+                goto fail;
+            }
+        }
         break;
     default:
         PyErr_Format(PyExc_ValueError, "policy: unknown kind %ld", kind);
@@ -623,6 +634,7 @@ static struct PyModuleDef engine_module = {
 PyMODINIT_FUNC PyInit__engine(void) {
     if (PyType_Ready(&EngineType) < 0) return NULL;
     exp_mode_chosen = exp_init();
+    softmax_rows_ok = softmax_by_rows_available();
     PyObject *m = PyModule_Create(&engine_module);
     if (!m) return NULL;
     Py_INCREF(&EngineType);

@@ -504,6 +504,7 @@ static inline __attribute__((always_inline)) void trace_update(double *restrict 
 __attribute__((target("avx2")))
 #endif
 static int choose_softmax(Policy *p, const PathState *s, double *quality, double *qualities) {
+    if (!p->plain && p->rows) return softmax_by_rows(p, s, quality, qualities);
     double u = p->rng->next_double(p->rng->state); /* self.rng.random(), drawn before the kernel */
     /* distinct buffers (restrict), so that the loops over hidden units vectorise */
     const double *restrict params = p->params;
