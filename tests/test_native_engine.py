@@ -238,6 +238,21 @@ def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
     assert out[0] == out[1] == out[2] == np.inf and out[3] == out[5] == 0.0 and np.isnan(out[4])
 
 
+def test_the_vectorised_exp_around_an_element_it_leaves_to_the_c_library() -> None:
+    """An argument outside exp.c's range (the softmax's exp(0), every step) anywhere in arrays of any length."""
+    from sim.native import _engine
+
+    rng = np.random.default_rng(6)
+    for n in (1, 3, 4, 5, 15, 16, 17, 33, 359, 360, 361):
+        for where in {0, n // 2, n - 1, max(n - 5, 0)}:
+            x = rng.uniform(-60.0, 20.0, n)
+            x[where] = float(rng.choice([0.0, -0.0, 1e-300, 600.0, -800.0, np.nan]))
+            out = np.empty_like(x)
+            _engine.exp(x, out)
+            expected = np.array([math.exp(v) if not math.isnan(v) else math.nan for v in x.tolist()])
+            assert np.array_equal(out.view(np.uint64), expected.view(np.uint64), equal_nan=False), (n, where)
+
+
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_the_networks_argmax_by_bounds_is_the_argmax_of_every_path(platform: str) -> None:
     """On states as an episode makes them (path_state from readings and a pose), with ties made on purpose."""

@@ -77,21 +77,37 @@ static void exp_plain(const double *x, double *out, Py_ssize_t n) {
     }
 }
 
-static inline void exp_some(const double *x, double *out, Py_ssize_t n) {
-    if (exp_mode == 2)
-        exp_fused(x, out, n);
-    else
-        exp_plain(x, out, n);
-}
+static void exp_in_mode(int mode, const double *x, double *out, Py_ssize_t n);
 
-/* Whether x[0..n) are all in the main range (no early exit: it vectorises). */
+static inline void exp_some(const double *x, double *out, Py_ssize_t n) { exp_in_mode(exp_mode, x, out, n); }
+
+/* Whether x[0..n) are all in the main range: 2^-54 <= |x| < 512 as comparisons of doubles (a NaN fails both),
+ * four at a time into 64-bit masks (an int's worth of answer per element made the compiler narrow every
+ * mask: most of this loop's time went to shuffles). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef int64_t v4i __attribute__((vector_size(32)));
+
 #if defined(__x86_64__)
 __attribute__((target("avx2")))
 #endif
 static int all_in_main_range(const double *x, Py_ssize_t n) {
-    int outside = 0;
-    for (Py_ssize_t i = 0; i < n; i++) outside |= !in_main_range(x[i]);
-    return !outside;
+    Py_ssize_t i = 0;
+    v4i inside = {-1, -1, -1, -1};
+    const v4d sign = {-0.0, -0.0, -0.0, -0.0}, low = {0x1p-54, 0x1p-54, 0x1p-54, 0x1p-54},
+              high = {512.0, 512.0, 512.0, 512.0};
+    for (; i + 4 <= n; i += 4) {
+        v4d v;
+        memcpy(&v, x + i, sizeof v);
+        v4i bits;
+        memcpy(&bits, &v, sizeof bits);
+        v4i magnitude_bits = bits & ~(v4i)sign;
+        v4d a;
+        memcpy(&a, &magnitude_bits, sizeof a);
+        inside &= (a >= low) & (a < high);
+    }
+    int ok = (inside[0] & inside[1] & inside[2] & inside[3]) != 0;
+    for (; i < n; i++) ok &= in_main_range(x[i]);
+    return ok;
 }
 
 /* An element outside the main range (the softmax's exp(0) at its greatest quality, every step) sends its block
@@ -119,7 +135,15 @@ void exp_array(const double *x, double *out, Py_ssize_t n) {
     }
 }
 
-/* Compare both forms with the C library on arguments across the main range, and keep the one that agrees. */
+static void exp_in_mode(int mode, const double *x, double *out, Py_ssize_t n) {
+    if (mode == 2)
+        exp_fused(x, out, n);
+    else
+        exp_plain(x, out, n);
+}
+
+/* Compare the forms this CPU can run with the C library on arguments across the main range, fused first, and
+ * keep the first that agrees. */
 int exp_init(void) {
     enum { COUNT = 6000 };
     static double x[COUNT], mine[COUNT];
@@ -130,12 +154,13 @@ int exp_init(void) {
         /* a third over the whole range, a third where the networks' arguments lie, a third small */
         x[i] = i % 3 == 0 ? u * 1020.0 - 510.0 : i % 3 == 1 ? u * 80.0 - 60.0 : (u - 0.5) * 0x1p-20;
     }
-    int modes[2] = {cpu_has_fma() ? 2 : 1, cpu_has_fma() ? 1 : 2};
-    for (int k = 0; k < 2; k++) {
-        if (modes[k] == 2)
-            exp_fused(x, mine, COUNT);
-        else
-            exp_plain(x, mine, COUNT);
+    int modes[2], n_modes = 0;
+    if (cpu_has_fma()) modes[n_modes++] = 2; /* (without FMA its instructions would not run) */
+    modes[n_modes++] = 1;
+    for (int k = 0; k < n_modes; k++) {
+        /* odd lengths and offsets too: the vector loops' remainders are checked as well as their bodies */
+        exp_in_mode(modes[k], x, mine, COUNT - 3);
+        exp_in_mode(modes[k], x + COUNT - 3, mine + COUNT - 3, 3);
         int same = 1;
         for (int i = 0; i < COUNT && same; i++) same = as_bits(mine[i]) == as_bits(exp(x[i]));
         if (same) {
