@@ -137,7 +137,7 @@ __attribute__((target("avx2"))) int softmax_by_rows(Policy *p, const PathState *
     double *tr[4] = {pad, pad + hp, pad + 2 * hp, pad + 3 * hp}, *w2 = pad + 4 * hp;
     for (int part = 0; part < 4; part++) memcpy(tr[part], trace + part * h, sizeof(double) * h);
     memcpy(w2, params + 3 * h, sizeof(double) * h);
-    double tb = trace[4 * h];
+    double tb = trace[4 * h]; /* the output bias's sum: each block computes it alike (one more chain, no cost) */
     for (int j0 = 0; j0 < hp; j0 += 4) tb = trace_block(tr, w2, rows, j0, c_k, x0, x1, trace[4 * h]);
     trace[4 * h] = tb;
     for (int part = 0; part < 4; part++) memcpy(trace + part * h, tr[part], sizeof(double) * h);
