@@ -167,8 +167,8 @@ static double sigmoid_scalar(double s) {
 #define MAX_NODES N_PATHS
 
 typedef struct {
-    int16_t lo, hi;            /* the paths lo..hi (consecutive, one sonar) */
-    int16_t slot_low, slot_high; /* the batch slots of its paths of least and greatest x1 */
+    int16_t lo, hi; /* the paths lo..hi (consecutive, one sonar); node r's paths of least and greatest x1 are
+                     * batch slots 2r and 2r + 1 (the same path twice when they are one) */
 } Node;
 
 /* The exact s of paths idx[0..m): hidden pre-activations into buf (H x m, path-minor), numpy's exp over them in
@@ -266,13 +266,10 @@ static int add_node(Node *node, int lo, int hi, const int16_t *turns, const Path
     }
     node->lo = (int16_t)lo;
     node->hi = (int16_t)hi;
-    node->slot_low = (int16_t)b->m;
+    /* Always two slots, so that might_beat reads each node's terms as a contiguous pair, not by a gather: a
+     * one-path node is evaluated twice, the same numbers (rare: a chunk of one path). */
     b->idx[b->m++] = (int16_t)low;
-    node->slot_high = node->slot_low;
-    if (high != low) {
-        node->slot_high = (int16_t)b->m;
-        b->idx[b->m++] = (int16_t)high;
-    }
+    b->idx[b->m++] = (int16_t)high;
     return 0;
 }
 
@@ -286,6 +283,9 @@ static void take_best(const Batch *b, float *best_s, int *best) {
 
 /* Keep the nodes that might hold a path better than best_s: each term of each of their paths lies between its
  * values at the node's least and greatest x1 (in buf, a batch of m), give or take the slack. */
+#if defined(__x86_64__)
+__attribute__((target("avx2")))
+#endif
 static int might_beat(const Policy *p, Node *nodes, int n, const float *buf, int m, float best_s) {
     int h = p->hidden;
     double b2 = p->packed[4 * h];
@@ -297,7 +297,7 @@ static int might_beat(const Policy *p, Node *nodes, int n, const float *buf, int
     for (int j = 0; j < h; j++) {
         const float *terms = buf + (Py_ssize_t)j * m;
         for (int r = 0; r < n; r++) {
-            double a = terms[nodes[r].slot_low], b = terms[nodes[r].slot_high];
+            double a = terms[2 * r], b = terms[2 * r + 1];
             top[r] += a > b ? a : b;
             size[r] += fabs(a) > fabs(b) ? fabs(a) : fabs(b);
         }
