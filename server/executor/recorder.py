@@ -19,12 +19,12 @@ from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Text, case, cast, delete, func, insert, select, update
+from sqlalchemy import Text, case, cast, delete, func, select, update
 from sqlalchemy.orm import Session
 
 from learners.finals import EPISODE_FINALS, final_metrics
 from learners.network_file import Provenance
-from learners.training import EpisodePoint, EpisodeReplay, RunSpec
+from learners.training import RunSpec
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -50,6 +50,7 @@ from server.executor.events import (
     Started,
     Stopped,
 )
+from server.executor.progress import RunProgress
 from server.executor.specs import run_spec
 from server.status import Status
 
@@ -214,39 +215,35 @@ class Recorder:
     def apply(self, events: Iterable[ExecutorEvent], stop_reasons: dict[int, str]) -> None:
         """Record a batch of events in one transaction; events of runs no longer running are dropped.
 
-        Consecutive curve points of a run are written together (one rewrite of a block, not one per event),
-        and always before that run's next other event: a checkpoint or the end must find its points stored.
+        A run's progress (curve points, replays, evaluations, checkpoints) is gathered over the whole batch and
+        written once per table (server/executor/progress.py), and always before that run's next other event: a
+        run's end must find its points stored.
         """
         events = list(events)
         with self.db.write.begin() as s:
             now = utcnow()
             ids = {run_id for run_id, _ in events}
             runs = {r.id: r for r in s.scalars(select(RunRecord).where(RunRecord.id.in_(ids)))}
-            points: dict[int, list[EpisodePoint]] = {}
-            replays: dict[int, list[EpisodeReplay]] = {}
+            progress: dict[int, RunProgress] = {}
             changed: set[ExperimentRecord] = set()
 
-            def write_points(run: RunRecord) -> None:
-                if points.get(run.id):
-                    end = curve_store.write_points(s, run.id, points.pop(run.id))
-                    run.episodes_done = max(run.episodes_done, end)
-                if replays.get(run.id):
-                    _write_replays(s, run.id, replays.pop(run.id))
+            def write_progress(run: RunRecord) -> None:
+                if (gathered := progress.pop(run.id, None)) is not None:
+                    gathered.write(s, run, now)
 
             for run_id, event in events:
                 run = runs.get(run_id)
                 if run is None or run.status != Status.running:
                     continue  # deleted, or cancelled while queued: nothing of it is kept
-                if isinstance(event, CurvePoints):
-                    points.setdefault(run_id, []).extend(event.points)
-                    replays.setdefault(run_id, []).extend(event.replays)
+                if isinstance(event, (CurvePoints, EvaluationPoint, Checkpoint)):
+                    progress.setdefault(run_id, RunProgress()).add(event)
                     continue
-                write_points(run)
+                write_progress(run)
                 self._apply_one(s, run, event, stop_reasons.get(run_id), now)
                 if run.status != Status.running:
                     changed.add(run.experiment)
             for run in runs.values():
-                write_points(run)
+                write_progress(run)
             for exp in changed:
                 refresh_status(s, exp, now)
 
@@ -254,14 +251,6 @@ class Recorder:
         match event:
             case Started(pid=pid):
                 run.worker_pid = pid
-            case EvaluationPoint():
-                key = {"run_id": run.id, "episode": event.episode}
-                values = {"objective_mean": event.objective_mean, "objective_std": event.objective_std,
-                          "reached_fraction": event.reached_fraction}  # fmt: skip
-                _replace(s, EvaluationRecord, key, [{**key, **values}])
-            case Checkpoint(episode=episode, state=state):
-                key = {"run_id": run.id}
-                _replace(s, CheckpointRecord, key, [{**key, "episode": episode, "state": state, "created_at": now}])
             case Done():
                 self._finish(s, run, event, now)
             case Failed(error=error):
@@ -366,32 +355,3 @@ class Recorder:
 def note(run: RunRecord, now: datetime, episode: int | None, what: str) -> None:
     """Add an incident to the run's story (kept when the run finishes, unlike its `error`)."""
     run.incidents = [*(run.incidents or []), {"at": now.isoformat(), "episode": episode, "what": what}]
-
-
-def _write_replays(s: Session, run_id: int, replays: list[EpisodeReplay]) -> None:
-    # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
-    rows = [
-        {
-            "run_id": run_id,
-            "episode": r.episode,
-            "network": None if r.network is None else np.asarray(r.network, dtype="<f8").tobytes(),
-            "rng": r.rng,
-        }
-        for r in replays
-    ]
-    _replace(s, EpisodeReplayRecord, {"run_id": run_id, "episode": [r.episode for r in replays]}, rows)
-
-
-def _replace(s: Session, model: type, key: dict[str, Any], rows: list[dict[str, Any]]) -> None:
-    """Delete the rows matching `key` (a list value: any of them), insert `rows`: an upsert any database does.
-
-    As plain SQL on the table, not ORM objects: a replay every episode, an evaluation and a checkpoint every few
-    dozen, where the ORM's unit of work (objects, identity map, a SELECT per merge) cost the server about two
-    thirds of what recording an episode took. Nothing in the session holds these tables' rows as objects, and
-    they depend on nothing pending in it, so the pending changes need not be flushed first.
-    """
-    table = model.__table__
-    match = [table.c[k].in_(v) if isinstance(v, list) else table.c[k] == v for k, v in key.items()]
-    with s.no_autoflush:
-        s.execute(delete(table).where(*match))
-        s.execute(insert(table), rows)
