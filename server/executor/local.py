@@ -264,13 +264,16 @@ class LocalExecutor:
             if w.run_id is None:
                 continue  # a spare has nothing to say
             run_id = w.run_id
-            events.append((run_id, message))
-            if ends_run(message) and not w.finished:
+            # Training's events come several to a message, as a list (server/executor/outbox.py); `Done` is last.
+            sent = message if isinstance(message, list) else [message]
+            events.extend((run_id, event) for event in sent)
+            last = sent[-1] if sent else None
+            if last is not None and ends_run(last) and not w.finished:
                 # Its run is over: the slot is free now, not when the interpreter has finished tearing down.
                 w.finished = True
                 if self._busy.get(run_id) is w:
                     del self._busy[run_id]
-                    done = isinstance(message, Done)
+                    done = isinstance(last, Done)
                     if done and not w.last and not w.stop.is_set():
                         self._release(w)
                         events.append((run_id, Exited(finished=True, reason="kept warm for the next run")))

@@ -1,11 +1,12 @@
 """Watching a run from inside its worker: recording an episode now and then, and sending it without waiting.
 
 The executor tells a worker that its run is watched with a `SetWatched` on the worker's duplex pipe; the
-worker's `Inbox` (worker.py) reads those between episodes (a poll of the pipe, microseconds). While watched,
-`RunWatcher` asks `execute` to record one episode at most every `FRAME_EVERY_S` seconds (the viewer plays them
-at real time, so more would only be dropped), and hands each, as a `Frame`, to `FrameSender`: a thread with a
-slot for one frame, which a newer frame replaces, sending on a pipe of its own. Training never waits for a
-viewer: a slow reader only means older frames are dropped.
+worker's `Inbox` (worker.py) reads those between episodes, at most every `LOOK_EVERY_S` (a poll of the pipe is a
+system call, a few microseconds: per episode, 1-2% of a fast learner's time, for news that comes once a viewing).
+While watched, `RunWatcher` asks `execute` to record one episode at most every `FRAME_EVERY_S` seconds (the
+viewer plays them at real time, so more would only be dropped), and hands each, as a `Frame`, to `FrameSender`: a
+thread with a slot for one frame, which a newer frame replaces, sending on a pipe of its own. Training never
+waits for a viewer: a slow reader only means older frames are dropped.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
     from server.executor.worker import Inbox
 
 FRAME_EVERY_S = 1.0
+LOOK_EVERY_S = 0.1  # how soon a worker notices that its run is watched (or no longer is)
 
 
 class FrameSender:
@@ -83,9 +85,13 @@ class RunWatcher:
         self.inbox = inbox
         self.sender = sender
         self.pacer = Pacer(every_s)
+        self._look_at = 0.0
 
     def wants_episode(self) -> bool:
-        self.inbox.poll_watch()
+        now = time.monotonic()
+        if now >= self._look_at:
+            self._look_at = now + LOOK_EVERY_S
+            self.inbox.poll_watch()
         return self.pacer.due(self.inbox.watched.get(self.run_id, False))
 
     def episode(self, point: EpisodePoint, result: EpisodeResult) -> None:

@@ -2,8 +2,9 @@
 
 A worker never opens the database. It talks to the server over its own pipe: first it imports the simulator
 and learners (so a spare worker can be started before there is a run for it), then waits for an `Assign`
-(None: exit), then sends `Started`, the events of `execute`, and at the end nothing more (`Done` came from
-execute), `Stopped` (asked to stop) or `Failed` with the traceback (server/executor/events.py).
+(None: exit), then sends `Started`, the events of `execute` (several to a message, as a list: outbox.py), and at
+the end nothing more (`Done` came from execute), `Stopped` (asked to stop) or `Failed` with the traceback
+(server/executor/events.py).
 
 After a run that ended with `Done`, and unless its assignment said it was the last, the worker waits for the
 next assignment: a warm process starts a run without a second of imports and numba cache loading, which is
@@ -16,9 +17,10 @@ episode now and then and sends it as a `Frame` on a second pipe of its own, from
 
 It stops cooperatively when its stop flag is set, and by itself when the server has gone away: an orphaned worker
 must not keep burning a core. "Gone" is multiprocessing's parent sentinel, a pipe whose other end only the server
-holds, so it reaches end-of-file when the server dies however it dies. Not the parent pid: a worker forked by the
-forkserver (learners/worker_start.py) has the forkserver as its parent, and a forkserver outlives the server
-for as long as any worker it forked runs. (A pipe that breaks while sending or receiving says the same.)
+holds, so it reaches end-of-file when the server dies however it dies (looked at every 0.2 s: outbox.py). Not the
+parent pid: a worker forked by the forkserver (learners/worker_start.py) has the forkserver as its parent, and a
+forkserver outlives the server for as long as any worker it forked runs. (A pipe that breaks while sending or
+receiving says the same.)
 """
 
 from __future__ import annotations
@@ -84,7 +86,7 @@ class Inbox:
 
 
 # What a worker imports before its first run; a forkserver preloads it (server/executor/local.py).
-MODULES = ("server.executor.events", "server.executor.watching")
+MODULES = ("server.executor.events", "server.executor.outbox", "server.executor.watching")
 
 
 def main(conn: Connection, stop: Event, nice: int, frames: Connection | None = None) -> None:
@@ -96,22 +98,24 @@ def main(conn: Connection, stop: Event, nice: int, frames: Connection | None = N
     try:
         from learners.training import RunSpec, execute
         from server.executor.events import Started, Stopped
+        from server.executor.outbox import Outbox, StopCheck
         from server.executor.watching import FrameSender, RunWatcher
 
         server = mp.parent_process()  # the server that started this worker, whichever process forked it
-
-        def should_stop() -> bool:
-            return stop.is_set() or (server is not None and not server.is_alive())
-
+        should_stop = StopCheck(stop, server)
         inbox = Inbox(conn)
         sender = None if frames is None else FrameSender(frames)
         while (task := inbox.next_assignment()) is not None:
             spec = RunSpec.model_validate_json(task.spec_json)
             watcher = None if sender is None else RunWatcher(task.run_id, inbox, sender)
             conn.send(Started(os.getpid()))
-            finished = execute(
-                spec, conn.send, checkpoint=task.checkpoint, should_stop=should_stop, batch=task.batch, watcher=watcher
-            )
+            outbox = Outbox(conn.send)
+            try:
+                finished = execute(
+                    spec, outbox, checkpoint=task.checkpoint, should_stop=should_stop, batch=task.batch, watcher=watcher
+                )
+            finally:
+                outbox.flush()  # whatever was trained before an error is reported too, before Failed
             inbox.watched.pop(task.run_id, None)
             if not finished:
                 conn.send(Stopped())
