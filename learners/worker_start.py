@@ -40,7 +40,8 @@ ENV_VAR = "EVONAV_WORKER_START"
 # memory is what it preloads.
 TRAINING_MODULES = ("learners.training", "learners.events", "numpy.random")
 
-# A pool worker whose parent has gone exits with this code (a run it was training is resumed by its next start).
+# A pool worker whose parent has gone exits with this code (nobody reads it: the parent is gone; a study's run it
+# was training resumes from its last checkpoint when the study is run again).
 EXIT_PARENT_GONE = 75
 
 _preload: list[str] = []
