@@ -14,12 +14,14 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
-from sqlalchemy import delete, select
+from sqlalchemy import bindparam, delete, insert, select, update
 from sqlalchemy.orm import Session
 
+from learners.curve_arrays import POINT_FIELDS
 from learners.training import EpisodePoint
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
@@ -36,36 +38,65 @@ def _decode(blob: bytes | None, size: int) -> np.ndarray:
 
 
 def write_points(session: Session, run_id: int, points: Iterable[EpisodePoint]) -> int:
-    """Store curve points; returns the highest episode written + 1."""
-    by_block: dict[int, list[EpisodePoint]] = defaultdict(list)
-    for p in points:
-        by_block[p.episode // CURVE_BLOCK].append(p)
-    if not by_block:
+    """Store curve points (a later one of the same episode wins); returns the highest episode written + 1."""
+    values = np.array([_FIELDS(p) for p in points], dtype=np.float64).reshape(-1, len(POINT_FIELDS))
+    return write_values(session, run_id, values)
+
+
+def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
+    """Store curve points given as rows of POINT_FIELDS (learners.curve_arrays.CurveArrays.values); a later row
+    of the same episode wins. Returns the highest episode written + 1.
+
+    One SELECT of the blocks touched, then an INSERT and an UPDATE at most, as plain SQL: the recorder writes a
+    few hundred points per run and transaction, where ORM objects and a Python loop per point and metric were
+    most of what storing a point cost.
+    """
+    if not len(values):
         return 0
-    rows = session.scalars(
-        select(CurveBlock).where(CurveBlock.run_id == run_id, CurveBlock.block.in_(list(by_block)))
-    ).all()
-    existing = {row.block: row for row in rows}
-    end = 0
-    for block, pts in by_block.items():
+    episodes = values[:, 0].astype(np.int64)
+    _, last = np.unique(episodes[::-1], return_index=True)  # each episode's last row
+    keep = len(episodes) - 1 - last
+    values, episodes = values[keep], episodes[keep]
+    blocks = episodes // CURVE_BLOCK
+    touched = np.unique(blocks).tolist()
+    table = CurveBlock.__table__
+    stored = {
+        row.block: row
+        for row in session.execute(
+            select(table.c.block, table.c.count, *(table.c[m] for m in CURVE_METRICS)).where(
+                table.c.run_id == run_id, table.c.block.in_(touched)
+            )
+        )
+    }
+    new, changed, end = [], [], 0
+    for block in touched:
         first = block * CURVE_BLOCK
-        row = existing.get(block)
-        stored = 0 if row is None else row.count
-        size = max(stored, max(p.episode - first for p in pts) + 1)
-        columns = {m: _decode(getattr(row, m), size) if row else np.full(size, np.nan) for m in CURVE_METRICS}
-        for p in pts:
-            slot = p.episode - first
-            for m in CURVE_METRICS:
-                columns[m][slot] = float(getattr(p, m))
-        blobs = {m: columns[m].astype(DTYPE, copy=False).tobytes() for m in CURVE_METRICS}
-        if row is None:
-            session.add(CurveBlock(run_id=run_id, block=block, count=size, **blobs))
-        else:
-            row.count = size
-            for m, blob in blobs.items():
-                setattr(row, m, blob)
+        mine = blocks == block
+        slots = episodes[mine] - first
+        row = stored.get(block)
+        size = max(0 if row is None else row.count, int(slots.max()) + 1)
+        blobs = {}
+        for i, m in enumerate(CURVE_METRICS):
+            column = np.full(size, np.nan) if row is None else _decode(row[i + 2], size)
+            column[slots] = values[mine, i + 1]
+            blobs[m] = column.astype(DTYPE, copy=False).tobytes()
+        (new if row is None else changed).append({"run_id": run_id, "block": block, "count": size, **blobs})
         end = max(end, first + size)
+    if new:
+        session.execute(insert(table), new)
+    if changed:
+        session.execute(_UPDATE, [{f"b_{k}": v for k, v in row.items()} for row in changed])
     return end
+
+
+_FIELDS = attrgetter(*POINT_FIELDS)
+assert ("episode", *CURVE_METRICS) == POINT_FIELDS, "a stored curve block holds every metric of a point"
+_TABLE = CurveBlock.__table__
+_UPDATE = (
+    update(_TABLE)
+    .where(_TABLE.c.run_id == bindparam("b_run_id"), _TABLE.c.block == bindparam("b_block"))
+    .values({c: bindparam(f"b_{c}") for c in ("count", *CURVE_METRICS)})
+)
 
 
 def truncate(session: Session, run_id: int, episodes: int) -> None:

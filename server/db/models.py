@@ -12,7 +12,8 @@ with it (ON DELETE CASCADE), and deleting an experiment deletes its runs.
 Curve points are stored in blocks of `CURVE_BLOCK` consecutive episodes, one float64 array per metric: a
 point's (run, episode) fixes its block and its slot in the block, so a point can only ever exist once (a point
 sent again overwrites its slot), and reading a 2000-episode curve is 2 rows, not 2000. See
-server/db/curve_store.py.
+server/db/curve_store.py. What drove each episode (its replay) is kept the same way, in blocks of `REPLAY_BLOCK`
+(server/db/replay_store.py).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from server.status import Status
 
 CURVE_BLOCK = 1024  # episodes per stored curve block; part of the stored format (changing it needs a migration)
 CURVE_METRICS = ("objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level", "spl")
+REPLAY_BLOCK = 256  # episodes per stored replay block; part of the stored format (changing it needs a migration)
 
 # Row ids: INTEGER on SQLite (its rowid, which AUTOINCREMENT needs), BIGINT on PostgreSQL, so that every id the API
 # accepts (up to 2**62) can be looked up there (PostgreSQL binds a parameter as its column's type: an INTEGER
@@ -214,20 +216,25 @@ class NetworkRecord(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
 
-class EpisodeReplayRecord(Base):
-    """What drove one episode of a run, beyond the run's spec and seed (learners.training.EpisodeReplay).
+class ReplayBlock(Base):
+    """What drove episodes [block * REPLAY_BLOCK, block * REPLAY_BLOCK + count) of one run, beyond its spec and seed.
 
-    With the run's seed (start and noise: episode_rng(seed, episode)) and its learner's parameters, this is
-    enough to drive the episode again exactly: a learning-curve point links to the episode behind it.
+    Per episode (learners.training.EpisodeReplay): the network that drove it and, when the policy drew from the
+    learner's generator while driving, the generator's state at the episode's start. With the run's seed (start
+    and noise: episode_rng(seed, episode)) that is enough to drive the episode again exactly. The format is
+    server/db/replay_store.py's.
     """
 
-    __tablename__ = "episode_replays"
+    __tablename__ = "replay_blocks"
 
     run_id: Mapped[int] = mapped_column(ID, ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
-    episode: Mapped[int] = mapped_column(primary_key=True)
-    network: Mapped[bytes | None] = mapped_column(
-        LargeBinary, doc="the flat parameters that drove it, little-endian float64 (learners with a network)"
+    block: Mapped[int] = mapped_column(primary_key=True)
+    count: Mapped[int] = mapped_column(doc="slots stored (the last filled slot + 1)")
+    flags: Mapped[bytes] = mapped_column(LargeBinary, doc="a byte per slot: stored, has a network, has a generator")
+    network_size: Mapped[int | None] = mapped_column(doc="parameters per network; NULL: no slot has one")
+    networks: Mapped[bytes | None] = mapped_column(
+        LargeBinary, doc="count x network_size little-endian float64 (learners.mlp's flat parameters)"
     )
-    rng: Mapped[dict[str, Any] | None] = mapped_column(
-        JSON, doc="the learner's generator state at the episode's start, when the policy drew from it"
+    rngs: Mapped[bytes | None] = mapped_column(
+        LargeBinary, doc="count x 40 bytes: a PCG64 state each (replay_store.RNG_DTYPE); NULL: no slot has one"
     )

@@ -3,7 +3,8 @@
 A run's events, in the order its attempt sends them:
 
     Started            the worker (a process here, a Ray worker there) took the run
-    CurvePoints, EvaluationPoint, Checkpoint      what training reports (learners/events.py)
+    CurvePoints, EvaluationPoint, Checkpoint      what training reports (learners/events.py); the workers send
+                                                 curve points as arrays, `CurveArrays` (learners/curve_arrays.py)
     Done | Stopped | Failed                       its last word: the run ended, was asked to stop, or raised
     Exited             the attempt is over (after every event it sent); `finished` is False when it ended
                        without a last word (kill -9, out of memory, a lost node): the supervisor resumes the run
@@ -22,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from learners.curve_arrays import CurveArrays
 from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done
 from learners.training import EpisodePoint, EvaluationPoint
 from sim.episode import EpisodeResult
@@ -30,6 +32,7 @@ from sim.trajectory import Trajectory
 __all__ = [
     "Checkpoint",
     "ConvergedNetwork",
+    "CurveArrays",
     "CurvePoints",
     "Done",
     "EvaluationPoint",
@@ -94,7 +97,7 @@ class Frame:
         return cls(run_id, point, result.summary(), result.trajectory)
 
 
-RunEvent = Started | CurvePoints | EvaluationPoint | Checkpoint | Done | Stopped | Failed | Exited | Frame
+RunEvent = Started | CurveArrays | CurvePoints | EvaluationPoint | Checkpoint | Done | Stopped | Failed | Exited | Frame
 ExecutorEvent = tuple[int, RunEvent]  # (run id, event)
 
 _LAST_WORDS = (Done, Stopped, Failed)

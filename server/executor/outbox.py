@@ -6,7 +6,8 @@ each pickled, written, woken up for, polled and unpickled on both sides. The ser
 half second anyway (the supervisor coalesces it), so `Outbox` holds events and sends them as one list: at each
 checkpoint, at a run's end, and with the first event that comes `SEND_EVERY_S` or more after the last send. (It
 sees time pass only when an event comes: a slow learner, whose events are further apart than that, sends each
-at once, as before; a fast one holds them for at most about `SEND_EVERY_S`.) Nothing
+at once, as before; a fast one holds them for at most about `SEND_EVERY_S`.) The curve points in a list travel
+as arrays (`as_arrays`). Nothing
 it guarantees changes: a checkpoint always travels with (or after) the points it covers, so a worker killed with
 events still held loses only episodes after its last sent checkpoint, which the resumed run trains again (and
 the recorder drops what an earlier attempt stored past that checkpoint, so nothing is stored twice).
@@ -24,7 +25,8 @@ from multiprocessing.process import BaseProcess
 from multiprocessing.synchronize import Event
 from typing import Any
 
-from learners.events import Checkpoint, Done
+from learners.curve_arrays import CurveArrays
+from learners.events import Checkpoint, CurvePoints, Done
 
 SEND_EVERY_S = 0.2  # well under the supervisor's 0.5 s, so progress still shows about every half second
 ALIVE_EVERY_S = 0.2
@@ -48,8 +50,29 @@ class Outbox:
         """Send what is held (also before a worker's own last word, Stopped or Failed)."""
         if self._held:
             held, self._held = self._held, []
-            self._send(held)
+            self._send(as_arrays(held))
             self._sent_at = time.monotonic()
+
+
+def as_arrays(events: list[Any]) -> list[Any]:
+    """`events` with each run of consecutive `CurvePoints` as one `CurveArrays`, in the same order.
+
+    The server stores curve points and replays as arrays; sent as objects, rebuilding an object per episode when
+    they were unpickled was a tenth of the server's CPU (learners/curve_arrays.py).
+    """
+    out: list[Any] = []
+    curve: list[CurvePoints] = []
+    for event in events:
+        if isinstance(event, CurvePoints):
+            curve.append(event)
+            continue
+        if curve:
+            out.append(CurveArrays.of(curve))
+            curve = []
+        out.append(event)
+    if curve:
+        out.append(CurveArrays.of(curve))
+    return out
 
 
 class StopCheck:

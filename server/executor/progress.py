@@ -18,32 +18,32 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
-import numpy as np
 from sqlalchemy import delete, insert
 from sqlalchemy.orm import Session
 
+from learners.curve_arrays import CurveArrays
 from learners.events import Checkpoint, CurvePoints
-from learners.training import EpisodePoint, EpisodeReplay, EvaluationPoint
-from server.db import curve_store
-from server.db.models import CheckpointRecord, EpisodeReplayRecord, EvaluationRecord, RunRecord
+from learners.training import EvaluationPoint
+from server.db import curve_store, replay_store
+from server.db.models import CheckpointRecord, EvaluationRecord, RunRecord
 
-Progress = CurvePoints | EvaluationPoint | Checkpoint
+Progress = CurveArrays | CurvePoints | EvaluationPoint | Checkpoint
 
 
 @dataclass
 class RunProgress:
     """What one run reported since its progress was last written, in the order it came."""
 
-    points: list[EpisodePoint] = field(default_factory=list)
-    replays: list[EpisodeReplay] = field(default_factory=list)
+    curves: list[CurveArrays] = field(default_factory=list)  # points and their replays
     evaluations: dict[int, EvaluationPoint] = field(default_factory=dict)  # by episode: the latest wins
     checkpoint: Checkpoint | None = None  # the latest: it replaces the run's stored one
 
     def add(self, event: Progress) -> None:
         match event:
-            case CurvePoints(points=points, replays=replays):
-                self.points.extend(points)
-                self.replays.extend(replays)
+            case CurveArrays():  # as the service's workers send them (server/executor/outbox.py)
+                self.curves.append(event)
+            case CurvePoints():  # as learners.training.execute reports them (a Ray task sends them so)
+                self.curves.append(CurveArrays.of([event]))
             case EvaluationPoint(episode=episode):
                 self.evaluations[episode] = event
             case Checkpoint():
@@ -51,11 +51,11 @@ class RunProgress:
 
     def write(self, s: Session, run: RunRecord, now: datetime) -> None:
         """Store it all (one statement or two per table) and forget it."""
-        if self.points:
-            end = curve_store.write_points(s, run.id, self.points)
+        if self.curves:
+            c = CurveArrays.concat(self.curves)
+            end = curve_store.write_values(s, run.id, c.values)
             run.episodes_done = max(run.episodes_done, end)
-        if self.replays:
-            _write_replays(s, run.id, self.replays)
+            replay_store.write(s, run.id, c.episodes, c.flags, c.networks, c.rngs)  # the rows with a replay
         if self.evaluations:
             rows = [{"run_id": run.id, "episode": e.episode, "objective_mean": e.objective_mean,
                      "objective_std": e.objective_std, "reached_fraction": e.reached_fraction}
@@ -65,22 +65,7 @@ class RunProgress:
             c = self.checkpoint
             row = {"run_id": run.id, "episode": c.episode, "state": c.state, "created_at": now}
             replace(s, CheckpointRecord, {"run_id": run.id}, [row])
-        self.points, self.replays, self.evaluations, self.checkpoint = [], [], {}, None
-
-
-def _write_replays(s: Session, run_id: int, replays: list[EpisodeReplay]) -> None:
-    # An episode sent again (a resumed run) replaces its row: one replay per (run, episode), like curve points.
-    latest = {r.episode: r for r in replays}
-    rows = [
-        {
-            "run_id": run_id,
-            "episode": r.episode,
-            "network": None if r.network is None else np.asarray(r.network, dtype="<f8").tobytes(),
-            "rng": r.rng,
-        }
-        for r in latest.values()
-    ]
-    replace(s, EpisodeReplayRecord, {"run_id": run_id, "episode": list(latest)}, rows)
+        self.curves, self.evaluations, self.checkpoint = [], {}, None
 
 
 def replace(s: Session, model: type, key: dict[str, Any], rows: list[dict[str, Any]]) -> None:

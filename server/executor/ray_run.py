@@ -143,12 +143,13 @@ def train(
     finished = False
     try:
         from learners.training import RunSpec, execute
+        from server.executor.outbox import as_arrays
 
         spec = RunSpec.model_validate_json(spec_json)
         link.send([Started(os.getpid(), ray.util.get_node_ip_address())])
         finished = execute(
             spec,
-            lambda e: link.send([e]),
+            lambda e: link.send(as_arrays([e])),  # curve points as arrays, as the local workers send them
             checkpoint=checkpoint,
             should_stop=lambda: link.flag("stop"),
             batch=batch,

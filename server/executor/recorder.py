@@ -22,16 +22,16 @@ import numpy as np
 from sqlalchemy import Text, case, cast, delete, func, select, update
 from sqlalchemy.orm import Session
 
+from learners.curve_arrays import CurveArrays
 from learners.finals import EPISODE_FINALS, final_metrics
 from learners.network_file import Provenance
 from learners.training import RunSpec
-from server.db import curve_store
+from server.db import curve_store, replay_store
 from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.lifecycle import refresh_status
 from server.db.models import (
     CheckpointRecord,
-    EpisodeReplayRecord,
     EvaluationRecord,
     ExperimentRecord,
     NetworkRecord,
@@ -155,11 +155,7 @@ class Recorder:
             # Whatever the last attempt produced after its checkpoint is produced again, identically: drop it,
             # so that each episode has exactly one point.
             curve_store.truncate(s, run_id, start)
-            s.execute(
-                delete(EpisodeReplayRecord).where(
-                    EpisodeReplayRecord.run_id == run_id, EpisodeReplayRecord.episode >= start
-                )
-            )
+            replay_store.truncate(s, run_id, start)
             s.execute(
                 delete(EvaluationRecord).where(EvaluationRecord.run_id == run_id, EvaluationRecord.episode > start)
             )
@@ -235,7 +231,7 @@ class Recorder:
                 run = runs.get(run_id)
                 if run is None or run.status != Status.running:
                     continue  # deleted, or cancelled while queued: nothing of it is kept
-                if isinstance(event, (CurvePoints, EvaluationPoint, Checkpoint)):
+                if isinstance(event, (CurveArrays, CurvePoints, EvaluationPoint, Checkpoint)):
                     progress.setdefault(run_id, RunProgress()).add(event)
                     continue
                 write_progress(run)

@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from learners.mlp import MLPArchitecture, MLPPolicy
 from learners.training import EpisodeReplay, Run, RunSpec, episode_rng
-from server.db.models import EpisodeReplayRecord, ExperimentRecord, NetworkRecord, RunRecord
+from server.db import replay_store
+from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound
 from server.executor.events import Frame
 from server.executor.specs import run_spec
@@ -122,17 +123,16 @@ def run_context(s: Session, run_id: int) -> RunContext:
 
 
 def stored_replay(s: Session, run_id: int, episode: int) -> EpisodeReplay:
-    row = s.get(EpisodeReplayRecord, (run_id, episode))
-    if row is None:
-        last = s.scalar(select(func.max(EpisodeReplayRecord.episode)).where(EpisodeReplayRecord.run_id == run_id))
+    replay = replay_store.read(s, run_id, episode)
+    if replay is None:
+        last = replay_store.last_episode(s, run_id)
         have = "none yet" if last is None else f"episodes up to {last}"
         raise NotFound(f"run {run_id} has no stored episode {episode} ({have})")
-    network = None if row.network is None else np.frombuffer(row.network, dtype="<f8").tolist()
-    return EpisodeReplay(episode, network, row.rng)
+    return replay
 
 
 def last_stored_episode(s: Session, run_id: int) -> int | None:
-    return s.scalar(select(func.max(EpisodeReplayRecord.episode)).where(EpisodeReplayRecord.run_id == run_id))
+    return replay_store.last_episode(s, run_id)
 
 
 def replay_episode(ctx: RunContext, replay: EpisodeReplay, serial: int = 0) -> Recording:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 from learners.training import RunSpec
-from server.executor.events import CurvePoints, Done, ExecutorEvent, Frame, RunEvent, Started
+from server.executor.events import CurveArrays, Done, ExecutorEvent, Frame, RunEvent, Started
 from server.executor.local import LocalExecutor
 from sim.presets import load_preset
 
@@ -43,7 +43,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
     try:
         executor.submit(1, spec_json(100_000), None)
         quiet = collect(executor, 4.0)
-        assert any(isinstance(e, CurvePoints) for _, e in quiet) and not frames(quiet, 1)
+        assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet, 1)
 
         executor.watch(1, True)
         watched = collect(executor, 4.5)
@@ -56,7 +56,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
         episodes = [f.episode for f in got]
         assert episodes == sorted(episodes) and len(set(episodes)) == len(episodes)
         # Curve points kept flowing, one per episode, none skipped.
-        points = [p.episode for _, e in quiet + watched if isinstance(e, CurvePoints) for p in e.points]
+        points = [p.episode for _, e in quiet + watched if isinstance(e, CurveArrays) for p in e.points]
         assert points == list(range(len(points)))
 
         executor.watch(1, False)
@@ -77,7 +77,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
         executor.submit(4, spec_json(100_000, seed=4), None)
         fourth = collect(executor, 3.0)
         assert next(e.pid for r, e in fourth if r == 4 and isinstance(e, Started)) == pid
-        assert any(isinstance(e, CurvePoints) for r, e in fourth if r == 4) and not frames(fourth, 4)
+        assert any(isinstance(e, CurveArrays) for r, e in fourth if r == 4) and not frames(fourth, 4)
         executor.watch(99, True)  # a run this executor does not have: nothing happens
     finally:
         executor.shutdown(2.0)

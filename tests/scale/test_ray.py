@@ -185,7 +185,7 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str
     """The executor's watch/frame contract (server/executor/local.py) through Ray: frames of a watched run, about
     one a second, the newest only; none once it is no longer watched; curve points never held back by them."""
     from learners.training import RunSpec
-    from server.executor.events import CurvePoints, Frame
+    from server.executor.events import CurveArrays, Frame
     from server.executor.ray_backend import RayExecutor
     from sim.presets import load_preset
 
@@ -203,7 +203,7 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str
     try:
         executor.submit(1, spec.model_dump_json(), None)
         quiet = collect(6.0)
-        assert any(isinstance(e, CurvePoints) for _, e in quiet) and not frames(quiet)
+        assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet)
         executor.watch(1, True)
         watched = collect(5.0)
         got = frames(watched)
@@ -213,7 +213,7 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str
             assert tr.true_pose.shape == (frame.summary["steps"] + 1, 3) and tr.quality.shape[1] == 360
             assert frame.point.episode == frame.episode and frame.run_id == 1
         assert [f.episode for f in got] == sorted({f.episode for f in got})
-        points = [p.episode for _, e in quiet + watched if isinstance(e, CurvePoints) for p in e.points]
+        points = [p.episode for _, e in quiet + watched if isinstance(e, CurveArrays) for p in e.points]
         assert points == list(range(len(points)))  # one per episode, none skipped
         executor.watch(1, False)
         collect(1.5)  # a frame may have been on its way

@@ -19,7 +19,7 @@ TABLES = {
     "evaluation_points",
     "checkpoints",
     "networks",
-    "episode_replays",
+    "replay_blocks",
 }
 
 
@@ -107,3 +107,60 @@ def test_upgrading_to_studies_keeps_every_row_and_never_reuses_an_id(tmp_path: P
         c.execute("DELETE FROM experiments WHERE name = 'd'")
         c.execute(experiment, ("e",))
         assert c.execute("SELECT id FROM experiments WHERE name = 'e'").fetchone() == (5,)
+
+
+def test_upgrading_to_replay_blocks_keeps_every_replay_and_downgrading_gives_them_back(tmp_path: Path) -> None:
+    # 0006 moves each stored episode's replay (a row per episode) into its run's blocks: every network's bytes
+    # and every generator state must come out as they went in, also across a block's edge and with holes.
+    import json
+
+    import numpy as np
+    from sqlalchemy import text
+
+    from server.db import replay_store
+    from server.db.engine import Database
+
+    db = tmp_path / "evonav.db"
+    url = f"sqlite:///{db}"
+    migrate.upgrade(url, "0005")
+    states = [np.random.default_rng(seed).bit_generator.state for seed in range(3)]
+    states[1]["has_uint32"], states[1]["uinteger"] = 1, 4_000_000_000  # a cached half, kept too
+    rows = [
+        (7, 0, np.arange(41.0).tobytes(), None),
+        (7, 1, np.full(41, -2.5).tobytes(), json.dumps(states[0])),
+        (7, 255, None, json.dumps(states[1])),  # the first block's last slot
+        (7, 256, np.linspace(0, 1, 41).tobytes(), None),  # the second block's first
+        (7, 900, None, None),  # a rule-based episode: only its key
+        (8, 3, None, json.dumps(states[2])),
+    ]
+    with sqlite3.connect(db) as c:
+        c.execute(
+            "INSERT INTO experiments (name, status, cancel_requested, scenario_request, scenario, learners, episodes, "
+            "runs_per_learner, seed, eval_every, eval_starts, checkpoint_every, created_at, updated_at) VALUES "
+            "('a', 'done', 0, '{}', '{}', '[]', 1, 1, 0, 0, 1, 1, '2026-01-01', '2026-01-01')"
+        )
+        for run_id in (7, 8):
+            c.execute(
+                "INSERT INTO runs (id, experiment_id, run_index, learner, kind, seed, episodes, status, attempts, "
+                "deaths, episodes_done, resumed_from) VALUES (?, 1, 0, 'x', 'random', 1, 1, 'done', 1, 0, 1, 0)",
+                (run_id,),
+            )
+        c.executemany("INSERT INTO episode_replays VALUES (?, ?, ?, ?)", rows)
+    migrate.upgrade(url)
+    database = Database(url)
+    with database.read() as s:
+        for run_id, episode, network, rng in rows:
+            replay = replay_store.read(s, run_id, episode)
+            assert replay is not None and replay.episode == episode
+            assert replay.network == (None if network is None else np.frombuffer(network).tolist())
+            assert replay.rng == (None if rng is None else json.loads(rng))
+        assert replay_store.read(s, 7, 2) is None  # a hole stays a hole
+        assert replay_store.last_episode(s, 7) == 900 and replay_store.last_episode(s, 8) == 3
+        assert s.execute(text("SELECT count(*) FROM replay_blocks")).scalar() == 4
+    database.dispose()
+    migrate.downgrade(url, "0005")
+    with sqlite3.connect(db) as c:
+        back = c.execute("SELECT run_id, episode, network, rng FROM episode_replays ORDER BY 1, 2").fetchall()
+    assert [(r, e, n, None if g is None else json.loads(g)) for r, e, n, g in back] == [
+        (r, e, n, None if g is None else json.loads(g)) for r, e, n, g in rows
+    ]
