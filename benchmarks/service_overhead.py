@@ -12,8 +12,12 @@ service pays once, not per experiment) - the robust number on a machine shared w
 wall times swing with the neighbours' load. Prints, never asserts.
 
     .venv/bin/python benchmarks/service_overhead.py [--scenario dense] [--learners neuroevolution,rule-based]
-        [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--worker-nice N] [--worker-reuse-runs N]
-        [--worker-start forkserver,spawn]
+        [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--alternate] [--worker-nice N]
+        [--worker-reuse-runs N] [--worker-start forkserver,spawn]
+
+With --repeats 2 or more it also prints each pair's overhead and, over the pairs, their median, mean and the
+95% t interval of the mean; --alternate runs the service first in every other pair, so a machine whose speed
+drifts during the run favours neither side.
 
 The service's workers run at nice 10 by default (so the API stays responsive); `evonav train` does not. On a
 machine shared with other work, that alone slows the service: compare with --worker-nice 0.
@@ -42,6 +46,8 @@ from pathlib import Path
 
 import httpx
 from service_common import Server
+
+from learners.statistics import summarise
 
 
 def become_subreaper() -> None:
@@ -124,7 +130,8 @@ def main() -> None:
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--episodes", type=int, default=1000)
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--repeats", type=int, default=1, help="alternate train and service this many times")
+    p.add_argument("--repeats", type=int, default=1, help="pairs of train and service (each pair one after the other)")
+    p.add_argument("--alternate", action="store_true", help="run the service first in every other pair")
     p.add_argument("--worker-nice", type=int, help="EVONAV_WORKER_NICE for the service (default: its default, 10)")
     p.add_argument("--worker-reuse-runs", type=int, help="EVONAV_WORKER_REUSE_RUNS (1: a fresh process per run)")
     p.add_argument("--worker-start", help="EVONAV_WORKER_START, comma-separated: the service once per method")
@@ -138,12 +145,13 @@ def main() -> None:
     service: dict[str | None, list[float]] = {m: [] for m in starts}
     service_cpu: dict[str | None, list[float]] = {m: [] for m in starts}
     experiment_cpu: dict[str | None, list[float]] = {m: [] for m in starts}
-    for _ in range(args.repeats):
+    for repeat in range(args.repeats):
         with tempfile.TemporaryDirectory() as tmp:
-            cpu = children_cpu_s()
-            train.append(through_train(args, Path(tmp) / "out"))
-            train_cpu.append(children_cpu_s() - cpu)
-            print(f"  evonav train   {train[-1]:7.1f} s wall   {train_cpu[-1]:7.1f} s CPU")
+            # --alternate: every other repeat runs the service first, so a machine that drifts faster or slower
+            # over the run favours neither side of the pairs.
+            service_first = args.alternate and repeat % 2 == 1
+            if not service_first:
+                run_train(args, Path(tmp), train, train_cpu)
             for m in starts:
                 cpu = children_cpu_s()
                 seconds, episodes, start_cpu, own_cpu = through_service(args, Path(tmp) / f"data-{m}", m)
@@ -154,12 +162,38 @@ def main() -> None:
                       f"({experiment_cpu[m][-1]:.1f} s without the server's start-up; the server process itself "
                       f"{own_cpu:.1f} s, its workers {service_cpu[m][-1] - own_cpu:.1f} s; {episodes} episodes; "
                       f"worker start: {m or 'default'})")  # fmt: skip
+            if service_first:
+                run_train(args, Path(tmp), train, train_cpu)
+            for m in starts:
+                print(f"  pair {repeat + 1} ({'service' if service_first else 'train'} first, load "
+                      f"{os.getloadavg()[0]:.1f}): wall {pct(service[m][-1], train[-1])}, CPU "
+                      f"{pct(service_cpu[m][-1], train_cpu[-1])} ({pct(experiment_cpu[m][-1], train_cpu[-1])} "
+                      f"without server start)")  # fmt: skip
     for m in starts:
         for name, pick in (("best", min), ("median", statistics.median)):
             t, s, tc, sc, ec = (pick(v) for v in (train, service[m], train_cpu, service_cpu[m], experiment_cpu[m]))
             print(f"overhead of the service (worker start: {m or 'default'}), {name} of {args.repeats} each: wall "
                   f"{100 * (s - t) / t:+.1f}%, CPU {100 * (sc - tc) / tc:+.1f}% "
                   f"({100 * (ec - tc) / tc:+.1f}% without server start)")  # fmt: skip
+        if args.repeats >= 2:
+            for what, a, b in (("wall", service[m], train), ("CPU", service_cpu[m], train_cpu),
+                               ("CPU without server start", experiment_cpu[m], train_cpu)):  # fmt: skip
+                ratios = [100 * (x - y) / y for x, y in zip(a, b, strict=True)]
+                summary = summarise(ratios)
+                print(f"  pairs' overhead, {what}: median {statistics.median(ratios):+.1f}%, mean "
+                      f"{summary.mean:+.1f}%, 95% interval of the mean {summary.ci95_low:+.1f}% to "
+                      f"{summary.ci95_high:+.1f}% (n = {summary.n})")  # fmt: skip
+
+
+def run_train(args: argparse.Namespace, tmp: Path, train: list[float], train_cpu: list[float]) -> None:
+    cpu = children_cpu_s()
+    train.append(through_train(args, tmp / "out"))
+    train_cpu.append(children_cpu_s() - cpu)
+    print(f"  evonav train   {train[-1]:7.1f} s wall   {train_cpu[-1]:7.1f} s CPU")
+
+
+def pct(service: float, train: float) -> str:
+    return f"{100 * (service - train) / train:+.1f}%"
 
 
 if __name__ == "__main__":
