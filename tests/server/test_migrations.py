@@ -109,58 +109,68 @@ def test_upgrading_to_studies_keeps_every_row_and_never_reuses_an_id(tmp_path: P
         assert c.execute("SELECT id FROM experiments WHERE name = 'e'").fetchone() == (5,)
 
 
-def test_upgrading_to_replay_blocks_keeps_every_replay_and_downgrading_gives_them_back(tmp_path: Path) -> None:
+def test_upgrading_to_replay_blocks_keeps_every_replay_and_downgrading_gives_them_back(db_url: str) -> None:
     # 0006 moves each stored episode's replay (a row per episode) into its run's blocks: every network's bytes
-    # and every generator state must come out as they went in, also across a block's edge and with holes.
+    # and every generator state must come out as they went in, also across a block's edge and with holes, on
+    # both databases (SQLite hands the old JSON column back as text, PostgreSQL as objects).
     import json
 
     import numpy as np
-    from sqlalchemy import text
+    from sqlalchemy import create_engine, text
 
     from server.db import replay_store
     from server.db.engine import Database
 
-    db = tmp_path / "evonav.db"
-    url = f"sqlite:///{db}"
-    migrate.upgrade(url, "0005")
-    states = [np.random.default_rng(seed).bit_generator.state for seed in range(3)]
-    states[1]["has_uint32"], states[1]["uinteger"] = 1, 4_000_000_000  # a cached half, kept too
+    migrate.upgrade(db_url, "0005")
+    states = []
+    for seed in range(3):
+        g = np.random.default_rng(seed)
+        g.integers(0, 2**31, size=seed, dtype=np.uint32)  # seed 1 leaves a cached 32-bit half, kept too
+        states.append(g.bit_generator.state)
     rows = [
         (7, 0, np.arange(41.0).tobytes(), None),
-        (7, 1, np.full(41, -2.5).tobytes(), json.dumps(states[0])),
-        (7, 255, None, json.dumps(states[1])),  # the first block's last slot
+        (7, 1, np.full(41, -2.5).tobytes(), states[0]),
+        (7, 255, None, states[1]),  # the first block's last slot
         (7, 256, np.linspace(0, 1, 41).tobytes(), None),  # the second block's first
         (7, 900, None, None),  # a rule-based episode: only its key
-        (8, 3, None, json.dumps(states[2])),
+        (8, 3, None, states[2]),
     ]
-    with sqlite3.connect(db) as c:
-        c.execute(
+    engine = create_engine(db_url)
+    with engine.begin() as c:
+        c.execute(text(
             "INSERT INTO experiments (name, status, cancel_requested, scenario_request, scenario, learners, episodes, "
             "runs_per_learner, seed, eval_every, eval_starts, checkpoint_every, created_at, updated_at) VALUES "
-            "('a', 'done', 0, '{}', '{}', '[]', 1, 1, 0, 0, 1, 1, '2026-01-01', '2026-01-01')"
-        )
+            "('a', 'done', false, '{}', '{}', '[]', 1, 1, 0, 0, 1, 1, '2026-01-01', '2026-01-01')"
+        ))  # fmt: skip
+        exp = c.execute(text("SELECT id FROM experiments")).scalar_one()
         for run_id in (7, 8):
-            c.execute(
+            c.execute(text(
                 "INSERT INTO runs (id, experiment_id, run_index, learner, kind, seed, episodes, status, attempts, "
-                "deaths, episodes_done, resumed_from) VALUES (?, 1, 0, 'x', 'random', 1, 1, 'done', 1, 0, 1, 0)",
-                (run_id,),
+                f"deaths, episodes_done, resumed_from) VALUES ({run_id}, {exp}, 0, 'x', 'random', 1, 1, 'done', 1, 0, "
+                "1, 0)"
+            ))  # fmt: skip
+        for run_id, episode, network, rng in rows:
+            c.execute(
+                text("INSERT INTO episode_replays VALUES (:r, :e, :n, :g)"),
+                {"r": run_id, "e": episode, "n": network, "g": None if rng is None else json.dumps(rng)},
             )
-        c.executemany("INSERT INTO episode_replays VALUES (?, ?, ?, ?)", rows)
-    migrate.upgrade(url)
-    database = Database(url)
+    migrate.upgrade(db_url)
+    database = Database(db_url)
     with database.read() as s:
         for run_id, episode, network, rng in rows:
             replay = replay_store.read(s, run_id, episode)
             assert replay is not None and replay.episode == episode
             assert replay.network == (None if network is None else np.frombuffer(network).tolist())
-            assert replay.rng == (None if rng is None else json.loads(rng))
+            assert replay.rng == rng
         assert replay_store.read(s, 7, 2) is None  # a hole stays a hole
         assert replay_store.last_episode(s, 7) == 900 and replay_store.last_episode(s, 8) == 3
         assert s.execute(text("SELECT count(*) FROM replay_blocks")).scalar() == 4
     database.dispose()
-    migrate.downgrade(url, "0005")
-    with sqlite3.connect(db) as c:
-        back = c.execute("SELECT run_id, episode, network, rng FROM episode_replays ORDER BY 1, 2").fetchall()
-    assert [(r, e, n, None if g is None else json.loads(g)) for r, e, n, g in back] == [
-        (r, e, n, None if g is None else json.loads(g)) for r, e, n, g in rows
+    migrate.downgrade(db_url, "0005")
+    with engine.begin() as c:
+        back = c.execute(text("SELECT run_id, episode, network, rng FROM episode_replays ORDER BY 1, 2")).all()
+    engine.dispose()
+    decoded = [
+        (r, e, None if n is None else bytes(n), json.loads(g) if isinstance(g, str) else g) for r, e, n, g in back
     ]
+    assert decoded == rows
