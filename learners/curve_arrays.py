@@ -144,6 +144,13 @@ def replay_arrays(replays: Sequence[EpisodeReplay]) -> tuple[np.ndarray, np.ndar
     return flags, networks, rngs
 
 
+def latest_rows(episodes: np.ndarray) -> np.ndarray:
+    """The rows to keep of `episodes` when a later row of an episode replaces an earlier one: each episode's last,
+    in episode order."""
+    _, last = np.unique(episodes[::-1], return_index=True)  # np.unique finds each one's first in reverse
+    return len(episodes) - 1 - last
+
+
 def _spread(rows: np.ndarray | None, at: list[int], n: int) -> np.ndarray | None:
     """`rows` placed at rows `at` of n, zeros elsewhere (None stays None)."""
     if rows is None:

@@ -21,7 +21,7 @@ import numpy as np
 from sqlalchemy import bindparam, delete, insert, select, update
 from sqlalchemy.orm import Session
 
-from learners.curve_arrays import POINT_FIELDS
+from learners.curve_arrays import POINT_FIELDS, latest_rows
 from learners.training import EpisodePoint
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
@@ -54,8 +54,7 @@ def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
     if not len(values):
         return 0
     episodes = values[:, 0].astype(np.int64)
-    _, last = np.unique(episodes[::-1], return_index=True)  # each episode's last row
-    keep = len(episodes) - 1 - last
+    keep = latest_rows(episodes)
     values, episodes = values[keep], episodes[keep]
     blocks = episodes // CURVE_BLOCK
     touched = np.unique(blocks).tolist()

@@ -23,7 +23,7 @@ from sqlalchemy import Row, delete, insert, select, update
 from sqlalchemy.orm import Session
 from sqlalchemy.sql.expression import bindparam
 
-from learners.curve_arrays import RNG_DTYPE, STORED, replay_arrays, replay_at
+from learners.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
 from learners.training import EpisodeReplay
 from server.db.models import REPLAY_BLOCK, ReplayBlock
 
@@ -118,8 +118,7 @@ def write(
         rngs = None if rngs is None else rngs[rows]
     if not len(episodes):
         return
-    _, last = np.unique(episodes[::-1], return_index=True)  # each episode's last row
-    keep = len(episodes) - 1 - last
+    keep = latest_rows(episodes)
     episodes, flags = episodes[keep], flags[keep]
     networks = None if networks is None else networks[keep]
     rngs = None if rngs is None else rngs[keep]
