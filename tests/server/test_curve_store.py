@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 from sqlalchemy import func, select
 
 from learners.training import EpisodePoint
-from server.db import curve_store, migrate
+from server.db import curve_store
 from server.db.engine import Database
-from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
+from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord
 
 
 def point(episode: int, objective: float | None = None) -> EpisodePoint:
@@ -21,17 +19,8 @@ def point(episode: int, objective: float | None = None) -> EpisodePoint:
 
 
 @pytest.fixture
-def db(db_url: str) -> Iterator[Database]:
-    migrate.upgrade(db_url)
-    database = Database(db_url)
-    with database.write.begin() as s:
-        exp = ExperimentRecord(name="e", scenario_request={}, scenario={}, learners=[], episodes=1000,
-                               runs_per_learner=2, seed=0, eval_every=0, eval_starts=1,
-                               checkpoint_every=10)  # fmt: skip
-        exp.runs = [RunRecord(run_index=i, learner="l", kind="random", seed=i, episodes=1000) for i in range(2)]
-        s.add(exp)
-    yield database
-    database.dispose()
+def db(two_runs_db: Database) -> Database:
+    return two_runs_db
 
 
 def write(db: Database, run_id: int, points: list[dict]) -> int:

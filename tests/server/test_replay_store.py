@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 from sqlalchemy import func, select
@@ -11,9 +9,9 @@ from sqlalchemy import func, select
 from learners.curve_arrays import CurveArrays
 from learners.events import CurvePoints
 from learners.training import EpisodePoint, EpisodeReplay
-from server.db import migrate, replay_store
+from server.db import replay_store
 from server.db.engine import Database
-from server.db.models import REPLAY_BLOCK, ExperimentRecord, ReplayBlock, RunRecord
+from server.db.models import REPLAY_BLOCK, ReplayBlock
 
 
 def replay(episode: int, kind: str = "network", scale: float = 1.0) -> EpisodeReplay:
@@ -26,17 +24,8 @@ def replay(episode: int, kind: str = "network", scale: float = 1.0) -> EpisodeRe
 
 
 @pytest.fixture
-def db(db_url: str) -> Iterator[Database]:
-    migrate.upgrade(db_url)
-    database = Database(db_url)
-    with database.write.begin() as s:
-        exp = ExperimentRecord(name="e", scenario_request={}, scenario={}, learners=[], episodes=1000,
-                               runs_per_learner=2, seed=0, eval_every=0, eval_starts=1,
-                               checkpoint_every=10)  # fmt: skip
-        exp.runs = [RunRecord(run_index=i, learner="l", kind="random", seed=i, episodes=1000) for i in range(2)]
-        s.add(exp)
-    yield database
-    database.dispose()
+def db(two_runs_db: Database) -> Database:
+    return two_runs_db
 
 
 def write(db: Database, run_id: int, replays: list[EpisodeReplay]) -> None:
