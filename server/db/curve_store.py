@@ -18,11 +18,12 @@ from operator import attrgetter
 from typing import Any
 
 import numpy as np
-from sqlalchemy import bindparam, delete, insert, select, update
+from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import POINT_FIELDS, latest_rows
 from learners.training import EpisodePoint
+from server.db.blocks import write_blocks
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
 DTYPE = np.dtype("<f8")
@@ -47,55 +48,32 @@ def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
     """Store curve points given as rows of POINT_FIELDS (learners.curve_arrays.CurveArrays.values); a later row
     of the same episode wins. Returns the highest episode written + 1.
 
-    One SELECT of the blocks touched, then an INSERT and an UPDATE at most, as plain SQL: the recorder writes a
-    few hundred points per run and transaction, where ORM objects and a Python loop per point and metric were
-    most of what storing a point cost.
+    Each block touched is rewritten (server/db/blocks.py), a metric at a time with numpy: the recorder writes a
+    few hundred points per run and transaction, where a Python loop per point and metric was most of what
+    storing a point cost.
     """
     if not len(values):
         return 0
     episodes = values[:, 0].astype(np.int64)
     keep = latest_rows(episodes)
     values, episodes = values[keep], episodes[keep]
-    blocks = episodes // CURVE_BLOCK
-    touched = np.unique(blocks).tolist()
-    table = CurveBlock.__table__
-    stored = {
-        row.block: row
-        for row in session.execute(
-            select(table.c.block, table.c.count, *(table.c[m] for m in CURVE_METRICS)).where(
-                table.c.run_id == run_id, table.c.block.in_(touched)
-            )
-        )
-    }
-    new, changed, end = [], [], 0
-    for block in touched:
-        first = block * CURVE_BLOCK
-        mine = blocks == block
-        slots = episodes[mine] - first
-        row = stored.get(block)
+
+    def merge(block: int, row: Any, mine: np.ndarray) -> dict[str, Any]:
+        slots = episodes[mine] - block * CURVE_BLOCK
         size = max(0 if row is None else row.count, int(slots.max()) + 1)
         blobs = {}
         for i, m in enumerate(CURVE_METRICS):
-            column = np.full(size, np.nan) if row is None else _decode(row[i + 2], size)
+            column = np.full(size, np.nan) if row is None else _decode(getattr(row, m), size)
             column[slots] = values[mine, i + 1]
             blobs[m] = column.astype(DTYPE, copy=False).tobytes()
-        (new if row is None else changed).append({"run_id": run_id, "block": block, "count": size, **blobs})
-        end = max(end, first + size)
-    if new:
-        session.execute(insert(table), new)
-    if changed:
-        session.execute(_UPDATE, [{f"b_{k}": v for k, v in row.items()} for row in changed])
-    return end
+        return {"count": size, **blobs}
+
+    written = write_blocks(session, CurveBlock.__table__, run_id, episodes, CURVE_BLOCK, merge)
+    return max(r["block"] * CURVE_BLOCK + r["count"] for r in written)
 
 
 _FIELDS = attrgetter(*POINT_FIELDS)
 assert ("episode", *CURVE_METRICS) == POINT_FIELDS, "a stored curve block holds every metric of a point"
-_TABLE = CurveBlock.__table__
-_UPDATE = (
-    update(_TABLE)
-    .where(_TABLE.c.run_id == bindparam("b_run_id"), _TABLE.c.block == bindparam("b_block"))
-    .values({c: bindparam(f"b_{c}") for c in ("count", *CURVE_METRICS)})
-)
 
 
 def truncate(session: Session, run_id: int, episodes: int) -> None:

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Row, delete, insert, select, update
+from sqlalchemy import Row, delete, select, update
 from sqlalchemy.orm import Session
-from sqlalchemy.sql.expression import bindparam
 
 from learners.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
 from learners.training import EpisodeReplay
+from server.db.blocks import write_blocks
 from server.db.models import REPLAY_BLOCK, ReplayBlock
 
 NETWORK_DTYPE = np.dtype("<f8")
@@ -109,29 +109,17 @@ def write(
     rngs: np.ndarray | None,
 ) -> None:
     """Store replays, a row each (learners.curve_arrays.CurveArrays' fields; a later row of an episode wins, and
-    a row whose flags lack STORED is no replay and leaves its slot as it was): one SELECT, then an INSERT and an
-    UPDATE at most."""
-    if not (flags & STORED).all():
-        rows = np.flatnonzero(flags & STORED)
-        episodes, flags = episodes[rows], flags[rows]
-        networks = None if networks is None else networks[rows]
-        rngs = None if rngs is None else rngs[rows]
+    a row whose flags lack STORED is no replay and leaves its slot as it was), rewriting each block touched
+    (server/db/blocks.py)."""
+    stored = np.flatnonzero(flags & STORED)
+    rows = stored[latest_rows(episodes[stored])]
+    episodes, flags = episodes[rows], flags[rows]
+    networks = None if networks is None else networks[rows]
+    rngs = None if rngs is None else rngs[rows]
     if not len(episodes):
         return
-    keep = latest_rows(episodes)
-    episodes, flags = episodes[keep], flags[keep]
-    networks = None if networks is None else networks[keep]
-    rngs = None if rngs is None else rngs[keep]
-    blocks = episodes // REPLAY_BLOCK
-    touched = np.unique(blocks).tolist()
-    stored = {
-        row.block: row
-        for row in session.execute(select(*_COLUMNS).where(TABLE.c.run_id == run_id, TABLE.c.block.in_(touched)))
-    }
-    new, changed = [], []
-    for block in touched:
-        mine = blocks == block
-        row = stored.get(block)
+
+    def merge(block: int, row: Any, mine: np.ndarray) -> dict[str, Any]:
         arrays = Block.empty() if row is None else Block.decode(row)
         arrays.put(
             episodes[mine] - block * REPLAY_BLOCK,
@@ -139,25 +127,15 @@ def write(
             None if networks is None else networks[mine],
             None if rngs is None else rngs[mine],
         )
-        (new if row is None else changed).append({"run_id": run_id, "block": block, **arrays.encode()})
-    with session.no_autoflush:  # plain SQL on a table nothing in the session holds as objects
-        if new:
-            session.execute(insert(TABLE), new)
-        if changed:
-            session.execute(_UPDATE, [{f"b_{k}": v for k, v in values.items()} for values in changed])
+        return arrays.encode()
+
+    write_blocks(session, TABLE, run_id, episodes, REPLAY_BLOCK, merge)
 
 
 def write_replays(session: Session, run_id: int, replays: Sequence[EpisodeReplay]) -> None:
     """Store `EpisodeReplay`s (as `write` does)."""
     episodes = np.array([r.episode for r in replays], dtype=np.int64)
     write(session, run_id, episodes, *replay_arrays(replays))
-
-
-_UPDATE = (
-    update(TABLE)
-    .where(TABLE.c.run_id == bindparam("b_run_id"), TABLE.c.block == bindparam("b_block"))
-    .values({c: bindparam(f"b_{c}") for c in ("count", "flags", "network_size", "networks", "rngs")})
-)
 
 
 def read(session: Session, run_id: int, episode: int) -> EpisodeReplay | None:
