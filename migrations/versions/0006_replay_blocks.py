@@ -15,8 +15,8 @@ from collections.abc import Sequence
 import numpy as np
 import sqlalchemy as sa
 from alembic import op
+from sqlalchemy.orm import Session
 
-from learners.curve_arrays import replay_arrays
 from learners.training import EpisodeReplay
 from server.db import replay_store
 
@@ -61,23 +61,23 @@ def _episode_replays() -> sa.Table:
 
 def upgrade() -> None:
     assert BLOCK == replay_store.REPLAY_BLOCK
-    blocks = _replay_blocks()
+    _replay_blocks()
     bind = op.get_bind()
     old = sa.table("episode_replays", sa.column("run_id"), sa.column("episode"), sa.column("network"), sa.column("rng"))
     runs = [r for (r,) in bind.execute(sa.select(old.c.run_id).distinct())]
-    for run_id in runs:  # a run at a time: a run's replays are at most a few MB
-        rows = bind.execute(sa.select(old.c.episode, old.c.network, old.c.rng).where(old.c.run_id == run_id))
-        by_block: dict[int, dict[int, EpisodeReplay]] = {}
-        for episode, network, rng in rows:
-            if isinstance(rng, str):  # SQLite hands JSON back as text here (no column type to decode it)
-                rng = json.loads(rng)
-            params = None if network is None else np.frombuffer(network, dtype="<f8").tolist()
-            block, slot = divmod(episode, BLOCK)
-            by_block.setdefault(block, {})[slot] = EpisodeReplay(episode, params, rng)
-        for block, slots in by_block.items():
-            arrays = replay_store.Block.empty()
-            arrays.put(np.fromiter(slots, np.int64, len(slots)), *replay_arrays(list(slots.values())))
-            bind.execute(sa.insert(blocks), [{"run_id": run_id, "block": block, **arrays.encode()}])
+    # The store's own write, in the migration's transaction (a Session on its connection does not commit it).
+    with Session(bind=bind) as session:
+        for run_id in runs:  # a run at a time: a run's replays are at most a few MB
+            rows = bind.execute(sa.select(old.c.episode, old.c.network, old.c.rng).where(old.c.run_id == run_id))
+            replays = [
+                EpisodeReplay(
+                    episode,
+                    None if network is None else np.frombuffer(network, dtype="<f8").tolist(),
+                    json.loads(rng) if isinstance(rng, str) else rng,  # SQLite hands untyped JSON back as text
+                )
+                for episode, network, rng in rows
+            ]
+            replay_store.write_replays(session, run_id, replays)
     op.drop_table("episode_replays")
 
 
