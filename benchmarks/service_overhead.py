@@ -173,12 +173,11 @@ def main() -> None:
         for name, pick in (("best", min), ("median", statistics.median)):
             t, s, tc, sc, ec = (pick(v) for v in (train, service[m], train_cpu, service_cpu[m], experiment_cpu[m]))
             print(f"overhead of the service (worker start: {m or 'default'}), {name} of {args.repeats} each: wall "
-                  f"{100 * (s - t) / t:+.1f}%, CPU {100 * (sc - tc) / tc:+.1f}% "
-                  f"({100 * (ec - tc) / tc:+.1f}% without server start)")  # fmt: skip
+                  f"{pct(s, t)}, CPU {pct(sc, tc)} ({pct(ec, tc)} without server start)")  # fmt: skip
         if args.repeats >= 2:
             for what, a, b in (("wall", service[m], train), ("CPU", service_cpu[m], train_cpu),
                                ("CPU without server start", experiment_cpu[m], train_cpu)):  # fmt: skip
-                ratios = [100 * (x - y) / y for x, y in zip(a, b, strict=True)]
+                ratios = [overhead(x, y) for x, y in zip(a, b, strict=True)]
                 summary = summarise(ratios)
                 print(f"  pairs' overhead, {what}: median {statistics.median(ratios):+.1f}%, mean "
                       f"{summary.mean:+.1f}%, 95% interval of the mean {summary.ci95_low:+.1f}% to "
@@ -192,8 +191,13 @@ def run_train(args: argparse.Namespace, tmp: Path, train: list[float], train_cpu
     print(f"  evonav train   {train[-1]:7.1f} s wall   {train_cpu[-1]:7.1f} s CPU")
 
 
+def overhead(service: float, train: float) -> float:
+    """The service's overhead over `evonav train`, in percent."""
+    return 100 * (service - train) / train
+
+
 def pct(service: float, train: float) -> str:
-    return f"{100 * (service - train) / train:+.1f}%"
+    return f"{overhead(service, train):+.1f}%"
 
 
 if __name__ == "__main__":
