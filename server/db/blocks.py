@@ -3,17 +3,20 @@
 Episode e of a run lives in block e // size at slot e % size. Writing episodes rewrites every block they touch:
 one SELECT of those blocks, each merged with what is new, then one INSERT of the blocks that were not there and
 one UPDATE of those that were, as plain SQL (the recorder does this for every running run a few times a second;
-ORM objects per block were most of what it cost). Nothing in the session holds these tables' rows as objects.
+ORM objects per block were most of what it cost). The blocks of several runs are written with the same three
+statements: a transaction of the recorder carries the progress of every running run, and SQLAlchemy's cost per
+statement (building, caching, executing; about 0.1 ms) was most of what writing a run's blocks cost. Nothing in
+the session holds these tables' rows as objects.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from functools import cache
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Row, Table, Update, bindparam, insert, select, update
+from sqlalchemy import Row, Table, Update, bindparam, insert, select, tuple_, update
 from sqlalchemy.orm import Session
 
 # merge(block, its stored row or None, which of the episodes are in it) -> the block's columns to store
@@ -21,29 +24,39 @@ Merge = Callable[[int, Row[Any] | None, np.ndarray], dict[str, Any]]
 
 
 def write_blocks(
-    session: Session, table: Table, run_id: int, episodes: np.ndarray, size: int, merge: Merge
-) -> list[dict[str, Any]]:
-    """Rewrite the blocks of `run_id` that `episodes` (no episode twice) fall in; returns the rows written.
+    session: Session, table: Table, runs: Mapping[int, tuple[np.ndarray, Merge]], size: int
+) -> dict[int, list[dict[str, Any]]]:
+    """Rewrite the blocks that each run's episodes (no episode twice) fall in; returns each run's rows written.
 
-    A stored row comes to `merge` with every column of the table but the key (by name, as `row.count`)."""
-    blocks = episodes // size
-    touched = np.unique(blocks).tolist()
-    columns = [c for c in table.columns if c.name != "run_id"]
-    stored = {
-        row.block: row
-        for row in session.execute(select(*columns).where(table.c.run_id == run_id, table.c.block.in_(touched)))
+    `runs` maps a run's id to its episodes and how to merge them into a block. A stored row comes to `merge`
+    with every column of the table (by name, as `row.count`)."""
+    touched = {
+        run_id: (episodes // size, np.unique(episodes // size).tolist()) for run_id, (episodes, _) in runs.items()
     }
+    keys = [(run_id, block) for run_id, (_, blocks) in touched.items() for block in blocks]
+    if not keys:
+        return {}
+    where = (
+        (table.c.run_id == keys[0][0]) & table.c.block.in_([b for _, b in keys])
+        if len(touched) == 1
+        else tuple_(table.c.run_id, table.c.block).in_(keys)
+    )
+    stored = {(row.run_id, row.block): row for row in session.execute(select(table).where(where))}
     new, changed = [], []
-    for block in touched:
-        row = stored.get(block)
-        values = {"run_id": run_id, "block": block, **merge(block, row, blocks == block)}
-        (new if row is None else changed).append(values)
+    written: dict[int, list[dict[str, Any]]] = {}
+    for run_id, (blocks, unique) in touched.items():
+        merge = runs[run_id][1]
+        for block in unique:
+            row = stored.get((run_id, block))
+            values = {"run_id": run_id, "block": block, **merge(block, row, blocks == block)}
+            (new if row is None else changed).append(values)
+            written.setdefault(run_id, []).append(values)
     with session.no_autoflush:
         if new:
             session.execute(insert(table), new)
         if changed:
             session.execute(_update(table), [{f"b_{k}": v for k, v in values.items()} for values in changed])
-    return new + changed
+    return written
 
 
 @cache

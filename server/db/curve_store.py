@@ -13,7 +13,7 @@ metric it is 320 blobs read in about 3 ms.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from operator import attrgetter
 from typing import Any
 
@@ -23,7 +23,7 @@ from sqlalchemy.orm import Session
 
 from learners.curve_arrays import POINT_FIELDS, latest_rows
 from learners.training import EpisodePoint
-from server.db.blocks import write_blocks
+from server.db.blocks import Merge, write_blocks
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
 DTYPE = np.dtype("<f8")
@@ -45,15 +45,30 @@ def write_points(session: Session, run_id: int, points: Iterable[EpisodePoint]) 
 
 
 def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
-    """Store curve points given as rows of POINT_FIELDS (learners.curve_arrays.CurveArrays.values); a later row
-    of the same episode wins. Returns the highest episode written + 1.
+    """Store one run's curve points given as rows of POINT_FIELDS (`write_runs`); returns the highest episode
+    written + 1 (0 when there are none)."""
+    return write_runs(session, {run_id: values}).get(run_id, 0)
+
+
+def write_runs(session: Session, runs: Mapping[int, np.ndarray]) -> dict[int, int]:
+    """Store curve points of several runs, each given as rows of POINT_FIELDS
+    (learners.curve_arrays.CurveArrays.values); a later row of the same episode wins. Returns each run's highest
+    episode written + 1.
 
     Each block touched is rewritten (server/db/blocks.py), a metric at a time with numpy: the recorder writes a
     few hundred points per run and transaction, where a Python loop per point and metric was most of what
     storing a point cost.
     """
-    if not len(values):
-        return 0
+    parts = {}
+    for run_id, values in runs.items():
+        if len(values):
+            parts[run_id] = _merging(values)
+    written = write_blocks(session, CurveBlock.__table__, parts, CURVE_BLOCK)
+    return {run_id: max(r["block"] * CURVE_BLOCK + r["count"] for r in rows) for run_id, rows in written.items()}
+
+
+def _merging(values: np.ndarray) -> tuple[np.ndarray, Merge]:
+    """A run's episodes (each once, the latest row of each) and how to merge them into a stored block."""
     episodes = values[:, 0].astype(np.int64)
     keep = latest_rows(episodes)
     values, episodes = values[keep], episodes[keep]
@@ -68,8 +83,7 @@ def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
             blobs[m] = column.astype(DTYPE, copy=False).tobytes()
         return {"count": size, **blobs}
 
-    written = write_blocks(session, CurveBlock.__table__, run_id, episodes, CURVE_BLOCK, merge)
-    return max(r["block"] * CURVE_BLOCK + r["count"] for r in written)
+    return episodes, merge
 
 
 _FIELDS = attrgetter(*POINT_FIELDS)

@@ -14,7 +14,7 @@ rewritten a few times a second per running run, whatever the episode rate.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +24,7 @@ from sqlalchemy.orm import Session
 
 from learners.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
 from learners.training import EpisodeReplay
-from server.db.blocks import write_blocks
+from server.db.blocks import Merge, write_blocks
 from server.db.models import REPLAY_BLOCK, ReplayBlock
 
 NETWORK_DTYPE = np.dtype("<f8")
@@ -108,16 +108,40 @@ def write(
     networks: np.ndarray | None,
     rngs: np.ndarray | None,
 ) -> None:
-    """Store replays, a row each (learners.curve_arrays.CurveArrays' fields; a later row of an episode wins, and
-    a row whose flags lack STORED is no replay and leaves its slot as it was), rewriting each block touched
-    (server/db/blocks.py)."""
-    stored = np.flatnonzero(flags & STORED)
-    rows = stored[latest_rows(episodes[stored])]
-    episodes, flags = episodes[rows], flags[rows]
-    networks = None if networks is None else networks[rows]
-    rngs = None if rngs is None else rngs[rows]
-    if not len(episodes):
-        return
+    """Store one run's replays, a row each (`write_runs`)."""
+    write_runs(session, {run_id: Rows(episodes, flags, networks, rngs)})
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Replays of one run, a row each: learners.curve_arrays.CurveArrays' fields."""
+
+    episodes: np.ndarray
+    flags: np.ndarray
+    networks: np.ndarray | None
+    rngs: np.ndarray | None
+
+
+def write_runs(session: Session, runs: Mapping[int, Rows]) -> None:
+    """Store replays of several runs (a later row of an episode wins, and a row whose flags lack STORED is no
+    replay and leaves its slot as it was), rewriting each block touched with one set of statements for all
+    of them (server/db/blocks.py)."""
+    parts = {}
+    for run_id, rows in runs.items():
+        if (part := _merging(rows)) is not None:
+            parts[run_id] = part
+    write_blocks(session, TABLE, parts, REPLAY_BLOCK)
+
+
+def _merging(given: Rows) -> tuple[np.ndarray, Merge] | None:
+    """A run's episodes that have a replay (each once, its latest row) and how to merge them into a block."""
+    stored = np.flatnonzero(given.flags & STORED)
+    rows = stored[latest_rows(given.episodes[stored])]
+    if not len(rows):
+        return None
+    episodes, flags = given.episodes[rows], given.flags[rows]
+    networks = None if given.networks is None else given.networks[rows]
+    rngs = None if given.rngs is None else given.rngs[rows]
 
     def merge(block: int, row: Any, mine: np.ndarray) -> dict[str, Any]:
         arrays = Block.empty() if row is None else Block.decode(row)
@@ -129,7 +153,7 @@ def write(
         )
         return arrays.encode()
 
-    write_blocks(session, TABLE, run_id, episodes, REPLAY_BLOCK, merge)
+    return episodes, merge
 
 
 def write_replays(session: Session, run_id: int, replays: Sequence[EpisodeReplay]) -> None:

@@ -5,8 +5,9 @@ a checkpoint every 100), and a transaction carries half a second of it: for a fa
 hundred episodes, a dozen evaluations and a few checkpoints of each running run. Written event by event, that was
 a curve-block rewrite (a SELECT and an UPDATE of eight 8 KB blobs) and a replay DELETE + INSERT before every
 evaluation and checkpoint, and a DELETE + INSERT for each of those. Inside one transaction their order does not
-matter to anyone (it commits whole, or not at all), so they are gathered here and written once per run and
-table: the same rows as written one by one, since each table is keyed by episode (a later event for the same key
+matter to anyone (it commits whole, or not at all), so they are gathered here and written once per table, for
+every run of the transaction together (each statement costs SQLAlchemy about 0.1 ms, whatever it carries): the
+same rows as written one by one, since each table is keyed by episode (a later event for the same key
 replaces an earlier one, as its DELETE + INSERT would have) and only a run's latest checkpoint is kept anyway.
 
 What must see them stored (a run's end: `Done` reads its curve and last evaluation) is written after `write`.
@@ -14,11 +15,12 @@ What must see them stored (a run's end: `Done` reads its curve and last evaluati
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import delete, insert
+from sqlalchemy import ColumnElement, delete, insert, tuple_
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import CurveArrays
@@ -49,27 +51,44 @@ class RunProgress:
             case Checkpoint():
                 self.checkpoint = event
 
-    def write(self, s: Session, run: RunRecord, now: datetime) -> None:
-        """Store it all (one statement or two per table) and forget it."""
-        if self.curves:
-            c = CurveArrays.concat(self.curves)
-            end = curve_store.write_values(s, run.id, c.values)
-            run.episodes_done = max(run.episodes_done, end)
-            replay_store.write(s, run.id, c.episodes, c.flags, c.networks, c.rngs)  # the rows with a replay
-        if self.evaluations:
-            rows = [{"run_id": run.id, "episode": e.episode, "objective_mean": e.objective_mean,
-                     "objective_std": e.objective_std, "reached_fraction": e.reached_fraction}
-                    for e in self.evaluations.values()]  # fmt: skip
-            replace(s, EvaluationRecord, {"run_id": run.id, "episode": list(self.evaluations)}, rows)
-        if self.checkpoint is not None:
-            c = self.checkpoint
-            row = {"run_id": run.id, "episode": c.episode, "state": c.state, "created_at": now}
-            replace(s, CheckpointRecord, {"run_id": run.id}, [row])
-        self.curves, self.evaluations, self.checkpoint = [], {}, None
+
+def write(s: Session, gathered: Sequence[tuple[RunRecord, RunProgress]], now: datetime) -> None:
+    """Store what each run gathered, with one statement or two per table for all of them together."""
+    curves, replays, evaluations, checkpoints = {}, {}, [], []
+    for run, progress in gathered:
+        if progress.curves:
+            c = CurveArrays.concat(progress.curves)
+            curves[run.id] = c.values
+            replays[run.id] = replay_store.Rows(c.episodes, c.flags, c.networks, c.rngs)  # the rows with a replay
+        evaluations += [(run.id, e) for e in progress.evaluations.values()]
+        if (c := progress.checkpoint) is not None:
+            checkpoints.append({"run_id": run.id, "episode": c.episode, "state": c.state, "created_at": now})
+    ends = curve_store.write_runs(s, curves)
+    replay_store.write_runs(s, replays)
+    for run, _ in gathered:
+        run.episodes_done = max(run.episodes_done, ends.get(run.id, 0))
+    if evaluations:
+        rows = [{"run_id": run_id, "episode": e.episode, "objective_mean": e.objective_mean,
+                 "objective_std": e.objective_std, "reached_fraction": e.reached_fraction}
+                for run_id, e in evaluations]  # fmt: skip
+        table = EvaluationRecord.__table__
+        replace(
+            s,
+            EvaluationRecord,
+            tuple_(table.c.run_id, table.c.episode).in_([(r, e.episode) for r, e in evaluations]),
+            rows,
+        )
+    if checkpoints:
+        replace(
+            s,
+            CheckpointRecord,
+            CheckpointRecord.__table__.c.run_id.in_([c["run_id"] for c in checkpoints]),
+            checkpoints,
+        )
 
 
-def replace(s: Session, model: type, key: dict[str, Any], rows: list[dict[str, Any]]) -> None:
-    """Delete the rows matching `key` (a list value: any of them), insert `rows`: an upsert any database does.
+def replace(s: Session, model: type, match: ColumnElement[bool], rows: list[dict[str, Any]]) -> None:
+    """Delete the rows `match` selects, insert `rows`: an upsert any database does.
 
     As plain SQL on the table, not ORM objects: a replay every episode, an evaluation and a checkpoint every few
     dozen, where the ORM's unit of work (objects, identity map, a SELECT per merge) cost the server about two
@@ -77,7 +96,6 @@ def replace(s: Session, model: type, key: dict[str, Any], rows: list[dict[str, A
     they depend on nothing pending in it, so the pending changes need not be flushed first.
     """
     table = model.__table__
-    match = [table.c[k].in_(v) if isinstance(v, list) else table.c[k] == v for k, v in key.items()]
     with s.no_autoflush:
-        s.execute(delete(table).where(*match))
+        s.execute(delete(table).where(match))
         s.execute(insert(table), rows)

@@ -13,7 +13,7 @@ goes back to the queue, like a run whose worker died, under the same retry limit
 from __future__ import annotations
 
 import heapq
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
@@ -50,7 +50,7 @@ from server.executor.events import (
     Started,
     Stopped,
 )
-from server.executor.progress import RunProgress
+from server.executor.progress import RunProgress, write
 from server.executor.specs import run_spec
 from server.status import Status
 
@@ -62,6 +62,8 @@ class Assignment:
     checkpoint: dict[str, Any] | None
     start_episode: int
 
+
+PROGRESS = (CurveArrays, CurvePoints, EvaluationPoint, Checkpoint)
 
 # Why a worker stopped without finishing, as the supervisor asked it to.
 CANCEL = "cancel"  # the user cancelled: the run ends, keeping what it produced
@@ -75,8 +77,9 @@ class Recorder:
 
     # -- scheduling -----------------------------------------------------------------------------------------
 
-    def queued(self, limit: int) -> list[int]:
-        """The next `limit` runs to start, shared fairly between the work waiting.
+    def queued(self, limit: int, ending: Collection[int] = ()) -> list[int]:
+        """The next `limit` runs to start, shared fairly between the work waiting (`ending`: runs still marked
+        running whose end is not written yet, not counted as running).
 
         Work is owned by a study (all its points together) or by an experiment of its own. Each next run goes to
         the owner with the fewest runs running (counting those picked here), ties to the owner served least
@@ -109,7 +112,9 @@ class Recorder:
                 for key, running, last in s.execute(
                     select(
                         owner,
-                        func.count(RunRecord.id).filter(RunRecord.status == Status.running),
+                        func.count(RunRecord.id).filter(
+                            RunRecord.status == Status.running, RunRecord.id.not_in(list(ending))
+                        ),
                         func.max(RunRecord.started_at),
                     )
                     .select_from(RunRecord)
@@ -212,8 +217,10 @@ class Recorder:
         """Record a batch of events in one transaction; events of runs no longer running are dropped.
 
         A run's progress (curve points, replays, evaluations, checkpoints) is gathered over the whole batch and
-        written once per table (server/executor/progress.py), and always before that run's next other event: a
-        run's end must find its points stored.
+        written once per table for all runs together (server/executor/progress.py), and always before that
+        run's next other event: a run's end must find its points stored. So what every run reported before its
+        first other event is written first, together; the rest (rare: progress after a run's other event in the
+        same batch) one run at a time, when its next other event or the batch's end comes.
         """
         events = list(events)
         with self.db.write.begin() as s:
@@ -223,23 +230,33 @@ class Recorder:
             progress: dict[int, RunProgress] = {}
             changed: set[ExperimentRecord] = set()
 
-            def write_progress(run: RunRecord) -> None:
-                if (gathered := progress.pop(run.id, None)) is not None:
-                    gathered.write(s, run, now)
+            def write_progress(*run_ids: int) -> None:
+                gathered = [(runs[r], p) for r in run_ids if (p := progress.pop(r, None)) is not None]
+                if gathered:
+                    write(s, gathered, now)
 
-            for run_id, event in events:
-                run = runs.get(run_id)
-                if run is None or run.status != Status.running:
-                    continue  # deleted, or cancelled while queued: nothing of it is kept
-                if isinstance(event, (CurveArrays, CurvePoints, EvaluationPoint, Checkpoint)):
+            live = [(r, e) for r, e in events if r in runs and runs[r].status == Status.running]
+            first_other = {}
+            for i, (run_id, event) in enumerate(live):
+                if not isinstance(event, PROGRESS):
+                    first_other.setdefault(run_id, i)
+            for i, (run_id, event) in enumerate(live):
+                if isinstance(event, PROGRESS) and i < first_other.get(run_id, len(live)):
                     progress.setdefault(run_id, RunProgress()).add(event)
+            write_progress(*progress)
+            for i, (run_id, event) in enumerate(live):
+                run = runs[run_id]
+                if run.status != Status.running:
+                    continue  # ended earlier in this batch: nothing after its end is kept
+                if isinstance(event, PROGRESS):
+                    if i > first_other.get(run_id, len(live)):
+                        progress.setdefault(run_id, RunProgress()).add(event)
                     continue
-                write_progress(run)
+                write_progress(run_id)
                 self._apply_one(s, run, event, stop_reasons.get(run_id), now)
                 if run.status != Status.running:
                     changed.add(run.experiment)
-            for run in runs.values():
-                write_progress(run)
+            write_progress(*list(progress))
             for exp in changed:
                 refresh_status(s, exp, now)
 

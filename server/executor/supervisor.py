@@ -28,7 +28,7 @@ import queue
 import select
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 
 from sqlalchemy.exc import DBAPIError
@@ -195,6 +195,13 @@ class Supervisor:
         self._pending.extend(events)
         urgent = any(ends_attempt(e) for _, e in events)
         if self._pending and (urgent or time.monotonic() >= self._pending_since + COALESCE_S):
+            if urgent:
+                # A worker whose run just ended gets its next run now, before that end is written: writing it
+                # (the run's last points, its final metrics) took 15-30 ms, a worker's idle time at every run.
+                # The events stay pending until then, so nothing that goes wrong here can lose them.
+                self._look_for_work = True
+                with contextlib.suppress(DBAPIError):  # the database is gone: the write says so, and waits
+                    self._fill_slots({run_id for run_id, e in self._pending if ends_attempt(e)})
             pending, self._pending = self._pending, []
             self._record(pending)
 
@@ -274,12 +281,14 @@ class Supervisor:
                         self.executor.kill(run_id)
                 command.done.set()
 
-    def _fill_slots(self) -> None:
+    def _fill_slots(self, ending: Collection[int] = ()) -> None:
+        """Start queued runs in the free slots; `ending`: runs that ended but whose end is not written yet."""
         if not self._look_for_work:
             self.executor.keep_spares(1 if self._backlog else 0)
             return
         free = max(0, self.workers - len(self.executor.running))
-        ids = self.recorder.queued(free + 1)  # when this fails (the database is gone), we look again next time
+        # When this fails (the database is gone), we look again next time.
+        ids = self.recorder.queued(free + 1, ending=ending)
         self._look_for_work = False
         self._backlog = len(ids) > free
         for run_id in ids[:free]:
@@ -344,8 +353,10 @@ class Supervisor:
         self._held = []
         self._wrote()
         for run_id, event in events:
-            if ends_attempt(event):
-                self._look_for_work = True  # a slot is free (and a died run may be queued again)
+            if ends_attempt(event) and len(self.executor.running) < self.workers:
+                # A slot is free (and a died run may be queued again). With every slot busy (its worker was
+                # given its next run before this was written), the next run's end looks.
+                self._look_for_work = True
             if isinstance(event, Exited):
                 self._stop_reasons.pop(run_id, None)
         return True

@@ -256,3 +256,83 @@ def test_a_checkpoint_that_cannot_be_used_is_noted_and_the_run_starts_over_once(
     # Gone for good: the next claim has nothing to reject, and the run finishes as any other.
     recorder.apply([(run_id, Stopped()), (run_id, Exited(finished=True, reason="stopped"))], {run_id: SHUTDOWN})
     assert recorder.claim(run_id).checkpoint is None and len(run(db, run_id).incidents) == 2  # type: ignore[union-attr]
+
+
+def test_a_run_whose_end_is_not_written_yet_does_not_count_as_running_for_the_fair_share(
+    db: Database, recorder: Recorder
+) -> None:
+    a = new_experiment(db, runs=3)
+    b = new_experiment(db, runs=2)[3:]
+    for run_id in (a[0], a[1], b[0]):
+        recorder.claim(run_id)
+    assert recorder.queued(1) == [b[1]]  # a has two runs running, b one
+    # a[0] has ended (its worker is free and given its next run) but its end is not written yet: one each, and a
+    # was served least recently.
+    assert recorder.queued(1, ending={a[0]}) == [a[2]]
+
+
+def trained(episodes: int) -> list:
+    """A real run's events as a service worker sends them (curve points as arrays, with their replays)."""
+    from learners.training import RunSpec, execute
+    from server.executor.outbox import as_arrays
+
+    spec = RunSpec(learner="neuroevolution", scenario=load_preset("no-obstacles"), episodes=episodes, seed=3,
+                   eval_every=5, eval_starts=1, checkpoint_every=10)  # fmt: skip
+    events: list = []
+    execute(spec, events.append, batch=4)
+    return as_arrays([e for e in events if not isinstance(e, Done)])
+
+
+def stored(db: Database, run_id: int, episodes: int) -> tuple:
+    from server.db import replay_store
+
+    with db.read() as s:
+        curves = curve_store.read_run_metrics(s, run_id, ["objective", "time_s", "reached"])
+        replays = [replay_store.read(s, run_id, e) for e in range(episodes)]
+        evaluations = s.execute(
+            select(EvaluationRecord.episode, EvaluationRecord.objective_mean)
+            .where(EvaluationRecord.run_id == run_id)
+            .order_by(EvaluationRecord.episode)
+        ).all()
+        checkpoint = s.get_one(CheckpointRecord, run_id)
+        return (
+            {k: v.tolist() for k, v in curves.items()},
+            [(r.episode, list(r.network), r.rng) for r in replays],
+            [tuple(e) for e in evaluations],
+            (checkpoint.episode, checkpoint.state),
+            s.get_one(RunRecord, run_id).episodes_done,
+        )
+
+
+def test_one_transaction_of_several_runs_stores_each_run_as_a_transaction_of_its_own_would(
+    db: Database, recorder: Recorder
+) -> None:
+    events = trained(24)
+    first, second, alone = new_experiment(db, runs=3, episodes=24)
+    for run_id in (first, second, alone):
+        recorder.claim(run_id)
+    # Two runs' events interleaved in one transaction (as two workers' messages arrive)...
+    recorder.apply([(r, e) for e in events for r in (first, second)], {})
+    # ...store what one run's events alone do.
+    recorder.apply([(alone, e) for e in events], {})
+    kept = stored(db, first, 24)
+    assert kept == stored(db, second, 24) == stored(db, alone, 24)
+    assert kept[4] == 24 and len(kept[2]) == 5 and kept[3][0] == 20 and all(r[1] for r in kept[1])
+
+
+def test_a_runs_progress_is_stored_before_its_end_and_nothing_after_it_in_the_same_transaction(
+    db: Database, recorder: Recorder
+) -> None:
+    failing, finishing = new_experiment(db, runs=2, episodes=10)
+    recorder.claim(failing)
+    recorder.claim(finishing)
+    network = ConvergedNetwork({"hidden": 2, "distance_scale_m": 4.0}, [0.5] * 9)
+    recorder.apply([(failing, Started(11)), (finishing, points(0, 5)), (failing, points(0, 10)),
+                    (finishing, points(5, 10)), (failing, Failed("boom")), (finishing, Done(10, network)),
+                    (failing, points(10, 15))], {})  # fmt: skip
+    f, d = run(db, failing), run(db, finishing)
+    assert (f.status, f.worker_pid, f.error, f.episodes_done) == ("failed", None, "boom", 10)
+    assert (d.status, d.episodes_done) == ("done", 10)  # Done found all its points stored
+    assert d.final_performance == pytest.approx(10.0)  # the last 10% of episodes: episode 9's 1 + 9
+    with db.read() as s:
+        np.testing.assert_array_equal(curve_store.read_run(s, failing), np.arange(10) + 1.0)
