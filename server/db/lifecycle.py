@@ -9,7 +9,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.db.models import ExperimentRecord, RunRecord, StudyRecord
-from server.status import TERMINAL, experiment_status
+from server.status import TERMINAL, Status, experiment_status
 
 
 def refresh_status(s: Session, exp: ExperimentRecord, now: datetime, *, study: bool = True) -> None:
@@ -23,6 +23,19 @@ def refresh_status(s: Session, exp: ExperimentRecord, now: datetime, *, study: b
         exp.finished_at = now
     if study and exp.study_id is not None:
         refresh_study_status(s, s.get_one(StudyRecord, exp.study_id), now)
+
+
+def run_started(s: Session, exp: ExperimentRecord, now: datetime) -> None:
+    """One of `exp`'s runs was claimed (it is running now): `refresh_status`, without counting the runs when the
+    experiment (and its study) already runs, which a started run cannot change. The supervisor claims a run at
+    every hand-over, and counting all of an experiment's (or a study's) runs was a fifth of what a claim cost."""
+    study = None if exp.study_id is None else s.get_one(StudyRecord, exp.study_id)
+    if exp.status != Status.running or exp.cancel_requested or (study is not None and study.status != Status.running):
+        refresh_status(s, exp, now)
+        return
+    exp.updated_at = now
+    if study is not None:
+        study.updated_at = now
 
 
 def refresh_study_status(s: Session, study: StudyRecord, now: datetime) -> None:

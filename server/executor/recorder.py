@@ -29,7 +29,7 @@ from learners.training import RunSpec
 from server.db import curve_store, replay_store
 from server.db.base import utcnow
 from server.db.engine import Database
-from server.db.lifecycle import refresh_status
+from server.db.lifecycle import refresh_status, run_started
 from server.db.models import (
     CheckpointRecord,
     EvaluationRecord,
@@ -155,22 +155,24 @@ class Recorder:
             run = s.get_one(RunRecord, run_id)
             exp = run.experiment
             spec = run_spec(exp, run)
-            state = self._usable_checkpoint(s, run, spec, now)
-            start = 0 if state is None else int(state["episode"])
-            # Whatever the last attempt produced after its checkpoint is produced again, identically: drop it,
-            # so that each episode has exactly one point.
-            curve_store.truncate(s, run_id, start)
-            replay_store.truncate(s, run_id, start)
-            s.execute(
-                delete(EvaluationRecord).where(EvaluationRecord.run_id == run_id, EvaluationRecord.episode > start)
-            )
-            s.execute(delete(NetworkRecord).where(NetworkRecord.run_id == run_id))
+            state, start = None, 0
+            if run.attempts:  # a run never claimed before has stored nothing: no checkpoint, nothing to drop
+                state = self._usable_checkpoint(s, run, spec, now)
+                start = 0 if state is None else int(state["episode"])
+                # Whatever the last attempt produced after its checkpoint is produced again, identically: drop
+                # it, so that each episode has exactly one point.
+                curve_store.truncate(s, run_id, start)
+                replay_store.truncate(s, run_id, start)
+                s.execute(
+                    delete(EvaluationRecord).where(EvaluationRecord.run_id == run_id, EvaluationRecord.episode > start)
+                )
+                s.execute(delete(NetworkRecord).where(NetworkRecord.run_id == run_id))
             run.attempts += 1
             run.episodes_done = start
             run.resumed_from = start
             run.started_at = now
             run.worker_pid = None
-            refresh_status(s, exp, now)
+            run_started(s, exp, now)
             return Assignment(run_id, spec.model_dump_json(), state, start)
 
     @staticmethod

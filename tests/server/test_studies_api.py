@@ -8,6 +8,7 @@ import io
 import os
 import signal
 from collections.abc import Callable
+from datetime import datetime
 from typing import Any
 
 import pytest
@@ -305,9 +306,13 @@ def test_a_small_experiment_does_not_wait_behind_a_big_study(live_server: Callab
     small = server.create(experiment_body(learners=[{"kind": "rule-based"}], episodes=5, runs=1))
     # The experiment's one run goes next, as soon as the study's running run ends: not after all 20.
     wait_until(lambda: server.experiment(small["id"])["status"] == "done", 90, "the small experiment to finish")
-    left = server.get(f"/api/studies/{big['id']}").json()["progress"]
-    assert left["runs_queued"] >= 15, left
     server.post(f"/api/studies/{big['id']}/cancel")
+    (mine,) = server.runs(small["id"])
+    started = datetime.fromisoformat(mine["started_at"])
+    study_runs = [r for p in big["points"] for r in server.runs(p["experiment_id"])]
+    # Before it: the run that was running when it was posted (and the next, if that one ended meanwhile).
+    before = [r for r in study_runs if r["started_at"] and datetime.fromisoformat(r["started_at"]) < started]
+    assert 1 <= len(before) <= 2, sorted(r["started_at"] for r in study_runs if r["started_at"])
 
 
 def test_a_study_that_would_overfill_the_queue_is_a_429(live_server: Callable[..., LiveServer]) -> None:
