@@ -13,7 +13,11 @@ wall times swing with the neighbours' load. Prints, never asserts.
 
     .venv/bin/python benchmarks/service_overhead.py [--scenario dense] [--learners neuroevolution,rule-based]
         [--runs 4] [--episodes 1000] [--workers 2] [--repeats 1] [--alternate] [--worker-nice N]
-        [--worker-reuse-runs N] [--worker-start forkserver,spawn]
+        [--worker-reuse-runs N] [--worker-start forkserver,spawn] [--poll-every 1.5]
+
+The experiment is polled every --poll-every seconds (default 1.5 s, as the dashboard's experiment page polls
+it; each poll costs the server 3-5 ms), only to learn that it has finished: its wall time comes from the
+server's own timestamps, so polling more often measures nothing better and only adds load.
 
 With --repeats 2 or more it also prints each pair's overhead and, over the pairs, their median, mean and the
 95% t interval of the mean; --alternate runs the service first in every other pair, so a machine whose speed
@@ -112,7 +116,7 @@ def through_service(args: argparse.Namespace, data: Path, start: str | None) -> 
         while (detail := httpx.get(f"{server.url}/api/experiments/{exp['id']}", timeout=30).json())["status"] in {
             "queued", "running"
         }:  # fmt: skip
-            time.sleep(0.5)
+            time.sleep(args.poll_every)
         assert detail["status"] == "done", detail
         seconds = datetime.fromisoformat(detail["finished_at"]) - datetime.fromisoformat(detail["created_at"])
         own_cpu = process_cpu_s(server.process.pid)
@@ -135,6 +139,7 @@ def main() -> None:
     p.add_argument("--worker-nice", type=int, help="EVONAV_WORKER_NICE for the service (default: its default, 10)")
     p.add_argument("--worker-reuse-runs", type=int, help="EVONAV_WORKER_REUSE_RUNS (1: a fresh process per run)")
     p.add_argument("--worker-start", help="EVONAV_WORKER_START, comma-separated: the service once per method")
+    p.add_argument("--poll-every", type=float, default=1.5, help="seconds between polls of the experiment")
     args = p.parse_args()
     become_subreaper()
     starts: list[str | None] = args.worker_start.split(",") if args.worker_start else [None]

@@ -2,8 +2,9 @@
 
 One thread owns the executor and is the database's event pump. Each turn it takes commands from the API
 (wake up, cancel runs, forget deleted runs), fills free worker slots with queued runs, waits for worker events
-(or a command) and records everything that arrived in one transaction. Keeping all of this in one thread means
-a run's events are applied in order and a slot is never handed out twice.
+(or a command) and records everything that arrived in one transaction. When a run has ended, the free slot is
+filled before that end is recorded, so the worker does not wait for the write. Keeping all of this in one thread
+means a run's events are applied in order and a slot is never handed out twice.
 
 Nothing a worker sent is ever dropped while the server runs. When a write fails (a full disk, a read-only or
 locked file, a database server gone), the events stay held here, in order, and the supervisor stops reading
