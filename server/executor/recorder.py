@@ -237,8 +237,9 @@ class Recorder:
                 if gathered:
                     write(s, gathered, now)
 
+            # A run deleted, or cancelled while queued: nothing of it is kept.
             live = [(r, e) for r, e in events if r in runs and runs[r].status == Status.running]
-            first_other = {}
+            first_other: dict[int, int] = {}  # each run's first event that is not progress, by its place
             for i, (run_id, event) in enumerate(live):
                 if not isinstance(event, PROGRESS):
                     first_other.setdefault(run_id, i)
