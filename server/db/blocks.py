@@ -5,8 +5,9 @@ one SELECT of those blocks, each merged with what is new, then one INSERT of the
 one UPDATE of those that were, as plain SQL (the recorder does this for every running run a few times a second;
 ORM objects per block were most of what it cost). The blocks of several runs are written with the same three
 statements: a transaction of the recorder carries the progress of every running run, and SQLAlchemy's cost per
-statement (building, caching, executing; about 0.1 ms) was most of what writing a run's blocks cost. Nothing in
-the session holds these tables' rows as objects.
+statement (building, caching, executing; about 0.1 ms) was most of what writing a run's blocks cost. The
+blocks are picked by run (server/db/run_keys.py), so that the SELECT searches the primary key. Nothing in the
+session holds these tables' rows as objects.
 """
 
 from __future__ import annotations
@@ -16,8 +17,10 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Row, Table, Update, bindparam, insert, select, tuple_, update
+from sqlalchemy import Row, Table, Update, bindparam, insert, select, update
 from sqlalchemy.orm import Session
+
+from server.db.run_keys import run_keys
 
 # merge(block, its stored row or None, which of the episodes are in it) -> the block's columns to store
 Merge = Callable[[int, Row[Any] | None, np.ndarray], dict[str, Any]]
@@ -30,17 +33,13 @@ def write_blocks(
 
     `runs` maps a run's id to its episodes and how to merge them into a block. A stored row comes to `merge`
     with every column of the table (by name, as `row.count`)."""
-    touched = {
-        run_id: (episodes // size, np.unique(episodes // size).tolist()) for run_id, (episodes, _) in runs.items()
-    }
-    keys = [(run_id, block) for run_id, (_, blocks) in touched.items() for block in blocks]
-    if not keys:
+    touched = {}
+    for run_id, (episodes, _) in runs.items():
+        blocks = episodes // size
+        touched[run_id] = (blocks, np.unique(blocks).tolist())
+    if not touched:
         return {}
-    where = (
-        (table.c.run_id == keys[0][0]) & table.c.block.in_([b for _, b in keys])
-        if len(touched) == 1
-        else tuple_(table.c.run_id, table.c.block).in_(keys)
-    )
+    where = run_keys(table, "block", {run_id: unique for run_id, (_, unique) in touched.items()})
     stored = {(row.run_id, row.block): row for row in session.execute(select(table).where(where))}
     new, changed = [], []
     written: dict[int, list[dict[str, Any]]] = {}

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import ColumnElement, delete, insert, tuple_
+from sqlalchemy import ColumnElement, delete, insert
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import CurveArrays
@@ -28,6 +28,7 @@ from learners.events import Checkpoint, CurvePoints
 from learners.training import EvaluationPoint
 from server.db import curve_store, replay_store
 from server.db.models import CheckpointRecord, EvaluationRecord, RunRecord
+from server.db.run_keys import run_keys
 
 Progress = CurveArrays | CurvePoints | EvaluationPoint | Checkpoint
 
@@ -71,13 +72,10 @@ def write(s: Session, gathered: Sequence[tuple[RunRecord, RunProgress]], now: da
         rows = [{"run_id": run_id, "episode": e.episode, "objective_mean": e.objective_mean,
                  "objective_std": e.objective_std, "reached_fraction": e.reached_fraction}
                 for run_id, e in evaluations]  # fmt: skip
-        table = EvaluationRecord.__table__
-        replace(
-            s,
-            EvaluationRecord,
-            tuple_(table.c.run_id, table.c.episode).in_([(r, e.episode) for r, e in evaluations]),
-            rows,
-        )
+        episodes: dict[int, list[int]] = {}
+        for run_id, e in evaluations:
+            episodes.setdefault(run_id, []).append(e.episode)
+        replace(s, EvaluationRecord, run_keys(EvaluationRecord.__table__, "episode", episodes), rows)
     if checkpoints:
         replace(
             s,

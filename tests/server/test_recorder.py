@@ -336,3 +336,33 @@ def test_a_runs_progress_is_stored_before_its_end_and_nothing_after_it_in_the_sa
     assert d.final_performance == pytest.approx(10.0)  # the last 10% of episodes: episode 9's 1 + 9
     with db.read() as s:
         np.testing.assert_array_equal(curve_store.read_run(s, failing), np.arange(10) + 1.0)
+
+
+def test_recording_searches_the_stored_tables_by_their_keys_and_scans_none(db: Database, recorder: Recorder) -> None:
+    """The recorder writes every running run a few times a second: a statement that scans a whole table grows
+    with everything the database holds (a reproduction's experiments), where a search stays a few lookups."""
+    if db.dialect != "sqlite":
+        pytest.skip("reads SQLite's query plans")
+    from sqlalchemy import event
+
+    events = trained(24)
+    first, second = new_experiment(db, runs=2, episodes=24)
+    for run_id in (first, second):
+        recorder.claim(run_id)
+    statements: list[tuple[str, object]] = []
+
+    def seen(conn, cursor, statement, parameters, context, executemany) -> None:
+        if statement.lstrip().upper().startswith(("SELECT", "DELETE", "UPDATE")):
+            statements.append((statement, parameters[0] if executemany else parameters))
+
+    event.listen(db.writer, "before_cursor_execute", seen)
+    try:
+        recorder.apply([(r, e) for e in events for r in (first, second)], {})
+    finally:
+        event.remove(db.writer, "before_cursor_execute", seen)
+    assert any("curve_blocks" in st for st, _ in statements) and any("evaluation_points" in st for st, _ in statements)
+    with db.writer.connect() as conn:
+        raw = conn.connection.driver_connection
+        for statement, parameters in statements:
+            plan = [row[3] for row in raw.execute("EXPLAIN QUERY PLAN " + statement, parameters)]
+            assert not [step for step in plan if step.startswith("SCAN")], (statement, plan)
