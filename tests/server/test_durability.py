@@ -112,7 +112,7 @@ def test_a_server_stopped_mid_experiment_finishes_it_after_a_restart(
     exp = server.create(experiment_body(scenario={"preset": "dense"}, runs=2, episodes=EPISODES, eval_every=50))
     wait_until(lambda: running_run(server, exp["id"], past_episode=30), 60, "a run to get going")
     workers = [r["worker_pid"] for r in server.runs(exp["id"]) if r["worker_pid"]]
-    interrupted = {(r["learner"], r["index"]) for r in server.runs(exp["id"]) if r["status"] == "running"}
+    unfinished = {(r["learner"], r["index"]) for r in server.runs(exp["id"]) if r["status"] != "done"}
     assert workers
 
     server.stop(sig)
@@ -124,10 +124,12 @@ def test_a_server_stopped_mid_experiment_finishes_it_after_a_restart(
     assert done["status"] == "done", server.runs(exp["id"])
     runs = server.runs(exp["id"])
     assert all(r["episodes_done"] == EPISODES and r["deaths"] == 0 for r in runs), runs
-    # A run seen running just before the stop may still have finished before the stop landed (on the native
-    # engine a rule-based run ends within a second or two): every resumed run was interrupted, and at least one.
+    # Between the look at the runs and the stop landing, a run seen running may still finish (on the native engine
+    # a rule-based run ends within a second or two) and its worker be handed the next queued run, which the stop
+    # then interrupts. So the runs resumed are not known in advance; what must hold is that at least one run is
+    # resumed, and that no run already done before the stop is run again.
     resumed = {(r["learner"], r["index"]) for r in runs if r["attempts"] == 2}
-    assert resumed and resumed <= interrupted, (resumed, interrupted)
+    assert resumed and resumed <= unfinished, (resumed, unfinished)
     assert all(r["attempts"] == 1 for r in runs if (r["learner"], r["index"]) not in resumed), runs
     assert_complete(server, exp["id"], runs=2)
     label, index = sorted(resumed)[0]
