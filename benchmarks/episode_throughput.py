@@ -44,6 +44,7 @@ from learners.mlp import MLPArchitecture, MLPPolicy, init_params  # noqa: E402
 from learners.policy_gradient import StochasticPathPolicy  # noqa: E402
 from learners.random_driver import RandomPolicy  # noqa: E402
 from learners.rule_based import RuleBasedPolicy  # noqa: E402
+from sim import native  # noqa: E402
 from sim.episode import Simulator  # noqa: E402
 from sim.policy import PathQualityPolicy  # noqa: E402
 from sim.presets import load_preset  # noqa: E402
@@ -153,7 +154,8 @@ def main() -> None:
     cpu = args.cpu if args.cpu is not None else min(os.sched_getaffinity(0))
     os.sched_setaffinity(0, {cpu})
     wanted = set(filter(None, args.only.split(",")))
-    print(f"full-length episodes ({600} steps), pinned to CPU {cpu}, load {os.getloadavg()[0]:.1f}")
+    print(f"full-length episodes ({600} steps), pinned to CPU {cpu}, load {os.getloadavg()[0]:.1f}, "
+          f"native build {native.build_name()} (EVONAV_NATIVE_BUILD picks one)")  # fmt: skip
     print(f"peak RSS after imports {peak_rss_mb():.1f} MB")
     print(
         f"{'configuration':<16} {'native eps/s':>12} {'us/step':>8} {'reference eps/s':>16} {'us/step':>8} "

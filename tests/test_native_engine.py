@@ -217,7 +217,7 @@ def test_the_engine_choice_is_checked() -> None:
 
 
 def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
-    from sim.native import _engine
+    _engine = native.compiled()
 
     rng = np.random.default_rng(5)
     x = np.concatenate(
@@ -240,7 +240,7 @@ def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
 
 def test_the_vectorised_exp_around_an_element_it_leaves_to_the_c_library() -> None:
     """An argument outside exp.c's range (the softmax's exp(0), every step) anywhere in arrays of any length."""
-    from sim.native import _engine
+    _engine = native.compiled()
 
     rng = np.random.default_rng(6)
     for n in (1, 3, 4, 5, 15, 16, 17, 33, 359, 360, 361):

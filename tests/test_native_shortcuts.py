@@ -56,7 +56,7 @@ def simulator(preset: str = "dense", platform: str = "compact") -> Simulator:
 
 def counts() -> tuple[int, int]:
     """sectors.c's (answered, declined) since the last call."""
-    from sim.native import _engine
+    _engine = native.compiled()
 
     return _engine.sector_counts(True)
 
@@ -236,7 +236,7 @@ def test_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platf
 
 def test_the_arrival_test_is_math_hypots_answer() -> None:
     """episode.c asks math.hypot only when the C library's hypot cannot settle `distance <= goal radius`."""
-    from sim.native import _engine
+    _engine = native.compiled()
 
     calls = []
 

@@ -23,6 +23,7 @@ import numpy as np
 from sim import drive as _drive
 from sim import physics as _physics
 from sim.geometry import path_sonars, sonar_frame
+from sim.native.build import load as load_build
 from sim.native.policies import NativeSpec
 from sim.policy import PathState
 from sim.trajectory import Trajectory
@@ -32,7 +33,7 @@ if TYPE_CHECKING:
     from sim.starts import Start
 
 try:
-    from sim.native import _engine
+    _engine = load_build()  # the module of the build this CPU runs (sim/native/build.py)
 except ImportError as e:  # built without the extension (EVONAV_NO_NATIVE=1, or no C compiler)
     _engine = None
     _IMPORT_ERROR = str(e)
@@ -61,6 +62,16 @@ def available() -> bool:
 
 def unavailable_reason() -> str:
     return _IMPORT_ERROR or "the native engine is available"
+
+
+def compiled():
+    """The loaded build's module (sim.native._engine or _engine_avx2), for its test hooks; None when not built."""
+    return _engine
+
+
+def build_name() -> str | None:
+    """ "avx2" or "baseline": which build runs here (sim/native/build.py); None when the engine was not built."""
+    return None if _engine is None else _engine.BUILD
 
 
 def _address(cdata) -> int:

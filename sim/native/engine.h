@@ -19,6 +19,36 @@
 
 #include <numpy/random/bitgen.h>
 
+/* ---- the two builds ----------------------------------------------------------------------------------
+ * setup.py builds these sources twice on x86-64: `_engine`, for the baseline every x86-64 runs, and
+ * `_engine_avx2` (ENGINE_AVX2), in which the loops marked AVX2_CODE are compiled for AVX2 and those marked
+ * AVX2_FMA_CODE (the ones that call fma()) for AVX2 with FMA; sim/native/build.py loads it on a CPU that has
+ * both: the machine code of the single AVX2 build before, function for function. Only those loops: compiling
+ * everything for AVX2 (-mavx2 -mfma) made a network's step about 6% slower (docs/benchmarks.md). The builds give
+ * the same numbers: vector arithmetic is IEEE arithmetic element by element, the compiler fuses nothing
+ * (-ffp-contract=off), and the one fusing is explicit fma(), exact wherever it runs (an instruction, or the C
+ * library's). ENGINE_BUILD names the build: "avx2" or "baseline". */
+#ifndef ENGINE_BUILD
+#define ENGINE_BUILD "baseline"
+#define ENGINE_BUILD_NAME "_engine"
+#define ENGINE_INIT PyInit__engine
+#endif
+#if defined(ENGINE_AVX2) && defined(__x86_64__)
+#define AVX2_CODE __attribute__((target("avx2")))
+#define AVX2_FMA_CODE __attribute__((target("avx2,fma")))
+#else
+#define AVX2_CODE
+/* The baseline's fused kernels run where the CPU has FMA (but no AVX2, as AMD's Piledriver): there, fma() as
+ * a call to the C library's made a policy-gradient step six times slower, so they get an FMA clone the loader
+ * picks on such a CPU (an ifunc: GCC's and Clang's target_clones, with glibc). */
+#if defined(__x86_64__) && defined(__GLIBC__) && \
+    ((defined(__clang__) && __clang_major__ >= 14) || (!defined(__clang__) && __GNUC__ >= 6))
+#define AVX2_FMA_CODE __attribute__((target_clones("fma", "default")))
+#else
+#define AVX2_FMA_CODE
+#endif
+#endif
+
 #define N_PATHS 360
 #define MAX_SONARS 64 /* sim.platform.SonarRing: at most 64 sonars */
 

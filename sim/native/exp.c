@@ -44,9 +44,7 @@ static inline int in_main_range(double x) {
     return top - 0x3c9 < 0x408 - 0x3c9; /* 2^-54 <= |x| < 512 */
 }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2,fma")))
-#endif
+AVX2_FMA_CODE
 static void exp_fused(const double *x, double *out, Py_ssize_t n) {
     for (Py_ssize_t i = 0; i < n; i++) {
         double kd = INV_LN2_N * x[i] + SHIFT;
@@ -87,9 +85,7 @@ static inline void exp_some(const double *x, double *out, Py_ssize_t n) { exp_in
 typedef double v4d __attribute__((vector_size(32)));
 typedef int64_t v4i __attribute__((vector_size(32)));
 
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static int all_in_main_range(const double *x, Py_ssize_t n) {
     Py_ssize_t i = 0;
     v4i inside = {-1, -1, -1, -1};
@@ -155,7 +151,7 @@ int exp_init(void) {
         x[i] = i % 3 == 0 ? u * 1020.0 - 510.0 : i % 3 == 1 ? u * 80.0 - 60.0 : (u - 0.5) * 0x1p-20;
     }
     int modes[2], n_modes = 0;
-    if (cpu_has_fma()) modes[n_modes++] = 2; /* (without FMA its instructions would not run) */
+    if (cpu_has_fma()) modes[n_modes++] = 2; /* (a C library fuses its exp only on a CPU with FMA) */
     modes[n_modes++] = 1;
     for (int k = 0; k < n_modes; k++) {
         /* odd lengths and offsets too: the vector loops' remainders are checked as well as their bodies */

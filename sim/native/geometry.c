@@ -71,9 +71,7 @@ static inline double box(double ox, double oy, double x0, double y0, double x1, 
 
 /* sim.sonar._read_ring: the world frame of every sonar, then each obstacle against the whole ring (the inner
  * loops run across sonars, as numba's do, and vectorise: every helper above is select-only). */
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 void sonar_read(const Geometry *g, double x, double y, double heading, double *out) {
     double c = cos(heading);
     double s = sin(heading);

@@ -564,7 +564,7 @@ static PyMethodDef engine_methods[] = {
 };
 
 static PyTypeObject EngineType = {
-    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "sim.native._engine.Engine",
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "sim.native." ENGINE_BUILD_NAME ".Engine",
     .tp_basicsize = sizeof(EngineObject),
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = "One Simulator's world for the native episode engine.",
@@ -575,6 +575,17 @@ static PyTypeObject EngineType = {
 };
 
 static PyObject *module_cpu_has_fma(PyObject *self, PyObject *unused) { return PyBool_FromLong(cpu_has_fma()); }
+
+/* cpu_features() -> {"avx2": ..., "fma": ...}: whether this CPU can run the AVX2 build (sim/native/__init__.py) */
+static PyObject *module_cpu_features(PyObject *self, PyObject *unused) {
+    int avx2 = 0, fma = 0;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_cpu_init();
+    avx2 = __builtin_cpu_supports("avx2");
+    fma = __builtin_cpu_supports("fma");
+#endif
+    return Py_BuildValue("{s:O,s:O}", "avx2", avx2 ? Py_True : Py_False, "fma", fma ? Py_True : Py_False);
+}
 
 static const char *EXP_MODES[] = {"the C library's", "vectorised, unfused", "vectorised, fused"};
 static int exp_mode_chosen = 0;
@@ -622,16 +633,18 @@ static PyMethodDef module_methods[] = {
     {"arrived", module_arrived, METH_VARARGS, "arrived(hypot, dx, dy, goal_radius) -> bool (episode.c)"},
     {"sector_counts", module_sector_counts, METH_VARARGS, "sector_counts(reset=False) -> (answered, declined)"},
     {"cpu_has_fma", module_cpu_has_fma, METH_NOARGS, "Whether the network kernel fuses (see policies.c)."},
+    {"cpu_features", module_cpu_features, METH_NOARGS, "This CPU's AVX2 and FMA (which build it can run)."},
     {"exp_mode", module_exp_mode, METH_NOARGS, "How the float64 network's exp is computed (see exp.c)."},
     {"exp", module_exp, METH_VARARGS, "exp(x, out): the C library's exp over an array (see exp.c)."},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef engine_module = {
-    PyModuleDef_HEAD_INIT, "sim.native._engine", "The native episode engine (sim/native/).", -1, module_methods,
+    PyModuleDef_HEAD_INIT, "sim.native." ENGINE_BUILD_NAME, "The native episode engine (sim/native/).", -1,
+    module_methods,
 };
 
-PyMODINIT_FUNC PyInit__engine(void) {
+PyMODINIT_FUNC ENGINE_INIT(void) {
     if (PyType_Ready(&EngineType) < 0) return NULL;
     exp_mode_chosen = exp_init();
     softmax_rows_ok = softmax_by_rows_available();
@@ -640,6 +653,10 @@ PyMODINIT_FUNC PyInit__engine(void) {
     Py_INCREF(&EngineType);
     if (PyModule_AddObject(m, "Engine", (PyObject *)&EngineType) < 0) {
         Py_DECREF(&EngineType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    if (PyModule_AddStringConstant(m, "BUILD", ENGINE_BUILD) < 0) {
         Py_DECREF(m);
         return NULL;
     }

@@ -24,9 +24,7 @@ double py_degrees(double rad) { return rad * RAD_TO_DEG; }
 double py_radians(double deg) { return deg * DEG_TO_RAD; }
 
 /* sim.state.PathStateBuilder.update and sim.state._fill */
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 void path_state(const Geometry *g, const double *readings, double ex, double ey, double eh, double dest_x,
                 double dest_y, PathState *st) {
     double dx = dest_x - ex, dy = dest_y - ey;

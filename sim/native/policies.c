@@ -68,9 +68,7 @@ static inline float input_x1(const PathState *s, int i) {
     return 1.0f < b ? 1.0f : b;
 }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static void mlp_inputs(const PathState *s, const float *p, int h, float *work) {
     float inv_scale = p[4 * h + 1];
     float *x0 = work + (Py_ssize_t)(h + 1) * N_PATHS, *x1 = work + (Py_ssize_t)(h + 2) * N_PATHS;
@@ -84,9 +82,7 @@ static void mlp_inputs(const PathState *s, const float *p, int h, float *work) {
     }
 }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2,fma")))
-#endif
+AVX2_FMA_CODE
 static void mlp_hidden_fused(const float *p, int h, float *work) {
     const float *x0 = work + (Py_ssize_t)(h + 1) * N_PATHS, *x1 = work + (Py_ssize_t)(h + 2) * N_PATHS;
     for (int j = 0; j < h; j++) {
@@ -113,9 +109,7 @@ static void mlp_hidden_plain(const float *p, int h, float *work) {
     }
 }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static int mlp_output(const float *p, int h, float *work) {
     float *s = work + (Py_ssize_t)h * N_PATHS;
     float b2 = p[4 * h];
@@ -174,9 +168,7 @@ typedef struct {
 /* The exact s of paths idx[0..m): hidden pre-activations into buf (H x m, path-minor), numpy's exp over them in
  * place, then the output sum, each element by the reference's own operations (mlp_hidden_*, mlp_output). Each
  * term w2_j / (1 + e) replaces its e in buf, for the bounds. */
-#if defined(__x86_64__)
-__attribute__((target("avx2,fma")))
-#endif
+AVX2_FMA_CODE
 static void pre_fused(const float *p, int h, const float *g0, const float *g1, int m, float *buf) {
     for (int j = 0; j < h; j++) {
         float w0 = p[j], w1 = p[h + j], b = p[2 * h + j];
@@ -201,9 +193,7 @@ static void pre_plain(const float *p, int h, const float *g0, const float *g1, i
     }
 }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static void output_terms(const float *p, int h, int m, float *buf, float *s) {
     float b2 = p[4 * h];
     for (int k = 0; k < m; k++) s[k] = b2;
@@ -283,9 +273,7 @@ static void take_best(const Batch *b, float *best_s, int *best) {
 
 /* Keep the nodes that might hold a path better than best_s: each term of each of their paths lies between its
  * values at the node's least and greatest x1 (in buf, a batch of m), give or take the slack. */
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static int might_beat(const Policy *p, Node *nodes, int n, const float *buf, int m, float best_s) {
     int h = p->hidden;
     double b2 = p->packed[4 * h];
@@ -458,9 +446,7 @@ static inline __attribute__((always_inline)) v4d load4(const double *p) {
 }
 static inline __attribute__((always_inline)) void store4(double *p, v4d v) { memcpy(p, &v, sizeof v); }
 
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static inline __attribute__((always_inline)) void trace_update(double *restrict trace, const double *restrict params, const double *restrict hidden,
                          const double *restrict x0, const double *restrict x1, const double *restrict c_k, int h) {
     int j = 0;
@@ -500,9 +486,7 @@ static inline __attribute__((always_inline)) void trace_update(double *restrict 
 /* The same numbers as the kernel, reordered so the exponentials come in arrays (exp.c): each exp(-a) is the
  * kernel's, each softmax weight exp((q - top) / T) is computed once (the kernel computes it three times, the
  * same number each time), and every sum is taken in the kernel's order. */
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static int choose_softmax(Policy *p, const PathState *s, double *quality, double *qualities) {
     if (!p->plain && p->rows) return softmax_by_rows(p, s, quality, qualities);
     double u = p->rng->next_double(p->rng->state); /* self.rng.random(), drawn before the kernel */

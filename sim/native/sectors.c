@@ -53,9 +53,7 @@ static inline void keep_least(const double *hd, int i, int16_t *idx, int *n) {
 }
 
 /* How many of the paths lo..hi have |hd| below `third` (a loop the compiler vectorises). */
-#if defined(__x86_64__)
-__attribute__((target("avx2")))
-#endif
+AVX2_CODE
 static int count_below(const double *hd, int lo, int hi, double third) {
     long long below = 0;
     for (int i = lo; i <= hi; i++) below += fabs(hd[i]) < third;

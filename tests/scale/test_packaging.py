@@ -13,6 +13,7 @@ through the working directory (another one), not through PYTHONPATH (unset), not
 from __future__ import annotations
 
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -66,6 +67,9 @@ def test_the_wheel_carries_every_file_of_the_code_the_dashboard_and_the_migratio
         "in pyproject.toml"
     )
     assert not [n for n in names if "__pycache__" in n or n.startswith(("tests/", "benchmarks/", "docker/"))]
+    # The native engine's builds (sim/native/build.py): the baseline always, and on x86-64 the AVX2 one.
+    builds = {n.split("/")[-1].split(".")[0] for n in names if n.startswith("sim/native/_engine")}
+    assert builds == ({"_engine", "_engine_avx2"} if platform.machine() == "x86_64" else {"_engine"}), builds
 
 
 @pytest.fixture(scope="module")

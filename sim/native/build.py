@@ -1,0 +1,48 @@
+"""Which build of the native engine a process loads: the AVX2 one where the CPU runs it, else the baseline.
+
+setup.py builds the engine's C sources twice on x86-64 (sim/native/engine.h): `_engine` for any x86-64 and
+`_engine_avx2`, whose vector loops are compiled for AVX2 and FMA. The two give the same numbers,
+so the choice is one of speed; the baseline build asks the CPU whether it has AVX2 and FMA. An older CPU, or a
+virtual machine that shows a plain CPU model (QEMU's default `qemu64`), loads the baseline and runs, where a
+single AVX2 build stopped at an illegal instruction. EVONAV_NATIVE_BUILD picks a build by name instead (the
+tests that hold the baseline to the reference on a machine with AVX2, and benchmarks).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from types import ModuleType
+
+ENV = "EVONAV_NATIVE_BUILD"
+BUILDS = {"avx2": "_engine_avx2", "baseline": "_engine"}
+
+
+def wanted() -> str | None:
+    """The build EVONAV_NATIVE_BUILD names, or None for the fastest this CPU runs."""
+    value = os.environ.get(ENV, "")
+    if value and value not in BUILDS:
+        raise ValueError(f"{ENV}={value!r} is not a build of the native engine: allowed: {', '.join(BUILDS)}, "
+                         "or unset for the fastest this CPU runs")  # fmt: skip
+    return value or None
+
+
+def runs_avx2(baseline: ModuleType) -> bool:
+    features = baseline.cpu_features()
+    return bool(features["avx2"] and features["fma"])
+
+
+def load() -> ModuleType:
+    """The build's module; ImportError when the engine was not built, or the build asked for cannot run here."""
+    want = wanted()
+    baseline = importlib.import_module("sim.native._engine")  # ImportError: not built (EVONAV_NO_NATIVE=1)
+    if want == "baseline" or (want is None and not runs_avx2(baseline)):
+        return baseline
+    if not runs_avx2(baseline):
+        raise ImportError(f"{ENV}=avx2, but this CPU lacks AVX2 or FMA: {baseline.cpu_features()}")
+    try:
+        return importlib.import_module("sim.native._engine_avx2")
+    except ImportError:
+        if want == "avx2":
+            raise
+        return baseline  # built without it (a CPU other than x86-64's)
