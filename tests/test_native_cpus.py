@@ -61,6 +61,14 @@ def emulated() -> dict[str, dict]:
     return {cpu: report(proc, cpu) for cpu, proc in procs.items()}
 
 
+@needs_qemu
+def test_asking_for_the_avx2_build_on_a_cpu_without_avx2_is_refused_with_the_reason() -> None:
+    asked = start([QEMU, "-cpu", "Nehalem"], EVONAV_NATIVE_BUILD="avx2")
+    _, stderr = asked.communicate(timeout=300)
+    assert asked.returncode != 0
+    assert "EVONAV_NATIVE_BUILD=avx2, but this CPU lacks AVX2 or FMA ({'avx2': False, 'fma': False})" in stderr
+
+
 def test_the_fastest_build_this_cpu_runs_is_loaded_and_a_build_can_be_named() -> None:
     features = native.compiled().cpu_features()
     assert native.build_name() == ("avx2" if features["avx2"] and features["fma"] else "baseline")

@@ -33,16 +33,18 @@ def runs_avx2(baseline: ModuleType) -> bool:
 
 
 def load() -> ModuleType:
-    """The build's module; ImportError when the engine was not built, or the build asked for cannot run here."""
+    """The build's module. ImportError when the engine was not built (EVONAV_NO_NATIVE=1: the reference engine
+    runs); ValueError when EVONAV_NATIVE_BUILD asks for a build this machine cannot run."""
     want = wanted()
-    baseline = importlib.import_module("sim.native._engine")  # ImportError: not built (EVONAV_NO_NATIVE=1)
+    baseline = importlib.import_module("sim.native._engine")
     if want == "baseline" or (want is None and not runs_avx2(baseline)):
         return baseline
     if not runs_avx2(baseline):
-        raise ImportError(f"{ENV}=avx2, but this CPU lacks AVX2 or FMA: {baseline.cpu_features()}")
+        raise ValueError(f"{ENV}=avx2, but this CPU lacks AVX2 or FMA ({baseline.cpu_features()}): unset it "
+                         "for the build this CPU runs")  # fmt: skip
     try:
         return importlib.import_module("sim.native._engine_avx2")
-    except ImportError:
+    except ImportError as e:
         if want == "avx2":
-            raise
+            raise ValueError(f"{ENV}=avx2, but the AVX2 build was not built here ({e})") from e
         return baseline  # built without it (a CPU other than x86-64's)
