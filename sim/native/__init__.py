@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,13 +65,13 @@ def unavailable_reason() -> str:
     return _IMPORT_ERROR or "the native engine is available"
 
 
-def compiled():
+def compiled() -> ModuleType | None:
     """The loaded build's module (sim.native._engine or _engine_avx2), for its test hooks; None when not built."""
     return _engine
 
 
 def build_name() -> str | None:
-    """ "avx2" or "baseline": which build runs here (sim/native/build.py); None when the engine was not built."""
+    """Which build runs here, "avx2" or "baseline" (sim/native/build.py); None when the engine was not built."""
     return None if _engine is None else _engine.BUILD
 
 

@@ -576,7 +576,7 @@ static PyTypeObject EngineType = {
 
 static PyObject *module_cpu_has_fma(PyObject *self, PyObject *unused) { return PyBool_FromLong(cpu_has_fma()); }
 
-/* cpu_features() -> {"avx2": ..., "fma": ...}: whether this CPU can run the AVX2 build (sim/native/__init__.py) */
+/* cpu_features() -> {"avx2": ..., "fma": ...}: whether this CPU can run the AVX2 build (sim/native/build.py) */
 static PyObject *module_cpu_features(PyObject *self, PyObject *unused) {
     int avx2 = 0, fma = 0;
 #if defined(__x86_64__) || defined(__i386__)
