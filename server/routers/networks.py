@@ -8,19 +8,23 @@ from fastapi import APIRouter, Path, Query, Response
 
 from server.deps import SessionDep
 from server.schemas.common import INVALID, NOT_FOUND, Page
+from server.schemas.experiments import LABEL_PATTERN
 from server.schemas.networks import NetworkOut
 from server.services import networks as service
 
 router = APIRouter(prefix="/networks", tags=["networks"], responses=INVALID)
 
 NetworkId = Annotated[int, Path(ge=1, le=2**62, description="the network's id")]
+# A label's pattern: every learner a filter can match has one, and other text, such as NUL characters, which
+# PostgreSQL refuses to compare (a 500 that schemathesis found), is a 422 instead.
+LearnerFilter = Annotated[str | None, Query(pattern=LABEL_PATTERN, description="only this learner (label or kind)")]
 
 
 @router.get("", summary="List networks")
 def list_networks(
     session: SessionDep,
     experiment: Annotated[int | None, Query(ge=1, le=2**62, description="only this experiment's")] = None,
-    learner: Annotated[str | None, Query(max_length=40, description="only this learner (label or kind)")] = None,
+    learner: LearnerFilter = None,
     limit: Annotated[int, Query(ge=1, le=500)] = 100,
     offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
 ) -> Page[NetworkOut]:

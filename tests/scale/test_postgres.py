@@ -165,5 +165,7 @@ def test_input_sqlite_would_take_is_a_4xx_on_postgresql(live_server: Callable[..
     assert server.get("/api/networks", params={"experiment": 9999999999}).json()["total"] == 0
     r = server.post("/api/experiments", json=experiment_body(name="nul\x00byte"))
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "name"]
+    r = server.get("/api/networks", params={"learner": "\x91_\xb6\x00"})  # found by schemathesis: was a 500
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", "learner"]
     exp = server.create(experiment_body(name="ünïcødé ✓", learners=[{"kind": "rule-based"}], runs=1, episodes=5))
     assert server.wait_status(exp["id"], {"done"}, timeout=60)["name"] == "ünïcødé ✓"

@@ -31,14 +31,17 @@ def test_a_stalled_experiment_says_why_and_its_runs_show_their_incidents(page, t
             os.kill(wait_until(worker, 60, "a checkpoint early in the run"), signal.SIGKILL)
             wait_until(lambda: server.runs(exp["id"])[0]["deaths"] == 1, 30, "the death to be noticed")
             wait_until(lambda: server.runs(exp["id"])[0]["status"] == "running", 30, "the run to resume")
+            # The disk fills as soon as the run resumes, early in it: filled after the page's first checks, on a
+            # loaded machine the run was sometimes over first.
+            run_id = server.runs(exp["id"])[0]["id"]
+            filler = fill(disk)
 
             page.goto(f"{server.url}/experiments/{exp['id']}")
-            incidents = page.locator(f"tr[data-run='{server.runs(exp['id'])[0]['id']}'] .incidents")
+            incidents = page.locator(f"tr[data-run='{run_id}'] .incidents")
             expect(incidents.locator("summary")).to_have_text("1 incident")
             incidents.locator("summary").click()
             expect(incidents).to_contain_text("the worker died (killed by signal SIGKILL)")
 
-            filler = fill(disk)
             stalled = page.locator("#progress-h + .progress .stalled")
             expect(stalled).to_contain_text("Stalled: the database cannot write (disk full", timeout=30_000)
             expect(stalled).to_contain_text("carries on by itself")
