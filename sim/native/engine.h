@@ -28,10 +28,8 @@
  * the same numbers: vector arithmetic is IEEE arithmetic element by element, the compiler fuses nothing
  * (-ffp-contract=off), and the one fusing is explicit fma(), exact wherever it runs (an instruction, or the C
  * library's). ENGINE_BUILD names the build: "avx2" or "baseline". */
-#ifndef ENGINE_BUILD
-#define ENGINE_BUILD "baseline"
-#define ENGINE_BUILD_NAME "_engine"
-#define ENGINE_INIT PyInit__engine
+#if !defined(ENGINE_BUILD) || !defined(ENGINE_BUILD_NAME) || !defined(ENGINE_INIT)
+#error "setup.py defines ENGINE_BUILD, ENGINE_BUILD_NAME and ENGINE_INIT for each build"
 #endif
 #if defined(ENGINE_AVX2) && defined(__x86_64__)
 #define AVX2_CODE __attribute__((target("avx2")))
@@ -209,6 +207,7 @@ typedef struct {
 } Policy;
 
 int cpu_has_fma(void);
+int cpu_has_avx2(void);
 
 /* exp.c: the C library's exp over an array (out may be x); exp_init picks the form that agrees with it. */
 void exp_array(const double *x, double *out, Py_ssize_t n);

@@ -578,13 +578,8 @@ static PyObject *module_cpu_has_fma(PyObject *self, PyObject *unused) { return P
 
 /* cpu_features() -> {"avx2": ..., "fma": ...}: whether this CPU can run the AVX2 build (sim/native/build.py) */
 static PyObject *module_cpu_features(PyObject *self, PyObject *unused) {
-    int avx2 = 0, fma = 0;
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_cpu_init();
-    avx2 = __builtin_cpu_supports("avx2");
-    fma = __builtin_cpu_supports("fma");
-#endif
-    return Py_BuildValue("{s:O,s:O}", "avx2", avx2 ? Py_True : Py_False, "fma", fma ? Py_True : Py_False);
+    return Py_BuildValue("{s:O,s:O}", "avx2", cpu_has_avx2() ? Py_True : Py_False, "fma",
+                         cpu_has_fma() ? Py_True : Py_False);
 }
 
 static const char *EXP_MODES[] = {"the C library's", "vectorised, unfused", "vectorised, fused"};

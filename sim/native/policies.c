@@ -56,6 +56,16 @@ int cpu_has_fma(void) {
 #endif
 }
 
+/* Whether this CPU runs AVX2: the AVX2 build (sim/native/build.py) and the policy gradient's rows kernel. */
+int cpu_has_avx2(void) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+#else
+    return 0;
+#endif
+}
+
 /* learners.mlp_kernels.hidden_kernel's two inputs of path i (numba's min(a, b) is `b < a ? b : a`, its
  * max(a, b) `b > a ? b : a`). */
 static inline float input_x0(const PathState *s, float inv_scale, int i) {

@@ -29,10 +29,7 @@ Py_ssize_t softmax_rows_size(int hidden) {
 #if defined(__x86_64__)
 #include <immintrin.h>
 
-int softmax_by_rows_available(void) {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2");
-}
+int softmax_by_rows_available(void) { return cpu_has_avx2(); }
 
 static inline double nmin(double a, double b) { return b < a ? b : a; }
 static inline double nmax(double a, double b) { return b > a ? b : a; }
