@@ -27,23 +27,20 @@ def wanted() -> str | None:
     return value or None
 
 
-def runs_avx2(baseline: ModuleType) -> bool:
-    features = baseline.cpu_features()
-    return bool(features["avx2"] and features["fma"])
-
-
 def load() -> ModuleType:
     """The build's module. ImportError when the engine was not built (EVONAV_NO_NATIVE=1: the reference engine
     runs); ValueError when EVONAV_NATIVE_BUILD asks for a build this machine cannot run."""
     want = wanted()
-    baseline = importlib.import_module("sim.native._engine")
-    if want == "baseline" or (want is None and not runs_avx2(baseline)):
+    baseline = importlib.import_module(f"sim.native.{BUILDS['baseline']}")
+    features = baseline.cpu_features()
+    runs_avx2 = features["avx2"] and features["fma"]
+    if want == "baseline" or (want is None and not runs_avx2):
         return baseline
-    if not runs_avx2(baseline):
-        raise ValueError(f"{ENV}=avx2, but this CPU lacks AVX2 or FMA ({baseline.cpu_features()}): unset it "
-                         "for the build this CPU runs")  # fmt: skip
+    if not runs_avx2:
+        raise ValueError(f"{ENV}=avx2, but this CPU lacks AVX2 or FMA ({features}): unset it for the build this "
+                         "CPU runs")  # fmt: skip
     try:
-        return importlib.import_module("sim.native._engine_avx2")
+        return importlib.import_module(f"sim.native.{BUILDS['avx2']}")
     except ImportError as e:
         if want == "avx2":
             raise ValueError(f"{ENV}=avx2, but the AVX2 build was not built here ({e})") from e
