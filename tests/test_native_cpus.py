@@ -81,7 +81,7 @@ def test_the_fastest_build_this_cpu_runs_is_loaded_and_a_build_can_be_named() ->
 def test_the_baseline_build_gives_the_reference_episodes_here() -> None:
     here = report(start([], EVONAV_NATIVE_BUILD="baseline"), "baseline")
     assert here["build"] == "baseline" and here["exp_mode"].startswith("vectorised")
-    assert here["compared"] == 12 and here["differed"] == []
+    assert here["compared"] == 18 and here["differed"] == []
 
 
 @needs_qemu
@@ -92,4 +92,4 @@ def test_without_avx2_the_baseline_build_loads_and_gives_the_reference_episodes(
     # The network's exp still matches the C library's with a vector form (fused or not: the library's choice
     # for that CPU) rather than calling it path by path.
     assert there["exp_mode"] in {"vectorised, fused", "vectorised, unfused"}
-    assert there["compared"] == 12 and there["differed"] == []
+    assert there["compared"] == 18 and there["differed"] == []
