@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from learners.base import Learner
+from learners.gate import EpisodeGate
 from learners.registry import learner_params, make_learner
 from learners.stages import RunStage, first_episodes, stage_index
 from sim.episode import EpisodeResult, Simulator
@@ -298,9 +299,13 @@ def execute(
 
     A `watcher` is asked before each episode whether it wants it recorded, and is handed the recorded ones
     (recording changes nothing about the episode; it only keeps what happened).
+
+    With the test harness's gate set (learners/gate.py), a run is paced, and held before the episodes it names
+    after reporting every episode before them (an `emit` with a `flush` method is flushed).
     """
     from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done  # events.py builds on this module
 
+    gate = EpisodeGate.from_environment()
     run = Run(spec, checkpoint)
     points: list[EpisodePoint] = []
     checkpointed = run.episode
@@ -312,7 +317,13 @@ def execute(
             points.clear()
             replays.clear()
 
+    def report() -> None:
+        flush()
+        getattr(emit, "flush", lambda: None)()  # an emit that keeps events back (the worker's Outbox) sends them
+
     while not run.done:
+        if gate is not None:
+            gate.before_episode(run.episode, should_stop, report)
         if should_stop():
             flush()
             if run.episode > checkpointed:

@@ -1,12 +1,14 @@
-"""Shared test helpers: scripted policies and small hand-made scenarios."""
+"""Shared test helpers: scripted policies, small hand-made scenarios, and the gate that holds runs in flight."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from gates import Gate
 
 from sim import N_PATHS, PathQualityPolicy, PathState, Scenario
 
@@ -86,3 +88,11 @@ def fixed() -> Callable[..., ScriptedPolicy]:
 @pytest.fixture
 def open_world() -> Callable[..., Scenario]:
     return open_scenario
+
+
+@pytest.fixture
+def gate(tmp_path: Path) -> Iterator[Gate]:
+    """A gate of the test's own (tests/gates.py), every hold released at the end so no run is left waiting."""
+    g = Gate(tmp_path / "gate")
+    yield g
+    g.release()

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 from typing import Any
 
+from learners import gate
 from server.executor import ray_run
 from server.executor.events import ExecutorEvent, Exited, RunEvent, ends_run
 
@@ -67,14 +68,21 @@ class RayExecutor:
             # Nothing leaves this machine: Ray's usage statistics are off unless the deployment says otherwise.
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
             kwargs: dict[str, Any] = {"namespace": "evonav", "log_to_driver": False, "logging_level": logging.WARNING}
-            if address:
+            runtime_env: dict[str, Any] = {}
+            if os.environ.get(gate.ENV):
+                # The test harness's gate (learners/gate.py) reaches the tasks as it reaches local workers: Ray's
+                # worker processes are the cluster's, started without the server's environment.
+                runtime_env["env_vars"] = {gate.ENV: os.environ[gate.ENV]}
+            if address and (ship_code is None or ship_code):
                 # A cluster's nodes have evonav's dependencies; its own code goes with the job, so every node runs
                 # exactly the server's version of it.
-                if ship_code is None or ship_code:
-                    kwargs["runtime_env"] = {
-                        "py_modules": [_package_dir(name) for name in PROJECT_PACKAGES],
-                        "excludes": ["__pycache__", "*.pyc"],
-                    }
+                runtime_env |= {
+                    "py_modules": [_package_dir(name) for name in PROJECT_PACKAGES],
+                    "excludes": ["__pycache__", "*.pyc"],
+                }
+            if runtime_env:
+                kwargs["runtime_env"] = runtime_env
+            if address:
                 ray.init(address=address, **kwargs)
             else:
                 # "local": a Ray of our own, even when a cluster started with `ray start` runs on this machine.

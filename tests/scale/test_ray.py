@@ -25,8 +25,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from gates import Gate
 from server_harness import LiveServer, experiment_body, free_port, pid_alive, wait_until
-from test_durability import EPISODES, assert_complete, direct_objectives, per_run_curves, running_run
+from test_durability import EPISODES, HOLD, assert_complete, direct_objectives, per_run_curves
 
 # Not imported here: Ray reads its token settings when it is first imported, which must be after ray_token.
 if importlib.util.find_spec("ray") is None:
@@ -77,16 +78,20 @@ def cluster_answers(address: str) -> bool:
 
 
 @pytest.fixture(scope="module")
-def ray_server(tmp_path_factory: pytest.TempPathFactory, ray_cluster: str) -> Iterator[LiveServer]:
-    server = LiveServer(Path(tmp_path_factory.mktemp("ray")), executor="ray", ray_address=ray_cluster, workers=2)
+def ray_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
+    """The gate (tests/gates.py) of the module's server: the server hands it to its Ray tasks."""
+    gate = Gate(tmp_path_factory.mktemp("ray-gate"))
+    yield gate
+    gate.release()
+
+
+@pytest.fixture(scope="module")
+def ray_server(tmp_path_factory: pytest.TempPathFactory, ray_cluster: str, ray_gate: Gate) -> Iterator[LiveServer]:
+    server = LiveServer(Path(tmp_path_factory.mktemp("ray")), executor="ray", ray_address=ray_cluster, workers=2,
+                        test_gate_dir=ray_gate.directory)  # fmt: skip
     server.start(timeout=120)  # joining Ray takes seconds
     yield server
     server.kill_group()
-
-
-def runs_training(server: LiveServer, experiment_id: int, n: int) -> list[dict] | None:
-    runs = [r for r in server.runs(experiment_id) if r["status"] == "running" and r["episodes_done"] >= 10]
-    return runs if len(runs) >= n else None
 
 
 def test_an_experiment_on_ray_gives_the_runs_local_workers_give(ray_server: LiveServer) -> None:
@@ -109,11 +114,14 @@ def test_an_experiment_on_ray_gives_the_runs_local_workers_give(ray_server: Live
     assert not {str(r["worker_pid"]) for r in runs} & server_children
 
 
-def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: LiveServer) -> None:
-    exp = ray_server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
-                                            runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
-    victim = wait_until(lambda: running_run(ray_server, exp["id"], past_episode=45), 90, "the run to get going")
-    os.kill(victim["worker_pid"], signal.SIGKILL)  # the Ray worker process that runs the task
+def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: LiveServer, ray_gate: Gate) -> None:
+    with ray_gate.holding(HOLD):
+        exp = ray_server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
+                                                runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
+        (victim,) = ray_gate.wait_held(HOLD)
+        wait_until(lambda: ray_server.runs(exp["id"])[0]["checkpoint_episode"] == 40, 30, "the checkpoint at 40")
+        assert ray_server.runs(exp["id"])[0]["worker_pid"] == victim
+        os.kill(victim, signal.SIGKILL)  # the Ray worker process that runs the task
 
     done = ray_server.wait_status(exp["id"], {"done", "failed"}, timeout=120)
     (run,) = ray_server.runs(exp["id"])
@@ -125,34 +133,34 @@ def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: Liv
     assert resumed == direct_objectives(done["config"], "neuroevolution", 0)  # the same run, not just a run
 
 
-def test_cancel_stops_ray_tasks_within_seconds_and_keeps_their_points(ray_server: LiveServer) -> None:
-    exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=3, episodes=5000))
-    wait_until(lambda: runs_training(ray_server, exp["id"], 2), 90, "two runs to be training")
-    t0 = time.monotonic()
-    assert ray_server.post(f"/api/experiments/{exp['id']}/cancel").status_code == 200
-
+def test_cancel_stops_ray_tasks_within_seconds_and_keeps_their_points(ray_server: LiveServer, ray_gate: Gate) -> None:
     def all_cancelled() -> list[dict] | None:
         rs = ray_server.runs(exp["id"])
         return rs if all(r["status"] == "cancelled" for r in rs) else None
 
-    runs = wait_until(all_cancelled, 15, "every run to be cancelled")
-    assert time.monotonic() - t0 < 15
+    with ray_gate.holding(10):  # the holds stand until the cancel is through: the runs cannot end first
+        exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=3, episodes=100))
+        ray_gate.wait_held(10, count=2)  # two runs held in flight; the third queued
+        t0 = time.monotonic()
+        assert ray_server.post(f"/api/experiments/{exp['id']}/cancel").status_code == 200
+        runs = wait_until(all_cancelled, 15, "every run to be cancelled")
+        assert time.monotonic() - t0 < 15
     trained = [r for r in runs if r["attempts"] == 1]
-    assert len(trained) == 2 and all(r["episodes_done"] >= 10 and r["deaths"] == 0 for r in trained)
+    assert len(trained) == 2 and all(r["episodes_done"] == 10 and r["deaths"] == 0 for r in trained)
     curve = ray_server.get(f"/api/experiments/{exp['id']}/curves").json()["learners"][0]
-    n = min(r["episodes_done"] for r in trained)
-    assert curve["n"][:n] == [2] * n  # what was produced is kept, one point per episode and run
+    assert curve["n"] == [2] * 10  # what was produced is kept, one point per episode and run
     # The slots are free again.
     nxt = ray_server.create(experiment_body(learners=[{"kind": "rule-based"}], runs=1, episodes=10))
     assert ray_server.wait_status(nxt["id"], {"done"}, timeout=60)["status"] == "done"
 
 
-def test_delete_cancels_the_tasks_by_force(ray_server: LiveServer) -> None:
-    exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=2, episodes=5000))
-    pids = [r["worker_pid"] for r in wait_until(lambda: runs_training(ray_server, exp["id"], 2), 90, "two runs")]
-    assert ray_server.delete(f"/api/experiments/{exp['id']}").status_code == 204
-    # ray.cancel(force=True) ends the worker process that ran the task (Ray starts another when it needs one).
-    wait_until(lambda: not any(pid_alive(p) for p in pids), 20, f"Ray workers {pids} to end")
+def test_delete_cancels_the_tasks_by_force(ray_server: LiveServer, ray_gate: Gate) -> None:
+    with ray_gate.holding(10):
+        exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=2, episodes=100))
+        pids = ray_gate.wait_held(10, count=2)
+        assert ray_server.delete(f"/api/experiments/{exp['id']}").status_code == 204
+        # ray.cancel(force=True) ends the worker process that ran the task (Ray starts another when it needs one).
+        wait_until(lambda: not any(pid_alive(p) for p in pids), 20, f"Ray workers {pids} to end")
     assert ray_server.get("/api/health").json()["runs_running"] == 0
     nxt = ray_server.create(experiment_body(learners=[{"kind": "rule-based"}], runs=2, episodes=10))
     assert ray_server.wait_status(nxt["id"], {"done"}, timeout=60)["status"] == "done"
@@ -181,7 +189,9 @@ def test_without_ray_the_server_says_how_to_install_it(tmp_path: Path) -> None:
     assert "pip install 'evonav[ray]'" in result.stderr and "Traceback" not in result.stderr
 
 
-def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str) -> None:
+def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(
+    ray_cluster: str, gate: Gate, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """The executor's watch/frame contract (server/executor/local.py) through Ray: frames of a watched run, about
     one a second, the newest only; none once it is no longer watched; curve points never held back by them."""
     from learners.training import RunSpec
@@ -198,7 +208,10 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(ray_cluster: str
     def frames(events: list) -> list[Frame]:
         return [e for r, e in events if r == 1 and isinstance(e, Frame)]
 
-    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=100_000, seed=1, eval_every=0)
+    # Paced by the gate (tests/gates.py) at 10 ms an episode or more: the run trains throughout, and is stopped.
+    for name, value in gate.pace(0.01).env.items():
+        monkeypatch.setenv(name, value)
+    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=10_000, seed=1, eval_every=0)
     executor = RayExecutor(address=ray_cluster, batch=5, grace_s=2.0)
     try:
         executor.submit(1, spec.model_dump_json(), None)

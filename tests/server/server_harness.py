@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import httpx
+from gates import pid_alive  # noqa: F401 (the tests of live servers import it from here)
 
 T = TypeVar("T")
 
@@ -178,12 +179,3 @@ def experiment_body(**fields: Any) -> dict[str, Any]:
     }
     body.update(fields)
     return body
-
-
-def pid_alive(pid: int) -> bool:
-    """True while `pid` runs (a zombie, dead but not yet reaped by its parent, counts as ended)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except (FileNotFoundError, ProcessLookupError):  # gone before the open, or between the open and the read
-        return False

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 from databases import KINDS
+from gates import Gate
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
 from learners.events import CurvePoints, TrainingEvent
@@ -20,9 +21,11 @@ from learners.experiment import run_seed
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
 
-# Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator),
-# long enough (a few seconds on the native engine) for a kill to land mid-run.
-EPISODES = 1500
+# Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator).
+# A run is kept in flight by the test's gate (tests/gates.py), held before episode HOLD: past its checkpoint at 40
+# (the harness checkpoints every 20), so a resumed run trains episodes 40-54 again.
+EPISODES = 200
+HOLD = 55
 
 
 # Each test runs on SQLite and on PostgreSQL (tests/server/databases.py).
@@ -57,25 +60,19 @@ def assert_complete(server: LiveServer, experiment_id: int, runs: int) -> None:
         assert curve["episode"] == list(range(50, EPISODES + 1, 50)) and set(curve["n"]) == {runs}
 
 
-def running_run(server: LiveServer, experiment_id: int, past_episode: int) -> dict | None:
-    """A run that is running, has a checkpoint and is past `past_episode`, with its worker's pid."""
-    for r in server.runs(experiment_id):
-        checkpointed = (r["checkpoint_episode"] or 0) >= 20
-        if r["status"] == "running" and r["worker_pid"] and checkpointed and past_episode <= r["episodes_done"]:
-            return r if r["episodes_done"] < EPISODES - 60 else None  # too late to be "mid-run"
-    return None
-
-
 # Both ways a worker starts (EVONAV_WORKER_START): forked from the forkserver (the default on Linux), or spawned.
 @pytest.mark.parametrize("start", ["forkserver", "spawn"])
 def test_a_worker_killed_mid_run_resumes_from_its_checkpoint(
-    live_server: Callable[..., LiveServer], start: str
+    live_server: Callable[..., LiveServer], gate: Gate, start: str
 ) -> None:
-    server = live_server(workers=1, worker_start=start)
+    server = live_server(workers=1, worker_start=start, test_gate_dir=gate.hold(HOLD).directory)
     exp = server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
                                         runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
-    victim = wait_until(lambda: running_run(server, exp["id"], past_episode=45), 60, "the run to get going")
-    os.kill(victim["worker_pid"], signal.SIGKILL)
+    (victim,) = gate.wait_held(HOLD)
+    (run,) = wait_until(lambda: [r for r in server.runs(exp["id"]) if r["episodes_done"] == HOLD], 30, "the points")
+    assert (run["status"], run["worker_pid"], run["checkpoint_episode"]) == ("running", victim, 40)
+    os.kill(victim, signal.SIGKILL)
+    gate.release(HOLD)
 
     done = server.wait_status(exp["id"], {"done", "failed"}, timeout=90)
     (run,) = server.runs(exp["id"])
@@ -87,16 +84,16 @@ def test_a_worker_killed_mid_run_resumes_from_its_checkpoint(
     assert resumed == direct_objectives(done["config"], "neuroevolution", 0)
 
 
-def test_a_run_whose_worker_keeps_dying_fails_with_the_reason(live_server: Callable[..., LiveServer]) -> None:
-    server = live_server(workers=1, retry_limit=1)
-    exp = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=1, episodes=5000))
-
-    def worker(attempt: int) -> int | None:
-        (r,) = server.runs(exp["id"])
-        return r["worker_pid"] if r["attempts"] == attempt and r["status"] == "running" else None
-
-    for attempt in (1, 2):
-        os.kill(wait_until(lambda a=attempt: worker(a), 60, f"worker {attempt}"), signal.SIGKILL)
+def test_a_run_whose_worker_keeps_dying_fails_with_the_reason(
+    live_server: Callable[..., LiveServer], gate: Gate
+) -> None:
+    server = live_server(workers=1, retry_limit=1, test_gate_dir=gate.hold(10).directory)
+    exp = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=1, episodes=100))
+    killed: list[int] = []
+    for _attempt in (1, 2):
+        (worker,) = gate.wait_held(10, besides=killed)  # each attempt is held there in turn
+        os.kill(worker, signal.SIGKILL)
+        killed.append(worker)
     failed = server.wait_status(exp["id"], {"failed"}, timeout=30)
     (run,) = server.runs(exp["id"])
     assert failed["progress"]["runs_failed"] == 1
@@ -106,30 +103,31 @@ def test_a_run_whose_worker_keeps_dying_fails_with_the_reason(live_server: Calla
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["killed", "stopped"])
 def test_a_server_stopped_mid_experiment_finishes_it_after_a_restart(
-    live_server: Callable[..., LiveServer], sig: signal.Signals
+    live_server: Callable[..., LiveServer], gate: Gate, sig: signal.Signals
 ) -> None:
-    server = live_server(workers=2)
+    server = live_server(workers=2, test_gate_dir=gate.hold(HOLD).directory)
     exp = server.create(experiment_body(scenario={"preset": "dense"}, runs=2, episodes=EPISODES, eval_every=50))
-    wait_until(lambda: running_run(server, exp["id"], past_episode=30), 60, "a run to get going")
-    workers = [r["worker_pid"] for r in server.runs(exp["id"]) if r["worker_pid"]]
-    unfinished = {(r["learner"], r["index"]) for r in server.runs(exp["id"]) if r["status"] != "done"}
-    assert workers
+    workers = gate.wait_held(HOLD, count=2)  # two of the four runs, each held mid-run; the other two queued
+
+    def held_runs() -> list[dict] | None:
+        rs = [r for r in server.runs(exp["id"]) if r["status"] == "running"]
+        return rs if sorted(r["worker_pid"] or 0 for r in rs) == workers else None
+
+    running = wait_until(held_runs, 30, f"the runs of workers {workers} to be seen running")
 
     server.stop(sig)
-    # Orphaned workers notice their server is gone and stop by themselves (a stopped server stops them).
+    # Orphaned workers notice their server is gone and stop by themselves (a stopped server stops them), held or not.
     wait_until(lambda: not any(pid_alive(p) for p in workers), 20, f"workers {workers} to exit")
 
+    gate.release(HOLD)
     server.start()
     done = server.wait_status(exp["id"], {"done", "failed"}, timeout=120)
     assert done["status"] == "done", server.runs(exp["id"])
     runs = server.runs(exp["id"])
     assert all(r["episodes_done"] == EPISODES and r["deaths"] == 0 for r in runs), runs
-    # Between the look at the runs and the stop landing, a run seen running may still finish (on the native engine
-    # a rule-based run ends within a second or two) and its worker be handed the next queued run, which the stop
-    # then interrupts. So the runs resumed are not known in advance; what must hold is that at least one run is
-    # resumed, and that no run already done before the stop is run again.
+    # The runs held when the server stopped are the ones resumed; the queued ones started once, after the restart.
     resumed = {(r["learner"], r["index"]) for r in runs if r["attempts"] == 2}
-    assert resumed and resumed <= unfinished, (resumed, unfinished)
+    assert resumed == {(r["learner"], r["index"]) for r in running}, runs
     assert all(r["attempts"] == 1 for r in runs if (r["learner"], r["index"]) not in resumed), runs
     assert_complete(server, exp["id"], runs=2)
     label, index = sorted(resumed)[0]
