@@ -143,11 +143,15 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         "/{experiment_id}/cancel",
         summary="Cancel an experiment",
         dependencies=guard,
-        responses={**NOT_FOUND, **auth, 409: error("the experiment has already finished")},
+        responses={**NOT_FOUND, **auth, 409: error("the experiment is a point of a study: cancel the study")},
     )
     def cancel(experiment_id: ExperimentId, db: DatabaseDep, supervisor: SupervisorDep) -> ExperimentDetail:
         """Queued runs are cancelled at once; running runs stop within seconds and keep every curve point they
-        produced. Cancelling a cancelled experiment is harmless; a finished one is a 409."""
+        produced. The answer is the experiment as it is then (`cancelled`).
+
+        Cancelling an experiment that has already ended (`done`, `failed` or `cancelled`) changes nothing and
+        answers 200 with it as it is, its status saying how it ended: a cancel asks that nothing of it runs any
+        more, which holds, and a cancel that crosses the last run's end is not an error to handle."""
         service.cancel(db, supervisor, experiment_id)
         with db.read() as s:
             exp = service.get(s, experiment_id)

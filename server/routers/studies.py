@@ -146,11 +146,12 @@ def build(guard: list[Depends], settings: Settings) -> APIRouter:
         "/studies/{study_id}/cancel",
         summary="Cancel a study",
         dependencies=guard,
-        responses={**NOT_FOUND, **auth, 409: error("the study has already finished")},
+        responses={**NOT_FOUND, **auth},
     )
     def cancel(study_id: StudyId, db: DatabaseDep, supervisor: SupervisorDep) -> StudyDetail:
         """Every point's queued runs are cancelled at once, running ones within seconds (keeping what they
-        produced). Cancelling a cancelled study is harmless; a finished one is a 409."""
+        produced). Cancelling a study that has already ended (`done`, `failed` or `cancelled`) changes nothing
+        and answers 200 with it as it is, its status saying how it ended (as for an experiment's cancel)."""
         service.cancel(db, supervisor, study_id)
         with db.read() as s:
             return _detail(s, service.get(s, study_id))

@@ -25,7 +25,7 @@ from server.executor.supervisor import Supervisor
 from server.schemas.experiments import ExperimentCreate, Progress, ScenarioChoice
 from server.services.stages import resolve_stages, start_networks
 from server.settings import Settings
-from server.status import Status
+from server.status import TERMINAL, Status
 from sim.presets import PresetParameterError, load_preset
 
 _FIELD_PREFIX = re.compile(r"^(?:Value error, )?(?P<path>[a-z_][a-z0-9_]*(?:\.[a-z0-9_]+)*): (?P<msg>.+)$", re.DOTALL)
@@ -365,14 +365,16 @@ def runs(s: Session, experiment_id: int) -> list[dict[str, Any]]:
 
 
 def cancel(db: Database, supervisor: Supervisor, experiment_id: int) -> None:
-    """Queued runs are cancelled at once; running ones are asked to stop and keep what they produced."""
+    """Queued runs are cancelled at once; running ones are asked to stop and keep what they produced.
+
+    An experiment that has already ended (done, failed or cancelled) is left as it is: what a cancel asks for,
+    that nothing of it runs any more, holds already, and a cancel that loses a race with the last run's end is
+    no error to the user who sent it."""
     with db.write.begin() as s:
         exp = get(s, experiment_id)
         _not_a_point(exp, "cancel")
-        if exp.status in (Status.done, Status.failed):
-            raise Conflict(
-                f"experiment {experiment_id} has already finished ({exp.status}); there is nothing to cancel"
-            )
+        if exp.status in TERMINAL:
+            return
         running_ids = cancel_in(s, exp, utcnow())
     supervisor.cancel(running_ids)
 

@@ -16,14 +16,14 @@ from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.lifecycle import refresh_study_status
 from server.db.models import ExperimentRecord, RunRecord, StudyRecord
-from server.errors import Conflict, NotFound
+from server.errors import NotFound
 from server.executor.supervisor import Supervisor
 from server.schemas.experiments import Progress
 from server.schemas.studies import StudyCreate
 from server.services import experiments, study_checks
 from server.services.study_checks import Resolved
 from server.settings import Settings
-from server.status import Status
+from server.status import TERMINAL, Status
 
 RATE_RUNS = 50  # a learner kind's episode rate is measured over its last this many finished runs
 
@@ -105,11 +105,12 @@ def axes_of(study: StudyRecord) -> list[model.Axis]:
 
 
 def cancel(db: Database, supervisor: Supervisor, study_id: int) -> None:
-    """Every point is cancelled: queued runs at once, running ones within seconds (keeping what they made)."""
+    """Every point is cancelled: queued runs at once, running ones within seconds (keeping what they made). A study
+    that has already ended is left as it is (experiments.cancel says why)."""
     with db.write.begin() as s:
         study = get(s, study_id)
-        if study.status in (Status.done, Status.failed):
-            raise Conflict(f"study {study_id} has already finished ({study.status}); there is nothing to cancel")
+        if study.status in TERMINAL:
+            return
         now = utcnow()
         study.cancel_requested = True
         running: list[int] = []

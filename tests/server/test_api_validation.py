@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from gates import Gate
 from server_harness import LiveServer, experiment_body
 
 from learners.registry import LEARNERS
@@ -14,10 +15,17 @@ from sim.presets import PRESETS
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    # Tight limits, and one worker that the first experiment keeps busy, so later ones stay queued.
+def module_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
+    gate = Gate(tmp_path_factory.mktemp("validation-gate"))
+    yield gate
+    gate.release()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
+    # Tight limits, and one worker, which an experiment held by the gate keeps busy, so later ones stay queued.
     s = LiveServer(tmp_path_factory.mktemp("validation"), workers=1, max_episodes=5000, max_runs=5,
-                   max_queued_runs=12, max_request_bytes=20_000)  # fmt: skip
+                   max_queued_runs=12, max_request_bytes=20_000, test_gate_dir=module_gate.directory)  # fmt: skip
     s.start()
     yield s
     s.kill_group()
@@ -136,14 +144,16 @@ def test_unknown_ids_are_404(server: LiveServer) -> None:
     assert "query.status" in problems(server.get("/api/experiments", params={"status": "paused"}))
 
 
-def test_the_queue_limit_is_429(server: LiveServer) -> None:
-    busy = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=1, episodes=5000))
-    small = experiment_body(learners=[{"kind": "random"}, {"kind": "rule-based"}], runs=5, episodes=10)
-    server.create(small)  # 10 queued
-    r = server.post("/api/experiments", json=small)
-    assert r.status_code == 429 and "queue is full" in r.json()["detail"] and r.headers["retry-after"]
-    for e in server.get("/api/experiments").json()["items"]:
-        server.delete(f"/api/experiments/{e['id']}")
+def test_the_queue_limit_is_429(server: LiveServer, module_gate: Gate) -> None:
+    with module_gate.holding(20):  # the one worker's run is held in flight, so what comes after it stays queued
+        busy = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=1, episodes=100))
+        module_gate.wait_held(20)
+        small = experiment_body(learners=[{"kind": "random"}, {"kind": "rule-based"}], runs=5, episodes=10)
+        server.create(small)  # 10 queued
+        r = server.post("/api/experiments", json=small)
+        assert r.status_code == 429 and "queue is full" in r.json()["detail"] and r.headers["retry-after"]
+        for e in server.get("/api/experiments").json()["items"]:
+            server.delete(f"/api/experiments/{e['id']}")
     assert server.get(f"/api/experiments/{busy['id']}").status_code == 404
 
 
@@ -181,6 +191,7 @@ def test_listing_is_newest_first_filtered_and_paginated(server: LiveServer, tmp_
     for status in ("queued", "done"):
         listed = server.get("/api/experiments", params={"status": status}).json()["items"]
         assert all(e["status"] == status for e in listed)
-    server.wait_status(ids[-1], {"done"}, timeout=60)
-    r = server.post(f"/api/experiments/{ids[-1]}/cancel")
-    assert r.status_code == 409 and "already finished" in r.json()["detail"]
+    finished = server.wait_status(ids[-1], {"done"}, timeout=60)
+    r = server.post(f"/api/experiments/{ids[-1]}/cancel")  # an ended experiment is left as it is
+    assert r.status_code == 200 and r.json()["status"] == "done"
+    assert r.json()["finished_at"] == finished["finished_at"] and r.json()["progress"] == finished["progress"]

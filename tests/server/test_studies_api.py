@@ -13,7 +13,8 @@ from typing import Any
 
 import pytest
 from databases import KINDS
-from server_harness import LiveServer, experiment_body, wait_until
+from gates import Gate
+from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
 BASE = {
     "scenario": {"preset": "density"},
@@ -258,12 +259,13 @@ def test_point_k_of_two_studies_with_one_seed_meets_the_same_starts(live_server:
 # -- cancel, delete --------------------------------------------------------------------------------------------
 
 
-def test_cancel_and_delete_work_on_the_whole_study(live_server: Callable[..., LiveServer]) -> None:
-    server = live_server(workers=1)
-    created = server.post("/api/studies", json=study_body([obstacles(0, 5, 10)], episodes=400)).json()
+def test_cancel_and_delete_work_on_the_whole_study(live_server: Callable[..., LiveServer], gate: Gate) -> None:
+    server = live_server(workers=1, test_gate_dir=gate.hold(10).directory)  # the first run is held in flight
+    created = server.post("/api/studies", json=study_body([obstacles(0, 5, 10)], episodes=40)).json()
     study_id = created["id"]
     point = created["points"][0]["experiment_id"]
-    wait_until(lambda: server.experiment(point)["status"] == "running", 60, "the first point to run")
+    gate.wait_held(10)
+    assert server.experiment(point)["status"] == "running"
 
     # a point is part of its study: it is not cancelled or deleted alone
     for method, path in (("POST", f"/api/experiments/{point}/cancel"), ("DELETE", f"/api/experiments/{point}")):
@@ -287,32 +289,37 @@ def test_cancel_and_delete_work_on_the_whole_study(live_server: Callable[..., Li
     assert server.get("/api/experiments").json()["total"] == 0
 
 
-def test_a_finished_study_cannot_be_cancelled(live_server: Callable[..., LiveServer]) -> None:
+def test_cancelling_a_finished_study_changes_nothing(live_server: Callable[..., LiveServer]) -> None:
     server = live_server()
     study_id = server.post("/api/studies", json=study_body([obstacles(0)], episodes=3, runs=1)).json()["id"]
-    wait_study(server, study_id, {"done"})
+    finished = wait_study(server, study_id, {"done"})
     r = server.post(f"/api/studies/{study_id}/cancel")
-    assert r.status_code == 409 and "already finished (done)" in r.json()["detail"]
+    assert r.status_code == 200 and r.json()["status"] == "done"  # what a cancel asks for holds already
+    after = server.get(f"/api/studies/{study_id}").json()
+    assert after["finished_at"] == finished["finished_at"] and after["points"] == finished["points"]
 
 
 # -- fair queueing ---------------------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("server_database", KINDS, indirect=True)
-def test_a_small_experiment_does_not_wait_behind_a_big_study(live_server: Callable[..., LiveServer]) -> None:
-    server = live_server(workers=1)
+def test_a_small_experiment_does_not_wait_behind_a_big_study(
+    live_server: Callable[..., LiveServer], gate: Gate
+) -> None:
+    server = live_server(workers=1, test_gate_dir=gate.hold(30).directory)
     big = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=60, runs=5)).json()  # 20 runs
-    wait_until(lambda: server.get(f"/api/studies/{big['id']}").json()["progress"]["runs_running"] == 1, 60, "a run")
+    gate.wait_held(30)  # the study's first run, in flight until the experiment below is queued
     small = server.create(experiment_body(learners=[{"kind": "rule-based"}], episodes=5, runs=1))
+    gate.release(30)
     # The experiment's one run goes next, as soon as the study's running run ends: not after all 20.
     wait_until(lambda: server.experiment(small["id"])["status"] == "done", 90, "the small experiment to finish")
     server.post(f"/api/studies/{big['id']}/cancel")
     (mine,) = server.runs(small["id"])
     started = datetime.fromisoformat(mine["started_at"])
     study_runs = [r for p in big["points"] for r in server.runs(p["experiment_id"])]
-    # Before it: the run that was running when it was posted (and the next, if that one ended meanwhile).
+    # Before it: the run that was running when it was posted, and no other.
     before = [r for r in study_runs if r["started_at"] and datetime.fromisoformat(r["started_at"]) < started]
-    assert 1 <= len(before) <= 2, sorted(r["started_at"] for r in study_runs if r["started_at"])
+    assert len(before) == 1, sorted(r["started_at"] for r in study_runs if r["started_at"])
 
 
 def test_a_study_that_would_overfill_the_queue_is_a_429(live_server: Callable[..., LiveServer]) -> None:
@@ -328,14 +335,11 @@ def test_a_study_that_would_overfill_the_queue_is_a_429(live_server: Callable[..
 
 @pytest.mark.parametrize("server_database", KINDS, indirect=True)
 def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_is_recorded_once(
-    live_server: Callable[..., LiveServer],
+    live_server: Callable[..., LiveServer], gate: Gate
 ) -> None:
-    server = live_server()
-    # Long enough on the native engine (about 500 episodes/s) for the kills to land mid-run: a run's progress is
-    # stored up to half a second late, so at 600 episodes a run seen early could be over (its worker idle, so the
-    # kill killed no run) by the time the signal landed on a loaded machine with PostgreSQL (CI, once); 1500 were
-    # sometimes over first once the random driver and rule-based steps got faster.
-    episodes = 6000
+    # Runs are held mid-run by the test's gate (tests/gates.py) before episode 50, past their checkpoint at 40.
+    server = live_server(test_gate_dir=gate.hold(50).directory)
+    episodes = 200
     created = server.post("/api/studies", json=study_body([obstacles(0, 5)], episodes=episodes)).json()
     study_id = created["id"]
     points = [p["experiment_id"] for p in created["points"]]
@@ -343,32 +347,22 @@ def test_a_study_survives_killed_workers_and_a_killed_server_and_every_episode_i
     def runs() -> list[dict[str, Any]]:
         return [r for e in points for r in server.runs(e)]
 
-    def early_worker() -> int | None:
-        # A run past its first checkpoint and well before its end: progress is written up to half a second
-        # late, and a run near its end could finish before the signal lands (its warm worker idle, or training
-        # the next run). Early, the signal lands mid-run; if a warm worker has moved on to another run of the
-        # study even so, that run dies instead, which is what the test asks for, so deaths count study-wide.
-        for r in runs():
-            if r["worker_pid"] and r["checkpoint_episode"] and r["episodes_done"] < episodes // 4:
-                return r["worker_pid"]
-        return None
-
-    os.kill(wait_until(early_worker, 120, "a worker past a checkpoint"), signal.SIGKILL)  # a worker dies: resumed
+    victim, other = gate.wait_held(50, count=2)
+    os.kill(victim, signal.SIGKILL)  # a worker dies: its run is resumed from its checkpoint, and held again
     wait_until(lambda: sum(r["deaths"] for r in runs()) == 1, 60, "the death to be noticed")
-
-    def under_way() -> dict[str, Any] | None:
-        study = server.get(f"/api/studies/{study_id}").json()
-        return study if study["progress"]["episodes_done"] > 3 * episodes else None
-
-    assert wait_until(under_way, 120, "progress")["status"] == "running"  # so the server dies mid-study
-    server.stop(signal.SIGKILL)  # the server dies with no goodbye: its workers notice and exit by themselves
+    (resumed,) = gate.wait_held(50, besides=[victim, other])
+    assert server.get(f"/api/studies/{study_id}").json()["status"] == "running"
+    server.stop(signal.SIGKILL)  # the server dies with no goodbye, mid-study: its workers notice and exit by themselves
+    wait_until(lambda: not any(pid_alive(p) for p in (other, resumed)), 20, "the orphaned workers to exit")
+    gate.release(50)
     server.start()
     done = wait_study(server, study_id, {"done"}, timeout=240)
     assert done["progress"]["episodes_done"] == done["progress"]["episodes_total"] == 8 * episodes
     finished = runs()
     assert sum(r["deaths"] for r in finished) == 1
-    # 8 runs, one started again after the kill, and at least one after the server's death (it did not count).
-    assert sum(r["attempts"] for r in finished) >= 8 + 1 + 1, finished
+    # 8 runs, one started again after the kill, and the two held when the server died started again after it (a
+    # server's death is not the runs' fault: it is no death of theirs).
+    assert sum(r["attempts"] for r in finished) == 8 + 1 + 2, finished
     for point in done["points"]:
         curves = server.get(f"/api/experiments/{point['experiment_id']}/curves").json()
         for curve in curves["learners"]:
