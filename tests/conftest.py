@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from gates import Gate
+from gates import ENV, Gate
 
 from sim import N_PATHS, PathQualityPolicy, PathState, Scenario
 
@@ -88,6 +92,21 @@ def fixed() -> Callable[..., ScriptedPolicy]:
 @pytest.fixture
 def open_world() -> Callable[..., Scenario]:
     return open_scenario
+
+
+# Executors made inside the test process (tests/server/test_local_executor.py, tests/live/test_executor_watch.py) fork
+# their workers from a forkserver that keeps the environment it started with, so their gate is set for the whole
+# session, before any forkserver starts; the tests hold runs there with `process_gate`.
+_SESSION_GATE = Gate(Path(tempfile.mkdtemp(prefix="evonav-test-gate.")))
+os.environ[ENV] = str(_SESSION_GATE.directory)
+atexit.register(shutil.rmtree, _SESSION_GATE.directory, ignore_errors=True)
+
+
+@pytest.fixture
+def process_gate() -> Iterator[Gate]:
+    """The gate of the runs this test process trains itself (its executors' workers), released at the end."""
+    yield _SESSION_GATE
+    _SESSION_GATE.release()
 
 
 @pytest.fixture

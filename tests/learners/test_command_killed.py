@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+from gates import Gate
 
 
 def session_members(sid: int) -> set[int]:
@@ -41,7 +42,7 @@ def wait_for(condition, timeout_s: float) -> bool:
 
 
 COMMANDS = {  # fmt: skip
-    "train": ["train", "--scenario", "dense", "--learners", "random", "--episodes", "4000", "--runs", "4"],
+    "train": ["train", "--scenario", "dense", "--learners", "random", "--episodes", "100", "--runs", "4"],
     "study": [
         "study",
         "--scenario",
@@ -51,11 +52,12 @@ COMMANDS = {  # fmt: skip
         "--axis",
         "scenario.parameters.obstacles=0,5",
         "--episodes",
-        "4000",
+        "100",
         "--runs",
         "2",
     ],
 }
+HOLD = 30  # the gate (tests/gates.py) holds every run here until the command is killed
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process sessions from /proc (Linux)")
@@ -67,22 +69,21 @@ COMMANDS = {  # fmt: skip
         ("study", "forkserver", signal.SIGKILL),
     ],
 )
-def test_the_workers_of_a_killed_command_exit_with_it(tmp_path, command, start, sig) -> None:
+def test_the_workers_of_a_killed_command_exit_with_it(tmp_path, gate: Gate, command, start, sig) -> None:
     args = [*COMMANDS[command], "--workers", "2", "--out", str(tmp_path / "out"), "--quiet"]
     p = subprocess.Popen(
         [sys.executable, "-m", "server.cli", *args],
-        env={**os.environ, "EVONAV_WORKER_START": start},
+        env={**os.environ, "EVONAV_WORKER_START": start, **gate.hold(HOLD).env},
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         start_new_session=True,
     )
     try:
-        # the command, its two workers and (forkserver) the forkserver, or (spawn) the resource tracker
-        assert wait_for(lambda: len(session_members(p.pid)) >= 4 or p.poll() is not None, 60), "workers never started"
+        # both workers in the middle of a run; beside them (forkserver) the forkserver, or (spawn) the resource tracker
+        workers = gate.wait_held(HOLD, count=2, timeout=60)
         assert p.poll() is None, p.stderr.read().decode() if p.stderr else ""
-        time.sleep(1.0)  # both workers training
         started = session_members(p.pid) - {p.pid}
-        assert len(started) >= 3
+        assert set(workers) < started and len(started) >= 3
         p.send_signal(sig)
         p.wait(10)
         assert wait_for(lambda: not session_members(p.pid), 15), f"still running: {session_members(p.pid)}"

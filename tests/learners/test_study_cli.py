@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from gates import Gate
 
 from server.cli.study import parse_values
 
@@ -65,24 +66,25 @@ def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
     assert list(csv.DictReader((out / "results.csv").open())) == rows
 
 
-def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
-    # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes, and
-    # runs long enough on the native engine (about 500 episodes/s) for the kill to land mid-run.
+def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path, gate: Gate) -> None:
+    # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes. The
+    # killed command's runs are held mid-run by the test's gate (tests/gates.py), past their checkpoint at 100.
     args = ["study", "--scenario", "no-obstacles", "--learners", "ne=neuroevolution", "--seed", "1",
             "--eval-every", "40", "--eval-starts", "2", "--workers", "2", "--quiet",
-            "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "1500"]  # fmt: skip
+            "--axis", "learners.ne.params.epsilon=0.1,0.3", "--runs", "1", "--episodes", "300"]  # fmt: skip
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "server.cli", *args, "--out", str(killed)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
-    deadline = time.monotonic() + 240
-    while not list((killed / "runs").glob("*.partial.json")) and time.monotonic() < deadline:
-        assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+                            env={**os.environ, **gate.hold(150).env}, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+    gate.wait_held(150, count=2, timeout=240)
+    assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+    deadline = time.monotonic() + 30  # each run's checkpoint at 100, written by the command as it came
+    while len(list((killed / "runs").glob("*.partial.json"))) < 2:
+        assert time.monotonic() < deadline, "the runs' checkpoints were never written"
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # the command and its workers, mid-run
     proc.wait(30)
-    partials = list((killed / "runs").glob("*.partial.json"))
-    assert partials, "no run was in progress when the study was killed"
-    assert len(list((killed / "runs").glob("p*-r000.json"))) < 2
+    assert not list((killed / "runs").glob("p*-r000.json"))  # neither run had finished
 
     resumed = _evonav(*args, "--out", str(killed))
     assert resumed.returncode == 0, resumed.stderr
@@ -91,7 +93,7 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path) -> None:
     for record in sorted((tmp_path / "straight" / "runs").glob("*.json")):
         mine = json.loads((killed / "runs" / record.name).read_text())
         theirs = json.loads(record.read_text())
-        assert [p["episode"] for p in mine["points"]] == list(range(1500)), record.name  # every episode once
+        assert [p["episode"] for p in mine["points"]] == list(range(300)), record.name  # every episode once
         assert mine["points"] == theirs["points"] and mine["evaluations"] == theirs["evaluations"], record.name
         assert mine["finals"] == theirs["finals"]
     assert (killed / "results.csv").read_text() == (tmp_path / "straight" / "results.csv").read_text()

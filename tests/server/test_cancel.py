@@ -8,29 +8,33 @@ from collections.abc import Callable
 
 import pytest
 from databases import KINDS
+from gates import Gate
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
 # Each test runs on SQLite and on PostgreSQL (tests/server/databases.py).
 pytestmark = pytest.mark.parametrize("server_database", KINDS, indirect=True)
 
 
-def busy_experiment(server: LiveServer, runs: int = 3) -> dict:
-    """Policy gradient runs long enough to be interrupted; with 2 workers, the third run waits."""
-    exp = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=runs, episodes=5000))
+HOLD = 30  # the gate (tests/gates.py) holds every run before this episode: in flight until the test acts
 
-    def started() -> bool:
-        rs = server.runs(exp["id"])
-        return sum(r["status"] == "running" and r["episodes_done"] >= 10 for r in rs) == 2
 
-    wait_until(started, 60, "two runs to be training")
+def busy_experiment(server: LiveServer, gate: Gate, runs: int = 3) -> dict:
+    """Policy gradient runs held in flight at episode HOLD; with 2 workers, the third run waits."""
+    exp = server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=runs, episodes=200))
+    gate.wait_held(HOLD, count=2)
+
+    def seen() -> bool:
+        return sum(r["status"] == "running" and r["episodes_done"] == HOLD for r in server.runs(exp["id"])) == 2
+
+    wait_until(seen, 30, f"two runs to be seen held at episode {HOLD}")
     return exp
 
 
 def test_cancel_stops_running_runs_within_seconds_and_keeps_their_points(
-    live_server: Callable[..., LiveServer],
+    live_server: Callable[..., LiveServer], gate: Gate
 ) -> None:
-    server = live_server(workers=2, worker_nice=7)
-    exp = busy_experiment(server)
+    server = live_server(workers=2, worker_nice=7, test_gate_dir=gate.hold(HOLD).directory)
+    exp = busy_experiment(server, gate)
     workers = [r["worker_pid"] for r in server.runs(exp["id"]) if r["worker_pid"]]
     assert all(os.getpriority(os.PRIO_PROCESS, p) == 7 for p in workers)  # training yields to the API
     # While it trains: progress with a rate and an ETA, and curves of what is there so far.
@@ -38,7 +42,7 @@ def test_cancel_stops_running_runs_within_seconds_and_keeps_their_points(
     assert progress["runs_running"] == 2 and progress["runs_queued"] == 1
     assert progress["rate_episodes_per_s"] > 0 and progress["eta_s"] > 0 and 0 < progress["fraction"] < 1
     live = server.get(f"/api/experiments/{exp['id']}/curves").json()["learners"][0]
-    assert live["n"][:10] == [2] * 10 and len(live["episode"]) < 5000
+    assert live["n"] == [2] * HOLD and live["episode"] == list(range(HOLD))
     t0 = time.monotonic()
     r = server.post(f"/api/experiments/{exp['id']}/cancel")
     assert r.status_code == 200 and r.json()["status"] == "cancelled"
@@ -51,13 +55,11 @@ def test_cancel_stops_running_runs_within_seconds_and_keeps_their_points(
     assert time.monotonic() - t0 < 10
     wait_until(lambda: not any(pid_alive(p) for p in workers), 10, "the workers to exit")
     trained = [x for x in runs if x["attempts"] == 1]
-    assert len(trained) == 2 and all(x["episodes_done"] >= 10 for x in trained)
+    assert len(trained) == 2 and all(x["episodes_done"] == HOLD for x in trained)
     assert [x["episodes_done"] for x in runs if x["attempts"] == 0] == [0]  # the queued one never started
 
     curve = server.get(f"/api/experiments/{exp['id']}/curves").json()["learners"][0]
-    done = min(x["episodes_done"] for x in trained)
-    assert curve["n"][:done] == [2] * done  # what was produced is kept, one point per episode and run
-    assert len(curve["episode"]) == max(x["episodes_done"] for x in trained)
+    assert curve["n"] == [2] * HOLD  # what was produced is kept, one point per episode and run
 
     detail = server.experiment(exp["id"])
     assert detail["status"] == "cancelled" and detail["finished_at"] is not None
@@ -70,9 +72,9 @@ def test_cancel_stops_running_runs_within_seconds_and_keeps_their_points(
     assert server.wait_status(nxt["id"], {"done"}, timeout=60)["status"] == "done"
 
 
-def test_delete_kills_the_workers_and_removes_everything(live_server: Callable[..., LiveServer]) -> None:
-    server = live_server(workers=2)
-    exp = busy_experiment(server)
+def test_delete_kills_the_workers_and_removes_everything(live_server: Callable[..., LiveServer], gate: Gate) -> None:
+    server = live_server(workers=2, test_gate_dir=gate.hold(HOLD).directory)
+    exp = busy_experiment(server, gate)
     workers = [r["worker_pid"] for r in server.runs(exp["id"]) if r["worker_pid"]]
     assert server.delete(f"/api/experiments/{exp['id']}").status_code == 204
     wait_until(lambda: not any(pid_alive(p) for p in workers), 10, "the workers to be killed")

@@ -7,6 +7,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from gates import Gate
 from server_harness import LiveServer, experiment_body
 
 from sim.platform import PLATFORMS
@@ -15,8 +16,15 @@ from sim.presets.density import MAX_OBSTACLES
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    s = LiveServer(tmp_path_factory.mktemp("dashboard-api"))
+def module_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
+    gate = Gate(tmp_path_factory.mktemp("dashboard-api-gate"))
+    yield gate
+    gate.release()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
+    s = LiveServer(tmp_path_factory.mktemp("dashboard-api"), test_gate_dir=module_gate.directory)
     s.start()
     yield s
     s.kill_group()
@@ -60,15 +68,18 @@ def test_compare_names_what_differs_and_each_learners_final_performance(server: 
     assert "last 10%" in out["final_performance"]
 
 
-def test_compare_while_runs_train_and_bad_requests(server: LiveServer) -> None:
-    body = experiment_body(learners=[{"kind": "policy-gradient"}], episodes=3000, runs=1)
-    busy = server.create(body)["id"]
-    out = server.get("/api/compare", params={"experiments": [busy]}).json()
-    assert out["differing"] == [] and out["experiments"][0]["final"][0] | {"runs": 1} == {
-        "learner": "policy-gradient", "kind": "policy-gradient", "runs": 1, "n": 0,
-        "mean": None, "std": None, "min": None, "max": None, "ci95_low": None, "ci95_high": None,
-    }  # fmt: skip
-    server.delete(f"/api/experiments/{busy}")
+def test_compare_while_runs_train_and_bad_requests(server: LiveServer, module_gate: Gate) -> None:
+    body = experiment_body(learners=[{"kind": "policy-gradient"}], episodes=100, runs=1)
+    with module_gate.holding(0):  # the run is held before its first episode: in flight, with nothing to compare
+        busy = server.create(body)["id"]
+        module_gate.wait_held(0)
+        out = server.get("/api/compare", params={"experiments": [busy]}).json()
+        assert out["differing"] == [] and out["experiments"][0]["final"][0] | {"runs": 1} == {
+            "learner": "policy-gradient", "kind": "policy-gradient", "runs": 1, "n": 0,
+            "mean": None, "std": None, "min": None, "max": None, "ci95_low": None, "ci95_high": None,
+        }  # fmt: skip
+        assert server.experiment(busy)["status"] == "running"
+        server.delete(f"/api/experiments/{busy}")
     missing = server.get("/api/compare", params={"experiments": [busy]})
     assert missing.status_code == 404 and f"no experiment {busy}" in missing.json()["detail"]
     assert server.get("/api/compare").status_code == 422

@@ -27,10 +27,13 @@ from pathlib import Path
 
 import pytest
 from databases import _unavailable, require_postgres_driver
+from gates import Gate
 from server_harness import LiveServer, experiment_body, free_port, wait_until
 from test_durability import direct_objectives
 
-EPISODES = 600  # about a second per run on the native engine: the fault lands mid-run
+EPISODES = 300
+# The fault lands mid-run: the runs are held there by the test's gate (tests/gates.py), and released once it is made.
+HOLD = 100
 LEARNERS = [{"kind": "neuroevolution"}, {"kind": "rule-based"}]
 
 
@@ -95,10 +98,10 @@ def log_lines(server: LiveServer, phrase: str) -> list[str]:
 
 
 def test_a_full_disk_pauses_training_says_why_and_then_finishes_everything_without_a_loss(
-    live_server: Callable[..., LiveServer], tmp_path: Path
+    live_server: Callable[..., LiveServer], tmp_path: Path, gate: Gate
 ) -> None:
     with tmpfs(tmp_path / "disk", "8m") as disk:
-        server = live_server(database_url=f"sqlite:///{disk / 'evonav.db'}")
+        server = live_server(database_url=f"sqlite:///{disk / 'evonav.db'}", test_gate_dir=gate.hold(HOLD).directory)
         exp = server.create(experiment_body(learners=LEARNERS, runs=2, episodes=EPISODES, eval_every=50))
         study = server.post("/api/studies", json={
             "name": "sweep", "axes": [{"path": "learners.ne.params.epsilon", "values": [0.1, 0.3]}],
@@ -106,9 +109,16 @@ def test_a_full_disk_pauses_training_says_why_and_then_finishes_everything_witho
                      "learners": [{"kind": "neuroevolution", "label": "ne"}]}})  # fmt: skip
         assert study.status_code == 201, study.text
         study_id = study.json()["id"]
-        wait_until(lambda: server.experiment(exp["id"])["progress"]["episodes_done"] >= 200, 60, "training")
+        gate.wait_held(HOLD, count=2)  # two runs (of the experiment or the study: they share the workers)
+
+        def stored() -> int:
+            return sum(server.get(path).json()["progress"]["episodes_done"]
+                       for path in (f"/api/experiments/{exp['id']}", f"/api/studies/{study_id}"))  # fmt: skip
+
+        wait_until(lambda: stored() == 2 * HOLD, 30, "the held runs' points to be stored")
 
         filler = fill(disk)
+        gate.release(HOLD)  # the runs go on, and what they report cannot be written
         health = wait_until(lambda: (r := server.get("/api/health")).status_code == 503 and r.json(), 30, "a 503")
         assert health["status"] == "degraded" and health["database"] == "disk full", health
         assert "database or disk is full" in health["problem"] and "paused" in health["problem"]
@@ -147,12 +157,12 @@ def test_a_full_disk_pauses_training_says_why_and_then_finishes_everything_witho
 
 @pytest.mark.parametrize("fault", ["removed", "replaced"])
 def test_a_database_file_removed_or_replaced_stops_the_server_cleanly_writing_nothing_more(
-    live_server: Callable[..., LiveServer], fault: str
+    live_server: Callable[..., LiveServer], gate: Gate, fault: str
 ) -> None:
-    server = live_server()
+    server = live_server(test_gate_dir=gate.hold(HOLD).directory)
     database = server.data_dir / "evonav.db"
-    exp = server.create(experiment_body(learners=LEARNERS, runs=2, episodes=EPISODES))
-    wait_until(lambda: server.experiment(exp["id"])["progress"]["episodes_done"] >= 100, 60, "training")
+    server.create(experiment_body(learners=LEARNERS, runs=2, episodes=EPISODES))
+    gate.wait_held(HOLD, count=2)
     if fault == "removed":
         for suffix in ("", "-wal", "-shm"):
             Path(f"{database}{suffix}").unlink(missing_ok=True)
@@ -164,6 +174,7 @@ def test_a_database_file_removed_or_replaced_stops_the_server_cleanly_writing_no
         copy.close()
         os.replace(other, database)
         before = hashlib.sha256(database.read_bytes()).hexdigest()
+    gate.release(HOLD)  # the runs go on, and have something to write
     assert server.process is not None
     code = server.process.wait(30)  # it stops by itself
     log = server.log_path.read_text()
@@ -181,18 +192,14 @@ def test_a_database_file_removed_or_replaced_stops_the_server_cleanly_writing_no
 
 
 def test_a_run_whose_checkpoint_is_cut_short_starts_over_says_so_and_ends_as_an_undisturbed_run(
-    live_server: Callable[..., LiveServer],
+    live_server: Callable[..., LiveServer], gate: Gate
 ) -> None:
-    server = live_server(workers=1)
-    episodes = 6000  # so that the server's death lands mid-run (1500 were sometimes over first on the native engine)
-    exp = server.create(experiment_body(learners=[{"kind": "neuroevolution"}], runs=1, episodes=episodes))
-
-    def early() -> bool:
-        (run,) = server.runs(exp["id"])
-        return (run["checkpoint_episode"] or 0) >= 20 and run["episodes_done"] < episodes // 2
-
-    wait_until(early, 60, "a checkpoint early in the run")
+    server = live_server(workers=1, test_gate_dir=gate.hold(50).directory)  # held past its checkpoint at 40
+    exp = server.create(experiment_body(learners=[{"kind": "neuroevolution"}], runs=1, episodes=EPISODES))
+    gate.wait_held(50)
+    wait_until(lambda: server.runs(exp["id"])[0]["checkpoint_episode"] == 40, 30, "the checkpoint at 40")
     server.stop(signal.SIGKILL)
+    gate.release(50)
     c = sqlite3.connect(server.data_dir / "evonav.db")  # a row cut short, as a full disk or a crash leaves it
     with c:
         c.execute("UPDATE checkpoints SET state = substr(state, 1, length(state) / 2)")
@@ -261,13 +268,14 @@ def own_postgres() -> Iterator[PostgresServer]:
 
 
 def test_a_postgresql_server_stopped_and_started_again_is_waited_for_and_the_lock_taken_again(
-    own_postgres: PostgresServer, live_server: Callable[..., LiveServer]
+    own_postgres: PostgresServer, live_server: Callable[..., LiveServer], gate: Gate
 ) -> None:  # own_postgres first: it outlives the servers, so their teardown sees no fault of its own
-    server = live_server(database_url=own_postgres.url)
+    server = live_server(database_url=own_postgres.url, test_gate_dir=gate.hold(HOLD).directory)
     exp = server.create(experiment_body(learners=LEARNERS, runs=2, episodes=EPISODES))
-    wait_until(lambda: server.experiment(exp["id"])["progress"]["episodes_done"] >= 200, 60, "training")
+    gate.wait_held(HOLD, count=2)
 
     own_postgres.stop()
+    gate.release(HOLD)  # the runs go on while the database is gone
     health = wait_until(lambda: (r := server.get("/api/health")).status_code == 503 and r.json(), 30, "a 503")
     assert health["database"] == "unreachable", health
     down = server.get(f"/api/experiments/{exp['id']}")

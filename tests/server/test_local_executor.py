@@ -7,6 +7,7 @@ import signal
 import time
 
 import pytest
+from gates import Gate
 from server_harness import pid_alive
 
 from learners.training import RunSpec
@@ -87,22 +88,26 @@ def test_the_last_run_of_a_process_ends_it(make_executor) -> None:
     assert started_pid(until(executor, 3, Exited)) != pid
 
 
-def test_a_warm_worker_killed_mid_run_reports_an_unfinished_exit(make_executor) -> None:
+def test_a_warm_worker_killed_mid_run_reports_an_unfinished_exit(make_executor, process_gate: Gate) -> None:
     executor = make_executor(reuse_runs=5)
     executor.submit(1, spec_json(seed=1), None)
     until(executor, 1, Exited)
-    executor.submit(2, spec_json(episodes=100_000, seed=2), None)
+    process_gate.hold(10)  # the second run is held mid-run (tests/gates.py)
+    executor.submit(2, spec_json(episodes=20, seed=2), None)
     pid = started_pid(until(executor, 2, Started))
+    assert process_gate.wait_held(10) == [pid]
     os.kill(pid, signal.SIGKILL)
     exited = until(executor, 2, Exited)[-1][1]
     assert exited.finished is False
     assert "SIGKILL" in exited.reason
 
 
-def test_a_cancelled_run_ends_its_process_and_is_not_reused(make_executor) -> None:
+def test_a_cancelled_run_ends_its_process_and_is_not_reused(make_executor, process_gate: Gate) -> None:
     executor = make_executor(reuse_runs=5)
-    executor.submit(1, spec_json(episodes=100_000), None)
+    process_gate.hold(10)  # held mid-run until cancelled (tests/gates.py)
+    executor.submit(1, spec_json(episodes=20), None)
     pid = started_pid(until(executor, 1, Started))
+    assert process_gate.wait_held(10) == [pid]
     executor.cancel(1)
     events = until(executor, 1, Exited)
     assert [type(e) for _, e in events][-2:] == [Stopped, Exited]

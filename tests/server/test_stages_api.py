@@ -251,24 +251,24 @@ def live_validation(tmp_path_factory: pytest.TempPathFactory):
     s.kill_group()
 
 
-def test_a_worker_killed_after_a_stage_boundary_resumes_in_the_right_stage_with_the_right_state(live_server) -> None:
+def test_a_worker_killed_after_a_stage_boundary_resumes_in_the_right_stage_with_the_right_state(
+    live_server, gate
+) -> None:
     import os
     import signal
 
     from server_harness import wait_until
 
-    server = live_server(workers=1)  # checkpoints every 20 episodes (the harness's setting): the boundary is one
+    # Checkpoints every 20 episodes (the harness's setting): the boundary is one. The run is held by the test's
+    # gate (tests/gates.py) in the second stage, before episode 30, and killed there.
+    server = live_server(workers=1, test_gate_dir=gate.hold(30).directory)
     stages = [{"episodes": 20, "scenario": {"preset": "density", "parameters": {"obstacles": 3}}},
-              {"episodes": 600, "scenario": {"preset": "dense", "platform": "pioneer-3dx"}}]  # fmt: skip
+              {"episodes": 100, "scenario": {"preset": "dense", "platform": "pioneer-3dx"}}]  # fmt: skip
     exp = server.create(staged_body(learners=LEARNERS[:1], stages=stages, runs=1, eval_every=50))
-
-    def past_the_boundary() -> dict | None:
-        (r,) = server.runs(exp["id"])
-        ok = r["status"] == "running" and r["worker_pid"] and (r["checkpoint_episode"] or 0) >= 20
-        return r if ok and r["episodes_done"] < 560 else None
-
-    victim = wait_until(past_the_boundary, 60, "the run to pass the stage boundary", interval=0.02)
-    os.kill(victim["worker_pid"], signal.SIGKILL)
+    (victim,) = gate.wait_held(30)
+    wait_until(lambda: server.runs(exp["id"])[0]["checkpoint_episode"] == 20, 30, "the checkpoint at the boundary")
+    os.kill(victim, signal.SIGKILL)
+    gate.release(30)
     done = server.wait_status(exp["id"], {"done", "failed"}, timeout=120)
     (run,) = server.runs(exp["id"])
     assert done["status"] == "done" and (run["attempts"], run["deaths"]) == (2, 1), run
