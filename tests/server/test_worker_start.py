@@ -18,6 +18,7 @@ import textwrap
 from collections.abc import Iterator
 
 import pytest
+from gates import Gate
 from server_harness import pid_alive, wait_until
 
 from learners.training import RunSpec
@@ -39,8 +40,9 @@ def parent_of(pid: int) -> int:
         return int(f.read().rsplit(")", 1)[1].split()[1])
 
 
-# The server: a LocalExecutor training one long run (a worker busy) and a short one (a worker then kept warm,
-# waiting for its next run), printing both workers' pids once they have started, then serving until killed.
+# The server: a LocalExecutor training one run held in flight by the test's gate (a worker busy) and a short one (a
+# worker then kept warm, waiting for its next run), printing both workers' pids once they have started, then
+# serving until killed.
 SERVER = textwrap.dedent(
     """
     import json, sys, time
@@ -76,16 +78,20 @@ def server() -> Iterator[list[subprocess.Popen[str]]]:
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_the_workers_of_a_killed_server_exit_by_themselves(server: list[subprocess.Popen[str]], method: str) -> None:
+def test_the_workers_of_a_killed_server_exit_by_themselves(
+    server: list[subprocess.Popen[str]], gate: Gate, method: str
+) -> None:
     p = subprocess.Popen(
-        [sys.executable, "-c", SERVER, method, spec_json(1_000_000), spec_json(2)],
+        [sys.executable, "-c", SERVER, method, spec_json(20), spec_json(2)],
         stdout=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        env={**os.environ, **gate.hold(10).env},  # the 20-episode run waits before its episode 10
     )
     server.append(p)
     assert p.stdout is not None
     workers = json.loads(p.stdout.readline())
+    assert gate.wait_held(10) == [workers["training"]]
     (parent,) = {parent_of(pid) for pid in workers.values()}
     # The case a parent pid could not tell: a forked worker's parent is the forkserver, not the server.
     assert (parent != p.pid) == (method == "forkserver")
@@ -111,12 +117,14 @@ class Events:
         return self.seen.get((run_id, kind))
 
 
-def test_a_killed_forkserver_costs_its_run_an_unfinished_exit_and_the_next_run_starts() -> None:
+def test_a_killed_forkserver_costs_its_run_an_unfinished_exit_and_the_next_run_starts(process_gate: Gate) -> None:
     executor = LocalExecutor(batch=5, grace_s=2.0, start="forkserver")
     events = Events(executor)
     try:
-        executor.submit(1, spec_json(1_000_000), None)
+        process_gate.hold(10)  # run 1 is held mid-run (tests/conftest.py: the gate of this process's workers)
+        executor.submit(1, spec_json(20), None)
         pid = wait_until(lambda: events.first(1, Started), 60, "run 1 to start").pid
+        assert process_gate.wait_held(10) == [pid]
         os.kill(parent_of(pid), signal.SIGKILL)  # the forkserver
         exited = wait_until(lambda: events.first(1, Exited), 30, "run 1 to be reported ended")
         assert exited.finished is False
