@@ -14,7 +14,15 @@ from typing import Any
 import numpy as np
 import pytest
 from browser import CHROMIUM, launch
+from gates import Gate
 from server_harness import LiveServer, wait_until
+
+# A run watched while it trains is paced by the test's gate (tests/gates.py): PACE s before each episode, so that it
+# trains for at least EPISODES x PACE s (longer than every wait of the watching together), slowly enough that its
+# worker records episodes for the viewer all along, and it is held before its last episode, so that it is still
+# training whatever the page took, until the test releases it.
+PACE = 0.2
+EPISODES = 1500
 
 
 def _browser_or_skip() -> Any:
@@ -138,15 +146,17 @@ def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) ->
             browser.close()
 
 
-def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_its_episode(live_server) -> None:
+def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_its_episode(
+    live_server, gate: Gate
+) -> None:
     sync_playwright = _browser_or_skip()
-    server: LiveServer = live_server()
+    server: LiveServer = live_server(test_gate_dir=gate.pace(PACE).hold(EPISODES - 1).directory)
     exp = server.create(
         {
             "name": "browser: watch while it trains",
             "scenario": {"preset": "dense"},
             "learners": [{"kind": "neuroevolution"}],
-            "episodes": 30000,  # long enough to be still training while the page watches it
+            "episodes": EPISODES,
             "runs": 1,
             "seed": 1,
             "eval_every": 0,
@@ -172,6 +182,10 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             chart = page.locator("#curves-chart")
             chart.locator(".main-svg").first.wait_for(timeout=30_000)
             wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
+            page.wait_for_function(  # the point clicked below is drawn (the chart redraws as the run trains)
+                "() => document.getElementById('curves-chart').data.find(t => t.meta.role === 'mean')?.x.length > 1",
+                timeout=30_000,
+            )
             chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
             # An early episode: long enough to be seen moving (a trained robot is home in 10 s).
             clicked = click_curve(page, "curves-chart", "mean", "1")
@@ -186,3 +200,8 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
             assert server.get("/api/live").json()["watched_runs"] == []
         finally:
             browser.close()
+    # Released, the watched run trains to its end as any run does.
+    gate.release()
+    assert server.wait_status(exp["id"], {"done", "failed"}, timeout=120)["status"] == "done"
+    (run,) = server.runs(exp["id"])
+    assert run["episodes_done"] == EPISODES and run["attempts"] == 1

@@ -9,10 +9,19 @@ from __future__ import annotations
 
 import time
 
+from gates import Gate
+
 from learners.training import RunSpec
 from server.executor.events import CurveArrays, Done, ExecutorEvent, Frame, RunEvent, Started
 from server.executor.local import LocalExecutor
 from sim.presets import load_preset
+
+# Every run is paced by the test process's gate (tests/conftest.py's process_gate), PACE s before each episode:
+# a run of EPISODES trains for at least EPISODES x PACE s, longer than the test's timed phases with it (13 s
+# together), and fast enough that its worker has an episode to record for every frame (about one a second) while
+# it is watched.
+PACE = 0.02
+EPISODES = 2000
 
 
 def spec_json(episodes: int, seed: int = 1) -> str:
@@ -38,10 +47,12 @@ def frames(events: list[ExecutorEvent], run_id: int) -> list[Frame]:
     return [e for r, e in events if r == run_id and isinstance(e, Frame)]
 
 
-def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
+def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over(process_gate: Gate) -> None:
+    process_gate.pace(PACE)
     executor = LocalExecutor(batch=5, grace_s=2.0, reuse_runs=5)
     try:
-        executor.submit(1, spec_json(100_000), None)
+        t0 = time.monotonic()
+        executor.submit(1, spec_json(EPISODES), None)
         quiet = collect(executor, 4.0)
         assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet, 1)
 
@@ -58,6 +69,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
         # Curve points kept flowing, one per episode, none skipped.
         points = [p.episode for _, e in quiet + watched if isinstance(e, CurveArrays) for p in e.points]
         assert points == list(range(len(points)))
+        assert len(points) <= (time.monotonic() - t0) / PACE + 1  # paced: the gate reached the worker
 
         executor.watch(1, False)
         collect(executor, 1.5)  # a frame may have been on its way
@@ -74,7 +86,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over() -> None:
         third = collect(executor, 0, until=(3, Done))
         assert any(isinstance(e, Done) for r, e in third if r == 3) and frames(third, 3)
         pid = next(e.pid for r, e in third if r == 3 and isinstance(e, Started))
-        executor.submit(4, spec_json(100_000, seed=4), None)
+        executor.submit(4, spec_json(EPISODES, seed=4), None)
         fourth = collect(executor, 3.0)
         assert next(e.pid for r, e in fourth if r == 4 and isinstance(e, Started)) == pid
         assert any(isinstance(e, CurveArrays) for r, e in fourth if r == 4) and not frames(fourth, 4)

@@ -16,6 +16,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "server"))
 from browser import browser_missing, launch  # noqa: E402
+from gates import Gate  # noqa: E402
 from server_harness import LiveServer  # noqa: E402
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
@@ -41,8 +42,17 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Itera
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("web"))
+def server_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
+    """The gate (tests/gates.py) of the module's `server`, which hands it to its workers: a test that needs a run
+    in flight holds it there (`with server_gate.holding(K):`, so that no hold outlives the test)."""
+    gate = Gate(tmp_path_factory.mktemp("web-gate"))
+    yield gate
+    gate.release()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory, server_gate: Gate) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("web"), test_gate_dir=server_gate.directory)
     live.start()
     yield live
     live.kill_group()

@@ -7,14 +7,18 @@ import re
 from pathlib import Path
 
 import numpy as np
+from gates import Gate
 from server_harness import LiveServer
 
 from learners import network_file
 
-# Long enough to be seen training between the page's polls (1.5 s) on the native engine; the chart draws at most
-# POINTS buckets a learner (web/panels/curves.js).
-EPISODES = 6000
+# The chart draws at most POINTS buckets a learner (web/panels/curves.js): fewer episodes than that, every one.
+# The runs are held in flight halfway (the module's gate) until the page has shown them there: the harness's 2
+# workers train 2 of the 4 runs, held at HOLD, the other 2 queued, so the bar shows exactly HELD_FRACTION.
+EPISODES = 200
 POINTS = 400
+HOLD = EPISODES // 2
+HELD_FRACTION = 2 * HOLD / (4 * EPISODES)
 LEARNERS = {"neuroevolution", "rule-based"}
 
 # Every fraction the progress bar shows, recorded in the page as it changes.
@@ -29,30 +33,33 @@ TRACES = """(id) => document.getElementById(id).data.map(t => ({
 }))"""
 
 
-def test_launch_watch_and_download(server: LiveServer, page, tmp_path: Path) -> None:  # noqa: ANN001
-    page.goto(server.url)
-    page.get_by_text("No experiments yet.").wait_for()
-    page.get_by_role("navigation").get_by_role("link", name="New experiment").click()
-    page.wait_for_url(f"{server.url}/new")
+def test_launch_watch_and_download(server: LiveServer, server_gate: Gate, page, tmp_path: Path) -> None:  # noqa: ANN001
+    with server_gate.holding(HOLD):  # every run held halfway until the page has shown it there
+        page.goto(server.url)
+        page.get_by_text("No experiments yet.").wait_for()
+        page.get_by_role("navigation").get_by_role("link", name="New experiment").click()
+        page.wait_for_url(f"{server.url}/new")
 
-    page.get_by_label("preset", exact=True).select_option("no-obstacles")
-    page.get_by_label("name", exact=True).fill("browser: no-obstacles with noise")
-    page.get_by_label("episodes", exact=True).fill(str(EPISODES))
-    page.get_by_label("runs", exact=True).fill("2")
-    page.get_by_label("eval every", exact=True).fill("50")
-    page.get_by_label("eval starts", exact=True).fill("2")
-    page.get_by_role("group", name="noise").get_by_label("level", exact=True).fill("0.05")
-    page.get_by_role("group", name="Learner 1: neuroevolution").get_by_label("epsilon", exact=True).fill("0.2")
-    page.get_by_role("button", name="Launch experiment").click()
+        page.get_by_label("preset", exact=True).select_option("no-obstacles")
+        page.get_by_label("name", exact=True).fill("browser: no-obstacles with noise")
+        page.get_by_label("episodes", exact=True).fill(str(EPISODES))
+        page.get_by_label("runs", exact=True).fill("2")
+        page.get_by_label("eval every", exact=True).fill("50")
+        page.get_by_label("eval starts", exact=True).fill("2")
+        page.get_by_role("group", name="noise").get_by_label("level", exact=True).fill("0.05")
+        page.get_by_role("group", name="Learner 1: neuroevolution").get_by_label("epsilon", exact=True).fill("0.2")
+        page.get_by_role("button", name="Launch experiment").click()
 
-    page.wait_for_url(re.compile(r"/experiments/\d+$"))
-    experiment_id = int(page.url.rsplit("/", 1)[1])
-    page.locator("section[aria-labelledby=progress-h] progress").wait_for()
-    page.evaluate(RECORD_PROGRESS)
+        page.wait_for_url(re.compile(r"/experiments/\d+$"))
+        experiment_id = int(page.url.rsplit("/", 1)[1])
+        page.locator("section[aria-labelledby=progress-h] progress").wait_for()
+        page.evaluate(RECORD_PROGRESS)
+        server_gate.wait_held(HOLD, count=2)
+        page.wait_for_function(f"() => window.fractions.includes({HELD_FRACTION})")  # the page has seen them held
     status = "() => document.querySelector('#main .page-head .badge').textContent"
     page.wait_for_function(f"{status} === 'done'", timeout=180_000)
     fractions = page.evaluate("() => window.fractions")
-    assert any(0 < f < 1 for f in fractions), f"the progress bar never showed a run in progress: {fractions}"
+    assert HELD_FRACTION in fractions, f"the progress bar never showed the runs in progress: {fractions}"
     assert fractions == sorted(fractions) and fractions[-1] == 1, fractions
 
     # What the form sent is what the experiment runs.
