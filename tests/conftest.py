@@ -109,6 +109,15 @@ def process_gate() -> Iterator[Gate]:
     _SESSION_GATE.release()
 
 
+@pytest.fixture(scope="module")
+def module_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
+    """A gate for a module's shared server, passed when it starts (`test_gate_dir=module_gate.directory`); each test
+    holds with `with module_gate.holding(K):`, so that no hold outlives it."""
+    g = Gate(tmp_path_factory.mktemp("gate"))
+    yield g
+    g.release()
+
+
 @pytest.fixture
 def gate(tmp_path: Path) -> Iterator[Gate]:
     """A gate of the test's own (tests/gates.py), every hold released at the end so no run is left waiting."""

@@ -78,17 +78,9 @@ def cluster_answers(address: str) -> bool:
 
 
 @pytest.fixture(scope="module")
-def ray_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
-    """The gate (tests/gates.py) of the module's server: the server hands it to its Ray tasks."""
-    gate = Gate(tmp_path_factory.mktemp("ray-gate"))
-    yield gate
-    gate.release()
-
-
-@pytest.fixture(scope="module")
-def ray_server(tmp_path_factory: pytest.TempPathFactory, ray_cluster: str, ray_gate: Gate) -> Iterator[LiveServer]:
+def ray_server(tmp_path_factory: pytest.TempPathFactory, ray_cluster: str, module_gate: Gate) -> Iterator[LiveServer]:
     server = LiveServer(Path(tmp_path_factory.mktemp("ray")), executor="ray", ray_address=ray_cluster, workers=2,
-                        test_gate_dir=ray_gate.directory)  # fmt: skip
+                        test_gate_dir=module_gate.directory)  # fmt: skip
     server.start(timeout=120)  # joining Ray takes seconds
     yield server
     server.kill_group()
@@ -114,11 +106,11 @@ def test_an_experiment_on_ray_gives_the_runs_local_workers_give(ray_server: Live
     assert not {str(r["worker_pid"]) for r in runs} & server_children
 
 
-def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: LiveServer, ray_gate: Gate) -> None:
-    with ray_gate.holding(HOLD):
+def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: LiveServer, module_gate: Gate) -> None:
+    with module_gate.holding(HOLD):
         exp = ray_server.create(experiment_body(scenario={"preset": "dense"}, learners=[{"kind": "neuroevolution"}],
                                                 runs=1, episodes=EPISODES, eval_every=50))  # fmt: skip
-        (victim,) = ray_gate.wait_held(HOLD)
+        (victim,) = module_gate.wait_held(HOLD)
         wait_until(lambda: ray_server.runs(exp["id"])[0]["checkpoint_episode"] == 40, 30, "the checkpoint at 40")
         assert ray_server.runs(exp["id"])[0]["worker_pid"] == victim
         os.kill(victim, signal.SIGKILL)  # the Ray worker process that runs the task
@@ -133,14 +125,16 @@ def test_a_killed_ray_worker_is_retried_from_the_last_checkpoint(ray_server: Liv
     assert resumed == direct_objectives(done["config"], "neuroevolution", 0)  # the same run, not just a run
 
 
-def test_cancel_stops_ray_tasks_within_seconds_and_keeps_their_points(ray_server: LiveServer, ray_gate: Gate) -> None:
+def test_cancel_stops_ray_tasks_within_seconds_and_keeps_their_points(
+    ray_server: LiveServer, module_gate: Gate
+) -> None:
     def all_cancelled() -> list[dict] | None:
         rs = ray_server.runs(exp["id"])
         return rs if all(r["status"] == "cancelled" for r in rs) else None
 
-    with ray_gate.holding(10):  # the holds stand until the cancel is through: the runs cannot end first
+    with module_gate.holding(10):  # the holds stand until the cancel is through: the runs cannot end first
         exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=3, episodes=100))
-        ray_gate.wait_held(10, count=2)  # two runs held in flight; the third queued
+        module_gate.wait_held(10, count=2)  # two runs held in flight; the third queued
         t0 = time.monotonic()
         assert ray_server.post(f"/api/experiments/{exp['id']}/cancel").status_code == 200
         runs = wait_until(all_cancelled, 15, "every run to be cancelled")
@@ -154,10 +148,10 @@ def test_cancel_stops_ray_tasks_within_seconds_and_keeps_their_points(ray_server
     assert ray_server.wait_status(nxt["id"], {"done"}, timeout=60)["status"] == "done"
 
 
-def test_delete_cancels_the_tasks_by_force(ray_server: LiveServer, ray_gate: Gate) -> None:
-    with ray_gate.holding(10):
+def test_delete_cancels_the_tasks_by_force(ray_server: LiveServer, module_gate: Gate) -> None:
+    with module_gate.holding(10):
         exp = ray_server.create(experiment_body(learners=[{"kind": "policy-gradient"}], runs=2, episodes=100))
-        pids = ray_gate.wait_held(10, count=2)
+        pids = module_gate.wait_held(10, count=2)
         assert ray_server.delete(f"/api/experiments/{exp['id']}").status_code == 204
         # ray.cancel(force=True) ends the worker process that ran the task (Ray starts another when it needs one).
         wait_until(lambda: not any(pid_alive(p) for p in pids), 20, f"Ray workers {pids} to end")

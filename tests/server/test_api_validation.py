@@ -15,13 +15,6 @@ from sim.presets import PRESETS
 
 
 @pytest.fixture(scope="module")
-def module_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
-    gate = Gate(tmp_path_factory.mktemp("validation-gate"))
-    yield gate
-    gate.release()
-
-
-@pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
     # Tight limits, and one worker, which an experiment held by the gate keeps busy, so later ones stay queued.
     s = LiveServer(tmp_path_factory.mktemp("validation"), workers=1, max_episodes=5000, max_runs=5,

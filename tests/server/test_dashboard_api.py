@@ -16,13 +16,6 @@ from sim.presets.density import MAX_OBSTACLES
 
 
 @pytest.fixture(scope="module")
-def module_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
-    gate = Gate(tmp_path_factory.mktemp("dashboard-api-gate"))
-    yield gate
-    gate.release()
-
-
-@pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
     s = LiveServer(tmp_path_factory.mktemp("dashboard-api"), test_gate_dir=module_gate.directory)
     s.start()

@@ -42,17 +42,8 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Itera
 
 
 @pytest.fixture(scope="module")
-def server_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
-    """The gate (tests/gates.py) of the module's `server`, which hands it to its workers: a test that needs a run
-    in flight holds it there (`with server_gate.holding(K):`, so that no hold outlives the test)."""
-    gate = Gate(tmp_path_factory.mktemp("web-gate"))
-    yield gate
-    gate.release()
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory, server_gate: Gate) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("web"), test_gate_dir=server_gate.directory)
+def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("web"), test_gate_dir=module_gate.directory)
     live.start()
     yield live
     live.kill_group()

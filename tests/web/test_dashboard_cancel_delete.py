@@ -8,10 +8,10 @@ from server_harness import LiveServer, experiment_body
 HOLD = 10  # both runs are held in flight there (the module's gate) until the cancel is through
 
 
-def test_cancel_then_delete(server: LiveServer, server_gate: Gate, page) -> None:  # noqa: ANN001
-    with server_gate.holding(HOLD):
+def test_cancel_then_delete(server: LiveServer, module_gate: Gate, page) -> None:  # noqa: ANN001
+    with module_gate.holding(HOLD):
         exp = server.create(experiment_body(name="long one", learners=[{"kind": "policy-gradient"}], episodes=40))
-        server_gate.wait_held(HOLD, count=2)  # the harness's 2 workers: both runs
+        module_gate.wait_held(HOLD, count=2)  # the harness's 2 workers: both runs
         page.goto(f"{server.url}/experiments/{exp['id']}")
         cancel = page.get_by_role("button", name="Cancel")
         page.wait_for_function("() => document.querySelector('.page-head .actions button')?.disabled === false")

@@ -13,23 +13,15 @@ HOLD = 10  # the experiment's runs are held in flight there until it is cancelle
 
 
 @pytest.fixture(scope="module")
-def guarded_gate(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gate]:
-    """The gate (tests/gates.py) of the module's server."""
-    gate = Gate(tmp_path_factory.mktemp("guarded-gate"))
-    yield gate
-    gate.release()
-
-
-@pytest.fixture(scope="module")
-def guarded(tmp_path_factory: pytest.TempPathFactory, guarded_gate: Gate) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("guarded"), api_token="s3cret", test_gate_dir=guarded_gate.directory)
+def guarded(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("guarded"), api_token="s3cret", test_gate_dir=module_gate.directory)
     live.start()
     yield live
     live.kill_group()
 
 
-def test_the_dashboard_asks_for_the_token_once(guarded: LiveServer, guarded_gate: Gate, page) -> None:  # noqa: ANN001
-    with guarded_gate.holding(HOLD):  # still running when it is cancelled
+def test_the_dashboard_asks_for_the_token_once(guarded: LiveServer, module_gate: Gate, page) -> None:  # noqa: ANN001
+    with module_gate.holding(HOLD):  # still running when it is cancelled
         page.goto(f"{guarded.url}/new")
         page.get_by_label("preset", exact=True).select_option("no-obstacles")
         page.get_by_label("episodes", exact=True).fill("40")
@@ -49,7 +41,7 @@ def test_the_dashboard_asks_for_the_token_once(guarded: LiveServer, guarded_gate
         experiment_id = int(page.url.rsplit("/", 1)[1])
         # The form's two learners, one run each: both trained at once by the harness's 2 workers, and held.
         assert len(guarded.runs(experiment_id)) == 2
-        guarded_gate.wait_held(HOLD, count=2)
+        module_gate.wait_held(HOLD, count=2)
         page.once("dialog", lambda d: d.accept())
         page.get_by_role("button", name="Cancel").click()  # the kept token works for the other changes too
         page.locator(".page-head .badge", has_text="cancelled").wait_for()

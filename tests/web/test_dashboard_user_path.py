@@ -33,8 +33,8 @@ TRACES = """(id) => document.getElementById(id).data.map(t => ({
 }))"""
 
 
-def test_launch_watch_and_download(server: LiveServer, server_gate: Gate, page, tmp_path: Path) -> None:  # noqa: ANN001
-    with server_gate.holding(HOLD):  # every run held halfway until the page has shown it there
+def test_launch_watch_and_download(server: LiveServer, module_gate: Gate, page, tmp_path: Path) -> None:  # noqa: ANN001
+    with module_gate.holding(HOLD):  # every run held halfway until the page has shown it there
         page.goto(server.url)
         page.get_by_text("No experiments yet.").wait_for()
         page.get_by_role("navigation").get_by_role("link", name="New experiment").click()
@@ -54,7 +54,7 @@ def test_launch_watch_and_download(server: LiveServer, server_gate: Gate, page, 
         experiment_id = int(page.url.rsplit("/", 1)[1])
         page.locator("section[aria-labelledby=progress-h] progress").wait_for()
         page.evaluate(RECORD_PROGRESS)
-        server_gate.wait_held(HOLD, count=2)
+        module_gate.wait_held(HOLD, count=2)
         page.wait_for_function(f"() => window.fractions.includes({HELD_FRACTION})")  # the page has seen them held
     status = "() => document.querySelector('#main .page-head .badge').textContent"
     page.wait_for_function(f"{status} === 'done'", timeout=180_000)
