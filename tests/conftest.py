@@ -5,6 +5,7 @@ from __future__ import annotations
 import atexit
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -124,3 +125,24 @@ def gate(tmp_path: Path) -> Iterator[Gate]:
     g = Gate(tmp_path / "gate")
     yield g
     g.release()
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[Any]:
+    """One headless Chromium (Debian's, tests/server/browser.py) for every browser test of the session, tests/web's
+    and tests/live's: Playwright's sync API runs an event loop in its thread, so a second instance started while
+    one is open fails. Skipped where it cannot start, unless EVONAV_REQUIRE_BROWSER=1 (CI), which fails instead."""
+    sys.path.insert(0, str(Path(__file__).parent / "server"))
+    from browser import browser_missing, launch
+
+    missing = browser_missing()
+    if missing is not None:
+        if os.environ.get("EVONAV_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"EVONAV_REQUIRE_BROWSER=1 but the browser tests cannot run: {missing}")
+        pytest.skip(missing)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = launch(p)
+        yield b
+        b.close()

@@ -7,13 +7,10 @@ when it is missing, unless EVONAV_REQUIRE_BROWSER=1.
 from __future__ import annotations
 
 import io
-import os
 import time
 from typing import Any
 
 import numpy as np
-import pytest
-from browser import CHROMIUM, launch
 from gates import Gate
 from server_harness import LiveServer, wait_until
 
@@ -23,21 +20,6 @@ from server_harness import LiveServer, wait_until
 # training whatever the page took, until the test releases it.
 PACE = 0.2
 EPISODES = 1500
-
-
-def _browser_or_skip() -> Any:
-    required = os.environ.get("EVONAV_REQUIRE_BROWSER") == "1"
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        if required:
-            raise
-        pytest.skip("playwright is not installed")
-    if not CHROMIUM.exists():
-        if required:
-            pytest.fail(f"EVONAV_REQUIRE_BROWSER=1 but {CHROMIUM} is missing")
-        pytest.skip(f"{CHROMIUM} is missing")
-    return sync_playwright
 
 
 def pixels(png: bytes) -> np.ndarray:
@@ -113,43 +95,39 @@ def click_curve(page: Any, chart_id: str, role: str, index: str) -> float:
     return where[2]
 
 
-def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict]) -> None:
-    sync_playwright = _browser_or_skip()
+def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict], browser: Any) -> None:
     server, exp = trained
     run = next(r for r in server.runs(exp["id"]) if r["kind"] == "neuroevolution")
-    with sync_playwright() as p:
-        browser = launch(p)
-        try:
-            page = browser.new_page(viewport={"width": 1280, "height": 900})
-            page.goto(f"{server.url}/live/?experiment={exp['id']}")
-            page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
-            page.select_option("#live-learner", "neuroevolution")
-            page.select_option("#live-run", str(run["id"]))
-            page.click("#live-watch")
-            assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
-            assert page.locator(".live-viewer-box .live-loading").is_visible()  # until viser's first frames
-            canvas_drawing(page, "iframe.live-viewer")
-            # The learning curve is a chart with axes (plotly, as on the dashboard); a click on it replays that
-            # episode, with its downloads.
-            chart = page.locator("#live-curve")
-            chart.locator(".main-svg").first.wait_for(timeout=30_000)
-            wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
-            assert chart.locator(".xtitle").text_content() == "episode" and chart.locator(".ytitle").text_content()
-            assert chart.locator(".xtick").count() > 1 and chart.locator(".ytick").count() > 1
-            chart.scroll_into_view_if_needed()
-            click_curve(page, "live-curve", "run", "trace.x.length - 1")
-            src = page.locator("iframe.live-viewer").get_attribute("src")
-            assert src.startswith(f"/viser/run/{run['id']}/episode/"), src
-            href = page.locator("#live-downloads a").first.get_attribute("href")
-            assert server.get(href).status_code == 200
-        finally:
-            browser.close()
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    try:
+        page.goto(f"{server.url}/live/?experiment={exp['id']}")
+        page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
+        page.select_option("#live-learner", "neuroevolution")
+        page.select_option("#live-run", str(run["id"]))
+        page.click("#live-watch")
+        assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
+        assert page.locator(".live-viewer-box .live-loading").is_visible()  # until viser's first frames
+        canvas_drawing(page, "iframe.live-viewer")
+        # The learning curve is a chart with axes (plotly, as on the dashboard); a click on it replays that
+        # episode, with its downloads.
+        chart = page.locator("#live-curve")
+        chart.locator(".main-svg").first.wait_for(timeout=30_000)
+        wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
+        assert chart.locator(".xtitle").text_content() == "episode" and chart.locator(".ytitle").text_content()
+        assert chart.locator(".xtick").count() > 1 and chart.locator(".ytick").count() > 1
+        chart.scroll_into_view_if_needed()
+        click_curve(page, "live-curve", "run", "trace.x.length - 1")
+        src = page.locator("iframe.live-viewer").get_attribute("src")
+        assert src.startswith(f"/viser/run/{run['id']}/episode/"), src
+        href = page.locator("#live-downloads a").first.get_attribute("href")
+        assert server.get(href).status_code == 200
+    finally:
+        page.close()
 
 
 def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_its_episode(
-    live_server, gate: Gate
+    live_server, gate: Gate, browser: Any
 ) -> None:
-    sync_playwright = _browser_or_skip()
     server: LiveServer = live_server(test_gate_dir=gate.pace(PACE).hold(EPISODES - 1).directory)
     exp = server.create(
         {
@@ -165,41 +143,39 @@ def test_the_experiment_page_watches_a_training_run_and_a_curve_click_replays_it
     run = wait_until(
         lambda: next((r for r in server.runs(exp["id"]) if r["status"] == "running"), None), 60, "the run to start"
     )
-    with sync_playwright() as p:
-        browser = launch(p)
-        try:
-            page = browser.new_page(viewport={"width": 1280, "height": 1000})
-            page.goto(f"{server.url}/experiments/{exp['id']}")
-            page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
-            page.select_option("#live-run", str(run["id"]))
-            page.click("#live-watch")
-            assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
-            canvas_drawing(page, "iframe.live-viewer")
-            wait_until(lambda: server.get("/api/live").json()["watched_runs"] == [run["id"]], 30, "the run watched")
-            assert server.experiment(exp["id"])["status"] == "running"
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    try:
+        page.goto(f"{server.url}/experiments/{exp['id']}")
+        page.locator("#live-run option").first.wait_for(state="attached", timeout=30_000)
+        page.select_option("#live-run", str(run["id"]))
+        page.click("#live-watch")
+        assert page.locator("iframe.live-viewer").get_attribute("src") == f"/viser/run/{run['id']}/"
+        canvas_drawing(page, "iframe.live-viewer")
+        wait_until(lambda: server.get("/api/live").json()["watched_runs"] == [run["id"]], 30, "the run watched")
+        assert server.experiment(exp["id"])["status"] == "running"
 
-            # A click on a point of the dashboard's learning curve replays that episode of the picked run.
-            chart = page.locator("#curves-chart")
-            chart.locator(".main-svg").first.wait_for(timeout=30_000)
-            wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
-            page.wait_for_function(  # the point clicked below is drawn (the chart redraws as the run trains)
-                "() => document.getElementById('curves-chart').data.find(t => t.meta.role === 'mean')?.x.length > 1",
-                timeout=30_000,
-            )
-            chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
-            # An early episode: long enough to be seen moving (a trained robot is home in 10 s).
-            clicked = click_curve(page, "curves-chart", "mean", "1")
-            src = page.locator("iframe.live-viewer").get_attribute("src")
-            episode = int(src.rstrip("/").rsplit("/", 1)[1])
-            assert src == f"/viser/run/{run['id']}/episode/{episode}/"
-            assert abs(episode - clicked) <= 1 + server.experiment(exp["id"])["episodes"] // 400
-            canvas_drawing(page, "iframe.live-viewer", replay=True)
-            # Leaving the page leaves nothing behind.
-            page.goto(f"{server.url}/")
-            wait_until(lambda: server.get("/api/live").json()["viewers"] == 0, 30, "the viewers to go")
-            assert server.get("/api/live").json()["watched_runs"] == []
-        finally:
-            browser.close()
+        # A click on a point of the dashboard's learning curve replays that episode of the picked run.
+        chart = page.locator("#curves-chart")
+        chart.locator(".main-svg").first.wait_for(timeout=30_000)
+        wait_until(lambda: int(chart.get_attribute("data-draws") or 0) >= 1, 30, "the curve to draw")
+        page.wait_for_function(  # the point clicked below is drawn (the chart redraws as the run trains)
+            "() => document.getElementById('curves-chart').data.find(t => t.meta.role === 'mean')?.x.length > 1",
+            timeout=30_000,
+        )
+        chart.scroll_into_view_if_needed()  # the viewer's screenshots scrolled the page down to it
+        # An early episode: long enough to be seen moving (a trained robot is home in 10 s).
+        clicked = click_curve(page, "curves-chart", "mean", "1")
+        src = page.locator("iframe.live-viewer").get_attribute("src")
+        episode = int(src.rstrip("/").rsplit("/", 1)[1])
+        assert src == f"/viser/run/{run['id']}/episode/{episode}/"
+        assert abs(episode - clicked) <= 1 + server.experiment(exp["id"])["episodes"] // 400
+        canvas_drawing(page, "iframe.live-viewer", replay=True)
+        # Leaving the page leaves nothing behind.
+        page.goto(f"{server.url}/")
+        wait_until(lambda: server.get("/api/live").json()["viewers"] == 0, 30, "the viewers to go")
+        assert server.get("/api/live").json()["watched_runs"] == []
+    finally:
+        page.close()
     # Released, the watched run trains to its end as any run does.
     gate.release()
     assert server.wait_status(exp["id"], {"done", "failed"}, timeout=120)["status"] == "done"

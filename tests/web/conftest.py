@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "server"))
-from browser import browser_missing, launch  # noqa: E402
+from browser import browser_missing  # noqa: E402
 from gates import Gate  # noqa: E402
 from server_harness import LiveServer  # noqa: E402
 
@@ -47,16 +47,6 @@ def server(tmp_path_factory: pytest.TempPathFactory, module_gate: Gate) -> Itera
     live.start()
     yield live
     live.kill_group()
-
-
-@pytest.fixture(scope="session")
-def browser() -> Iterator[object]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
 
 
 @pytest.fixture
