@@ -19,8 +19,8 @@ import statistics
 import time
 from dataclasses import asdict
 
-from learners.events import Checkpoint, CurvePoints, Done, TrainingEvent
-from learners.training import EvaluationPoint, RunSpec, execute
+from learners.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
+from learners.training import RunSpec, execute
 from sim.presets import load_preset
 
 

@@ -32,9 +32,9 @@ def drain(conn: Connection) -> None:
 
 def train(way: str, episodes: int, conn: Connection, stop, inbox_conn: Connection, frames: Connection, out) -> None:
     from learners.training import RunSpec, execute
+    from server.executor.inbox import Inbox
     from server.executor.outbox import Outbox, StopCheck
     from server.executor.watching import FrameSender, RunWatcher
-    from server.executor.worker import Inbox
     from sim.presets import load_preset
 
     specs = [RunSpec(learner=k, scenario=load_preset("dense"), episodes=episodes, seed=11, eval_every=50,

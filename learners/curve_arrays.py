@@ -19,8 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from learners.events import CurvePoints
-from learners.training import EpisodePoint, EpisodeReplay
+from learners.events import CurvePoints, EpisodePoint, EpisodeReplay
 
 POINT_FIELDS = tuple(f.name for f in fields(EpisodePoint))  # "episode", then the curve's metrics
 _POINT = attrgetter(*POINT_FIELDS)

@@ -18,7 +18,54 @@ from typing import Any
 import numpy as np
 
 from learners.mlp import MLPArchitecture
-from learners.training import EpisodePoint, EpisodeReplay, EvaluationPoint
+from sim.episode import EpisodeResult
+from sim.metrics import spl
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodePoint:
+    """One point of a learning curve."""
+
+    episode: int
+    objective: float
+    reached: bool
+    time_s: float
+    path_length_m: float
+    collision_time_s: float
+    noise_level: float
+    # Success weighted by path length, the straight line as the shortest path (sim/metrics.py); NaN: not known.
+    spl: float = float("nan")
+
+    @classmethod
+    def of(cls, episode: int, r: EpisodeResult) -> EpisodePoint:
+        return cls(
+            episode, r.objective, r.reached, r.time_s, r.path_length_m, r.collision_time_s, r.noise_level,
+            spl(r.reached, r.terms.d_best, r.path_length_m),
+        )  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True)
+class EvaluationPoint:
+    """The best policy so far, run greedily from the fixed evaluation starts after `episode` episodes."""
+
+    episode: int
+    objective_mean: float
+    objective_std: float
+    reached_fraction: float
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeReplay:
+    """What drove episode `episode` beyond the run's spec and seed: with them, enough to drive it again exactly.
+
+    `network`: the flat parameters of the network that drove it (learners with a network; 41 numbers for the
+    paper's 2-10-1). `rng`: the learner's generator state when the episode started, kept only when the policy
+    drew from it while driving (None: the policy is deterministic given its network).
+    """
+
+    episode: int
+    network: list[float] | None
+    rng: dict[str, Any] | None
 
 
 @dataclass(frozen=True, slots=True)

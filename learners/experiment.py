@@ -20,11 +20,11 @@ from typing import Any
 import numpy as np
 
 from learners import worker_start
-from learners.events import ConvergedNetwork, CurvePoints, Done, TrainingEvent
+from learners.events import ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint, TrainingEvent
 from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
 from learners.stages import RunStage, first_episodes
-from learners.training import EpisodePoint, EvaluationPoint, RunSpec, execute
+from learners.training import RunSpec, execute
 from sim.scenario import Scenario
 
 
@@ -169,8 +169,9 @@ def _stage_column(config: ExperimentSpec) -> list[int] | None:
 
 def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
     # here, not at the top: onnx and matplotlib would add to every spawned worker's start-up
-    from learners.network_file import Network, Provenance, save_json
+    from learners.network_file import Network, save_json
     from learners.plots import plot_curves
+    from learners.provenance import run_provenance
 
     out.mkdir(parents=True, exist_ok=True)
     stage_of = _stage_column(config)
@@ -194,7 +195,7 @@ def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path,
         if o.network is None:
             continue
         arch = MLPArchitecture(**o.network.architecture)
-        prov = Provenance.of_run(specs[o.learner, o.run], label=o.learner, run_index=o.run)
+        prov = run_provenance(specs[o.learner, o.run], label=o.learner, run_index=o.run)
         nets.mkdir(exist_ok=True)
         save_json(Network.from_params(arch, np.array(o.network.params), provenance=prov),
                   nets / f"{o.learner}-run{o.run:02d}.json")  # fmt: skip

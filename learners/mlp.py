@@ -36,11 +36,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from learners.network_inputs import HEADING_SCALE_DEG
 from sim.native import policies as native
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
-
-HEADING_SCALE_DEG = 180.0
-"""x1 = |heading_diff| / 180: heading differences never exceed 180 degrees (section 2.1)."""
 
 
 @dataclass(frozen=True, slots=True)

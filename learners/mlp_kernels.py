@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from learners.mlp import HEADING_SCALE_DEG
+from learners.network_inputs import HEADING_SCALE_DEG
 
 # fastmath without "nnan"/"ninf": we only want reassociation and FMA contraction for vectorisation,
 # not licence to miscompile an infinite or NaN reading. error_model="numpy" matters more: numba's

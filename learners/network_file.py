@@ -29,16 +29,14 @@ import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, ValidationError, model_validator
 
-from learners.mlp import HEADING_SCALE_DEG, MLPArchitecture, MLPPolicy, pack, unpack
+from learners.mlp import MLPArchitecture, MLPPolicy, pack, unpack
+from learners.network_inputs import HEADING_SCALE_DEG
 from learners.version import evonav_version
-
-if TYPE_CHECKING:
-    from learners.training import RunSpec
 
 FORMAT_NAME = "evonav.path-quality-network"
 FORMAT_VERSION = 1
@@ -174,22 +172,6 @@ class Provenance(BaseModel):
         fields.setdefault("evonav_version", evonav_version())
         fields.setdefault("created_at", datetime.now(UTC))
         return cls(**fields)
-
-    @classmethod
-    def of_run(cls, spec: RunSpec, *, label: str, run_index: int, **context: Any) -> Provenance:
-        """Where a run's converged network came from: the same fields from `evonav train` and the service.
-
-        The world's and platform's names, the learner's kind and every parameter (defaults included), the
-        run's seed and episodes, its label and index in its experiment; `context` adds what the caller knows
-        besides (the service: its experiment and run ids, the time it was stored).
-        """
-        from learners.registry import learner_params  # here: reading or writing a file needs no learner
-
-        params = learner_params(spec.learner, spec.learner_params).model_dump(mode="json")
-        final = spec.final_scenario()  # a staged run's network was trained last in its last stage's world
-        return cls.current(scenario=final.name, platform=final.platform, learner=spec.learner,
-                           learner_params=params, seed=spec.seed, episodes=spec.episodes, label=label,
-                           run_index=run_index, **context)  # fmt: skip
 
 
 class Network(BaseModel):

@@ -27,11 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from learners import worker_start
-from learners.events import Checkpoint, CurvePoints, Done, TrainingEvent
+from learners.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
 from learners.experiment import run_seed
 from learners.finals import FINAL_METRICS, final_metrics_of_points
 from learners.study_results import LearnerRuns, PointRuns, compare_rows, results_csv, results_rows, verdict_counts
-from learners.training import EvaluationPoint, RunSpec, execute
+from learners.training import RunSpec, execute
 
 PLAN_FILE = "study.json"
 CHECKPOINT_EVERY = 100

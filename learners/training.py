@@ -19,23 +19,28 @@ softmax). `Run.replay_episode` rebuilds that policy and drives the same episode,
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from learners.base import Learner
+from learners.events import (
+    Checkpoint,
+    ConvergedNetwork,
+    CurvePoints,
+    Done,
+    EpisodePoint,
+    EpisodeReplay,
+    EvaluationPoint,
+    TrainingEvent,
+)
 from learners.gate import EpisodeGate
 from learners.registry import learner_params, make_learner
 from learners.stages import RunStage, first_episodes, stage_index
 from sim.episode import EpisodeResult, Simulator
-from sim.metrics import spl
 from sim.policy import PathQualityPolicy
 from sim.scenario import Scenario
-
-if TYPE_CHECKING:
-    from learners.events import TrainingEvent
 
 LEARNER_STREAM = 0
 EPISODE_STREAM = 1
@@ -98,52 +103,6 @@ class RunSpec(BaseModel):
     def final_scenario(self) -> Scenario:
         """The world the run ends in: where its converged network was trained last."""
         return self.all_stages()[-1].scenario
-
-
-@dataclass(frozen=True, slots=True)
-class EpisodePoint:
-    """One point of a learning curve."""
-
-    episode: int
-    objective: float
-    reached: bool
-    time_s: float
-    path_length_m: float
-    collision_time_s: float
-    noise_level: float
-    # Success weighted by path length, the straight line as the shortest path (sim/metrics.py); NaN: not known.
-    spl: float = float("nan")
-
-    @classmethod
-    def of(cls, episode: int, r: EpisodeResult) -> EpisodePoint:
-        return cls(
-            episode, r.objective, r.reached, r.time_s, r.path_length_m, r.collision_time_s, r.noise_level,
-            spl(r.reached, r.terms.d_best, r.path_length_m),
-        )  # fmt: skip
-
-
-@dataclass(frozen=True, slots=True)
-class EvaluationPoint:
-    """The best policy so far, run greedily from the fixed evaluation starts after `episode` episodes."""
-
-    episode: int
-    objective_mean: float
-    objective_std: float
-    reached_fraction: float
-
-
-@dataclass(frozen=True, slots=True)
-class EpisodeReplay:
-    """What drove episode `episode` beyond the run's spec and seed: with them, enough to drive it again exactly.
-
-    `network`: the flat parameters of the network that drove it (learners with a network; 41 numbers for the
-    paper's 2-10-1). `rng`: the learner's generator state when the episode started, kept only when the policy
-    drew from it while driving (None: the policy is deterministic given its network).
-    """
-
-    episode: int
-    network: list[float] | None
-    rng: dict[str, Any] | None
 
 
 class EpisodeWatcher(Protocol):
@@ -303,8 +262,6 @@ def execute(
     With the test harness's gate set (learners/gate.py), a run is paced, and held before the episodes it names
     after reporting every episode before them (an `emit` with a `flush` method is flushed).
     """
-    from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done  # events.py builds on this module
-
     gate = EpisodeGate.from_environment()
     run = Run(spec, checkpoint)
     points: list[EpisodePoint] = []

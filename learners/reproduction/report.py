@@ -9,7 +9,6 @@ they read change.
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import time
 from collections import Counter
@@ -20,9 +19,10 @@ import numpy as np
 
 from learners.reproduction import figures, paths, transfer
 from learners.reproduction import measures as m
+from learners.reproduction.cache import cached
 from learners.reproduction.findings import PAPER_TABLE1, VERDICTS, Evidence, judge_all
 from learners.reproduction.items import DENSITIES, ITEMS, NOISE_LEVELS, RAMP, TUNED_RULE_BASED
-from learners.reproduction.runs import Curves, StudyRuns, load
+from learners.reproduction.runs import StudyRuns, best_network, load
 from learners.version import evonav_version
 
 CURVE_FIGURES = {  # item -> (the study it reads, its point, title)
@@ -36,25 +36,6 @@ CURVE_FIGURES = {  # item -> (the study it reads, its point, title)
 RAMPED = {"fig12", "fig13"}
 
 
-def cached(path: Path, key: Any, compute) -> Any:
-    try:
-        saved = json.loads(path.read_text())
-        if saved.get("key") == key:
-            return saved["value"]
-    except (FileNotFoundError, json.JSONDecodeError):
-        pass
-    value = compute()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"key": key, "value": value}))
-    return value
-
-
-def _best(ne: Curves) -> int:
-    """The network with the best final performance in training: chosen without looking at the lab."""
-    finals = [f if f is not None and math.isfinite(f) else -math.inf for f in ne.final()]
-    return int(np.argmax(finals))
-
-
 def evidence(out: Path, seed: int) -> Evidence:
     studies = {name: load(out, name) for name, item in ITEMS.items() if item.body is not None}
     ev = Evidence(studies)
@@ -62,7 +43,7 @@ def evidence(out: Path, seed: int) -> Evidence:
     ne = fig8.only.curves.get("neuroevolution") if fig8 else None
     if ne is not None and ne.n >= 2 and all(n is not None for n in ne.networks):
         key = {"runs": ne.runs, "seed": seed, "tuned": TUNED_RULE_BASED}
-        best = _best(ne)
+        best = best_network(ne)
         ev.table1 = cached(out / "table1.json", key, lambda: transfer.table1(ne.networks, best, TUNED_RULE_BASED, seed))
 
         def fig9() -> dict[str, Any]:

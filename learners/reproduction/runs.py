@@ -8,6 +8,7 @@ how many runs a number rests on.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,12 @@ class Curves:
 
     def final(self, metric: str = "final_performance") -> list[float | None]:
         return [f.get(metric) for f in self.finals]
+
+
+def best_network(curves: Curves) -> int:
+    """The run whose network had the best final performance in training: chosen without looking at the lab."""
+    finals = [f if f is not None and math.isfinite(f) else -math.inf for f in curves.final()]
+    return int(np.argmax(finals))
 
 
 @dataclass

@@ -8,8 +8,9 @@ from typing import Any
 
 from learners.reproduction import findings as fd
 from learners.reproduction import paths, transfer
+from learners.reproduction.cache import cached
 from learners.reproduction.items import TUNED_RULE_BASED
-from learners.reproduction.runs import Curves, Point, StudyRuns, load
+from learners.reproduction.runs import Curves, Point, StudyRuns, best_network, load
 from learners.reproduction.sensitivity import NOISE_VARIANTS
 from learners.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim.scenario import Scenario
@@ -102,7 +103,6 @@ def _paths_and_f8b(base: fd.Evidence, study: StudyRuns | None, out: Path, seed: 
     """F8b from a dense variant's curves and F9 from its networks driven from figure 9's starts in its world."""
     if study is None:
         return []
-    from learners.reproduction.report import cached  # one cache rule for every driven table
 
     md = [title, "", note, "", f"| {column} | F8b | F9 |", "|---|---|---|"]
     for p in study.points:
@@ -184,9 +184,8 @@ def _speed_maps(base: fd.Evidence, out: Path, seed: int) -> list[str]:
     ne = fig8.only.curves.get("neuroevolution") if fig8 else None
     if ne is None or ne.n < 2 or base.table1 is None:
         return []
-    from learners.reproduction.report import _best, cached  # one cache rule and one best network for every table
 
-    best_net = _best(ne)
+    best_net = best_network(ne)
 
     def compute() -> list[dict[str, Any]]:
         rows = []

@@ -17,7 +17,7 @@ import sqlalchemy as sa
 from alembic import op
 from sqlalchemy.orm import Session
 
-from learners.training import EpisodeReplay
+from learners.events import EpisodeReplay
 from server.db import replay_store
 
 # revision identifiers, used by Alembic.

@@ -78,7 +78,7 @@ def load_stages_file(path: Path) -> list[dict[str, Any]]:
 
 def check_stages(stages: list[dict[str, Any]]) -> list[RunStage]:
     """The stages as a run trains them; ValueError naming the stage and field otherwise (the API's checks)."""
-    from server.services.experiments import resolve_scenario  # here: the service's modules, only when used
+    from server.services.scenarios import resolve_scenario  # here: the service's modules, only when used
 
     out, problems = [], []
     for i, raw in enumerate(stages):

@@ -22,7 +22,7 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import POINT_FIELDS, latest_rows
-from learners.training import EpisodePoint
+from learners.events import EpisodePoint
 from server.db.blocks import Merge, write_blocks
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 

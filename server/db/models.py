@@ -219,7 +219,7 @@ class NetworkRecord(Base):
 class ReplayBlock(Base):
     """What drove episodes [block * REPLAY_BLOCK, block * REPLAY_BLOCK + count) of one run, beyond its spec and seed.
 
-    Per episode (learners.training.EpisodeReplay): the network that drove it and, when the policy drew from the
+    Per episode (learners.events.EpisodeReplay): the network that drove it and, when the policy drew from the
     learner's generator while driving, the generator's state at the episode's start. With the run's seed (start
     and noise: episode_rng(seed, episode)) that is enough to drive the episode again exactly. The format is
     server/db/replay_store.py's.

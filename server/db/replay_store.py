@@ -1,6 +1,6 @@
 """Episode replays, stored compactly: blocks of REPLAY_BLOCK episodes per run, an array per field.
 
-An episode's replay (learners.training.EpisodeReplay) is the network that drove it (41 float64 for the paper's
+An episode's replay (learners.events.EpisodeReplay) is the network that drove it (41 float64 for the paper's
 2-10-1) and, when the policy drew from the learner's generator while driving, the generator's state at the
 episode's start. Episode e of a run lives in block e // REPLAY_BLOCK at slot e % REPLAY_BLOCK, so each
 (run, episode) has one place, as in server/db/curve_store.py: a replay sent again overwrites its slot, and a slot
@@ -23,7 +23,7 @@ from sqlalchemy import Row, delete, select, update
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
-from learners.training import EpisodeReplay
+from learners.events import EpisodeReplay
 from server.db.blocks import Merge, write_blocks
 from server.db.models import REPLAY_BLOCK, ReplayBlock
 

@@ -24,8 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done
-from learners.training import EpisodePoint, EvaluationPoint
+from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint
 from sim.episode import EpisodeResult
 from sim.trajectory import Trajectory
 

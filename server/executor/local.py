@@ -42,7 +42,7 @@ from typing import Any
 from learners import worker_start
 from server.executor import worker
 from server.executor.events import Done, ExecutorEvent, Exited, Frame, RunEvent, ends_run
-from server.executor.worker import Assign, SetWatched
+from server.executor.inbox import Assign, SetWatched
 
 log = logging.getLogger(__name__)
 

@@ -24,8 +24,7 @@ from sqlalchemy import ColumnElement, delete, insert
 from sqlalchemy.orm import Session
 
 from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, CurvePoints
-from learners.training import EvaluationPoint
+from learners.events import Checkpoint, CurvePoints, EvaluationPoint
 from server.db import curve_store, replay_store
 from server.db.models import CheckpointRecord, EvaluationRecord, RunRecord
 from server.db.run_keys import run_keys

@@ -24,7 +24,7 @@ from sqlalchemy.orm import Session
 
 from learners.curve_arrays import CurveArrays
 from learners.finals import EPISODE_FINALS, final_metrics
-from learners.network_file import Provenance
+from learners.provenance import run_provenance
 from learners.training import RunSpec
 from server.db import curve_store, replay_store
 from server.db.base import utcnow
@@ -296,7 +296,7 @@ class Recorder:
         run.final_performance = run.final_metrics["final_performance"]
         if done.network is not None:
             exp = run.experiment
-            provenance = Provenance.of_run(
+            provenance = run_provenance(
                 run_spec(exp, run),
                 label=run.learner,
                 run_index=run.run_index,

@@ -1,7 +1,7 @@
 """Watching a run from inside its worker: recording an episode now and then, and sending it without waiting.
 
 The executor tells a worker that its run is watched with a `SetWatched` on the worker's duplex pipe; the
-worker's `Inbox` (worker.py) reads those between episodes, at most every `LOOK_EVERY_S` (a poll of the pipe is a
+worker's `Inbox` (inbox.py) reads those between episodes, at most every `LOOK_EVERY_S` (a poll of the pipe is a
 system call, a few microseconds: per episode, 1-2% of a fast learner's time, for news that comes once a viewing).
 While watched, `RunWatcher` asks `execute` to record one episode at most every `FRAME_EVERY_S` seconds (the
 viewer plays them at real time, so more would only be dropped), and hands each, as a `Frame`, to `FrameSender`: a
@@ -15,14 +15,11 @@ import contextlib
 import threading
 import time
 from multiprocessing.connection import Connection
-from typing import TYPE_CHECKING
 
-from learners.training import EpisodePoint
+from learners.events import EpisodePoint
 from server.executor.events import Frame
+from server.executor.inbox import Inbox
 from sim.episode import EpisodeResult
-
-if TYPE_CHECKING:
-    from server.executor.worker import Inbox
 
 FRAME_EVERY_S = 1.0
 LOOK_EVERY_S = 0.1  # how soon a worker notices that its run is watched (or no longer is)

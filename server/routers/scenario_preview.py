@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from server.errors import InvalidInput
 from server.schemas.common import INVALID, error
 from server.schemas.experiments import ScenarioChoice
-from server.services.experiments import resolve_scenario
+from server.services.scenarios import resolve_scenario
 
 router = APIRouter(tags=["catalog"], responses=INVALID)
 

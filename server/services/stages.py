@@ -12,6 +12,7 @@ from learners.registry import learner_class
 from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound
 from server.schemas.experiments import ExperimentCreate
+from server.services.scenarios import resolve_scenario
 
 Problems = list[dict[str, Any]]
 
@@ -19,8 +20,6 @@ Problems = list[dict[str, Any]]
 def resolve_stages(request: ExperimentCreate) -> tuple[list[dict[str, Any]], Problems]:
     """Each stage as stored: {episodes, first_episode, fitness, scenario_request, scenario}; or the problems,
     each located at its stage (`["body", "stages", i, "scenario", ...]`)."""
-    from server.services.experiments import resolve_scenario  # experiments builds on this module
-
     assert request.stages is not None
     stages: list[dict[str, Any]] = []
     problems: Problems = []

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from learners.curve_arrays import RNG_DTYPE, CurveArrays, pack_rng, unpack_rng
-from learners.events import CurvePoints
-from learners.training import EpisodePoint, EpisodeReplay, RunSpec, execute
+from learners.events import CurvePoints, EpisodePoint, EpisodeReplay
+from learners.training import RunSpec, execute
 from sim.presets import load_preset
 
 

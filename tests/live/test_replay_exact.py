@@ -6,8 +6,8 @@ from dataclasses import asdict
 
 import pytest
 
-from learners.events import CurvePoints, TrainingEvent
-from learners.training import EpisodePoint, Run, RunSpec, execute
+from learners.events import CurvePoints, EpisodePoint, TrainingEvent
+from learners.training import Run, RunSpec, execute
 from sim.episode import EpisodeResult
 from sim.presets import load_preset
 

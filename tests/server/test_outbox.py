@@ -13,8 +13,8 @@ import time
 from test_local_executor import make_executor, spec_json, until  # noqa: F401 (a fixture)
 
 from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, CurvePoints, Done, EvaluationPoint
-from learners.training import EpisodePoint, EpisodeReplay, RunSpec, execute
+from learners.events import Checkpoint, CurvePoints, Done, EpisodePoint, EpisodeReplay, EvaluationPoint
+from learners.training import RunSpec, execute
 from server.executor.events import Exited, Started
 from server.executor.outbox import Outbox, StopCheck
 from sim.presets import load_preset

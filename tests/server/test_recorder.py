@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from sqlalchemy import select, text, update
 
-from learners.training import EpisodePoint
+from learners.events import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.engine import Database
 from server.db.models import CheckpointRecord, EvaluationRecord, ExperimentRecord, NetworkRecord, RunRecord

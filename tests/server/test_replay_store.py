@@ -7,8 +7,7 @@ import pytest
 from sqlalchemy import func, select
 
 from learners.curve_arrays import CurveArrays
-from learners.events import CurvePoints
-from learners.training import EpisodePoint, EpisodeReplay
+from learners.events import CurvePoints, EpisodePoint, EpisodeReplay
 from server.db import replay_store
 from server.db.engine import Database
 from server.db.models import REPLAY_BLOCK, ReplayBlock

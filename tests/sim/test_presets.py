@@ -189,7 +189,7 @@ query = create_app().openapi()["paths"]["/api/networks/{network_id}/replay"]["ge
 assert gap["schema"]["anyOf"][0] == {"type": "number", "minimum": 0.4, "maximum": 2.0}
 
 from server.schemas.experiments import ScenarioChoice  # POST /api/experiments' scenario
-from server.services.experiments import resolve_scenario
+from server.services.scenarios import resolve_scenario
 scenario, problems = resolve_scenario(ScenarioChoice(preset="corridor", parameters={"gap_m": 1.6}))
 assert not problems and scenario == wide.model_dump(mode="json")
 _, problems = resolve_scenario(ScenarioChoice(preset="corridor", parameters={"gap_m": 0.1}))
