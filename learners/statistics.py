@@ -175,13 +175,6 @@ def summarise(values: Iterable[float | None]) -> Summary:
     return Summary(n, mean, sd, mean - half, mean + half)
 
 
-def ci95_half_width(sd_sample: float, n: int) -> float | None:
-    """The half-width of the 95% t interval of a mean over n runs with sample sd `sd_sample` (None below 2)."""
-    if n < 2 or not math.isfinite(sd_sample):
-        return None
-    return t_critical(n - 1) * sd_sample / math.sqrt(n)
-
-
 # -- two learners ----------------------------------------------------------------------------------------------
 
 

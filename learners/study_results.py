@@ -75,10 +75,6 @@ def results_rows(points: Sequence[PointRuns], metric: str = "final_performance")
     return rows
 
 
-def learner_labels(points: Sequence[PointRuns]) -> list[str]:
-    return list(dict.fromkeys(le.label for p in points for le in p.learners))
-
-
 def compare_rows(
     points: Sequence[PointRuns], a: str, b: str, metric: str = "final_performance"
 ) -> list[dict[str, Any]]:

@@ -21,7 +21,7 @@ Two implementations share one `read(x, y, heading, out)` signature:
 from __future__ import annotations
 
 import math
-from typing import Literal, Protocol
+from typing import Literal
 
 import numpy as np
 import pymunk
@@ -29,16 +29,6 @@ from numba import njit
 
 from sim.geometry import ObstacleArrays, sonar_frame
 from sim.platform import SonarRing
-
-
-class SonarModel(Protocol):
-    """What the simulator needs from a sonar ring model."""
-
-    n_sonars: int
-    range_m: float
-
-    def read(self, x: float, y: float, heading: float, out: np.ndarray) -> None: ...
-
 
 # --------------------------------------------------------------------------------------------------
 # Exact cone sonar (numba)

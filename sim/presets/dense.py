@@ -23,11 +23,6 @@ def _layout() -> tuple[dict[str, Any], ...]:
     return tuple(json.loads(text)["obstacles"])
 
 
-def layout_size() -> int:
-    """How many obstacles the nested list holds."""
-    return len(_layout())
-
-
 def dense_world(count: int) -> dict[str, Any]:
     """The dense world with the first `count` obstacles of the nested list."""
     # Starts are narrowed to the far edge of the arena so that every path crosses the obstacle field
