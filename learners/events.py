@@ -19,7 +19,7 @@ import numpy as np
 
 from learners.mlp import MLPArchitecture
 from sim.episode import EpisodeResult
-from sim.metrics import spl
+from sim.spl import spl
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,7 +33,7 @@ class EpisodePoint:
     path_length_m: float
     collision_time_s: float
     noise_level: float
-    # Success weighted by path length, the straight line as the shortest path (sim/metrics.py); NaN: not known.
+    # Success weighted by path length, the straight line as the shortest path (sim/spl.py); NaN: not known.
     spl: float = float("nan")
 
     @classmethod

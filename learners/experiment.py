@@ -21,7 +21,7 @@ import numpy as np
 
 from learners import worker_start
 from learners.events import ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint, TrainingEvent
-from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance
+from learners.finals import FINAL_PERFORMANCE, final_mean, final_performance
 from learners.mlp import MLPArchitecture
 from learners.stages import RunStage, first_episodes
 from learners.training import RunSpec, execute

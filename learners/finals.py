@@ -1,13 +1,22 @@
-"""What one run scores when it ends: one number per run for each quantity a study reports.
+"""What one run scores when it ends: the final window, and one number per run for each quantity a study reports.
 
-The paper's final performance is a run's mean objective over its last 10% of episodes (learners/metrics.py has
-the rule: the last ceil(n / 10), NaN left out, None when empty); the navigation metrics are summarised over the
-same episodes by the same rule, so they describe the same converged behaviour:
+One rule, used by `evonav train`, the service, the comparisons and the studies. The paper judges a learner by
+where its learning curve ends; here that is the *final performance* of a run, the mean objective (equation 1)
+over its last 10% of episodes, exactly:
+
+- the window is the last ceil(n / 10) episodes of a run of n episodes, and at least one (n = 15 averages the
+  last 2 episodes, n = 2000 the last 200); rounding up means a short run is never judged on fewer than 10% of
+  its episodes;
+- an episode without a value (NaN: a point not stored) is left out of the mean, and does not widen the window;
+- a window with no value at all (no episodes, or none stored) has no final performance: None, never NaN.
+
+The navigation metrics are summarised over the same episodes by the same rule, so they describe the same
+converged behaviour:
 
 - `final_performance`: mean objective (equation 1);
 - `success_rate`: the fraction of those episodes that reached the destination;
 - `collision_time_s`, `time_s`, `path_length_m`: their means;
-- `spl`: mean success weighted by path length (sim/metrics.py: the straight line as the shortest path);
+- `spl`: mean success weighted by path length (sim/spl.py: the straight line as the shortest path);
 - `greedy_performance`, `greedy_success_rate`: the run's last greedy evaluation (its best policy driven from the
   fixed evaluation starts after the last episode): mean objective and the fraction of starts reached.
 
@@ -23,7 +32,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learners.metrics import final_mean
+FINAL_DIVISOR = 10  # the window is the last 1 / FINAL_DIVISOR of a run's episodes
+FINAL_PERFORMANCE = (
+    "a run's mean objective (equation 1) over its last 10% of episodes (the last ceil(n / 10), at least 1, "
+    "of its n episodes; episodes without a stored point are left out)"
+)
+
+
+def final_window(episodes: int) -> int:
+    """How many of a run's last episodes its final performance averages: ceil(episodes / 10), at least 1."""
+    if episodes < 0:
+        raise ValueError(f"a run has 0 or more episodes, not {episodes}")
+    return max(1, -(-episodes // FINAL_DIVISOR))
+
+
+def final_mean(values: Sequence[float] | np.ndarray) -> float | None:
+    """The mean of the values of the final window, NaN left out; None when the window holds no number."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 1:
+        raise ValueError(f"expected one value per episode (a 1-D sequence), got shape {v.shape}")
+    window = v[-final_window(v.size) :]
+    window = window[~np.isnan(window)]
+    return float(window.mean()) if window.size else None
+
+
+def final_performance(objectives: Sequence[float] | np.ndarray) -> float | None:
+    """A run's final performance from its objectives in episode order (the module's rule)."""
+    return final_mean(objectives)
+
 
 EPISODE_FINALS = {
     "final_performance": "objective",
@@ -38,24 +74,26 @@ FINAL_METRICS = (*EPISODE_FINALS, *GREEDY_FINALS)
 
 
 @dataclass(frozen=True)
-class FinalMetric:
+class MetricDescription:
+    """How a final metric is named, labelled and judged (a higher value better or worse)."""
+
     name: str
     label: str
     unit: str
     higher_is_better: bool
 
 
-DESCRIPTIONS: dict[str, FinalMetric] = {
+DESCRIPTIONS: dict[str, MetricDescription] = {
     m.name: m
     for m in (
-        FinalMetric("final_performance", "final performance (equation 1)", "", True),
-        FinalMetric("success_rate", "success rate", "", True),
-        FinalMetric("collision_time_s", "collision time", "s", False),
-        FinalMetric("time_s", "episode time", "s", False),
-        FinalMetric("path_length_m", "path length", "m", False),
-        FinalMetric("spl", "SPL (success weighted by path length)", "", True),
-        FinalMetric("greedy_performance", "greedy evaluation: performance (equation 1)", "", True),
-        FinalMetric("greedy_success_rate", "greedy evaluation: success rate", "", True),
+        MetricDescription("final_performance", "final performance (equation 1)", "", True),
+        MetricDescription("success_rate", "success rate", "", True),
+        MetricDescription("collision_time_s", "collision time", "s", False),
+        MetricDescription("time_s", "episode time", "s", False),
+        MetricDescription("path_length_m", "path length", "m", False),
+        MetricDescription("spl", "SPL (success weighted by path length)", "", True),
+        MetricDescription("greedy_performance", "greedy evaluation: performance (equation 1)", "", True),
+        MetricDescription("greedy_success_rate", "greedy evaluation: success rate", "", True),
     )
 }
 

@@ -30,7 +30,7 @@ from learners import worker_start
 from learners.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
 from learners.experiment import run_seed
 from learners.finals import FINAL_METRICS, final_metrics_of_points
-from learners.study_results import LearnerRuns, PointRuns, compare_rows, results_csv, results_rows, verdict_counts
+from learners.study_statistics import LearnerRuns, PointRuns, compare_rows, results_csv, results_rows, verdict_counts
 from learners.training import RunSpec, execute
 
 PLAN_FILE = "study.json"

@@ -13,7 +13,7 @@ Reported, each with its 95% confidence interval over runs (Student's t; differen
 - the initial performance in the target world (the first 10% of its episodes there: what the staged learner
   brings, the "jumpstart" of the transfer literature), staged and from scratch, and their difference;
 - final performance in the target world: the mean objective of the last 10% of the `T` target episodes
-  (learners/metrics.py's rule), staged and from scratch (at its episode `T`, and at its own end if it trains
+  (learners/finals.py's rule), staged and from scratch (at its episode `T`, and at its own end if it trains
   longer), their difference, and the difference relative to the from-scratch value;
 - episodes to reach a threshold in the target world. The objective is a cost (equation 1: 0 is a perfect
   episode, values are negative), so "90% of the from-scratch final performance" would be a level above where
@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from learners import statistics
-from learners.metrics import final_window
+from learners.finals import final_window
 
 DEFAULT_THRESHOLD = 0.9
 

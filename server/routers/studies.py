@@ -10,7 +10,7 @@ from fastapi.params import Depends
 
 from learners import study as model
 from learners.finals import DESCRIPTIONS
-from learners.study_results import compare_rows, metric_descriptions, results_csv, results_rows, verdict_counts
+from learners.study_statistics import compare_rows, metric_descriptions, results_csv, results_rows, verdict_counts
 from server.db.models import StudyRecord
 from server.deps import DatabaseDep, SessionDep, SettingsDep, SupervisorDep
 from server.errors import InvalidInput

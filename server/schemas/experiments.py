@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
-from learners.metrics import FINAL_PERFORMANCE
+from learners.finals import FINAL_PERFORMANCE
 from learners.registry import LEARNERS
 from learners.stages import DEFAULT_FITNESS_ON_TRANSFER, FitnessOnTransfer
 from server.status import Status

@@ -13,7 +13,7 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.metrics import FINAL_PERFORMANCE
+from learners.finals import FINAL_PERFORMANCE
 from learners.statistics import summarise
 from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments

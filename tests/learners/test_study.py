@@ -8,7 +8,7 @@ import pytest
 
 from learners.finals import final_metrics, final_metrics_of_points
 from learners.study import Axis, PathError, apply, locate, point_at, point_body, point_count, point_name, point_values
-from sim.metrics import spl
+from sim.spl import spl
 
 BASE = {
     "scenario": {"preset": "density"},

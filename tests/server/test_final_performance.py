@@ -1,4 +1,4 @@
-"""One rule for a run's final performance (learners.metrics), and `evonav train` and the service agree on it.
+"""One rule for a run's final performance (learners.finals), and `evonav train` and the service agree on it.
 
 The same experiment (scenario, learners, episodes, runs, seed) trained by the command line and by the service
 gives the same runs, episode for episode (run seeds and episode generators are the same), so each run's final
@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from server_harness import LiveServer
 
-from learners.metrics import FINAL_PERFORMANCE, final_mean, final_performance, final_window
+from learners.finals import FINAL_PERFORMANCE, final_mean, final_performance, final_window
 
 
 @pytest.mark.parametrize(("episodes", "window"), [(0, 1), (1, 1), (9, 1), (10, 1), (11, 2), (15, 2), (25, 3),

@@ -11,7 +11,7 @@ from server_harness import LiveServer, experiment_body
 
 from learners.events import CurvePoints
 from learners.experiment import run_seed
-from learners.metrics import final_window
+from learners.finals import final_window
 from learners.stages import RunStage
 from learners.training import RunSpec, execute
 
