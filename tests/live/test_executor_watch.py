@@ -53,7 +53,8 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over(process_ga
     try:
         t0 = time.monotonic()
         executor.submit(1, spec_json(EPISODES), None)
-        quiet = collect(executor, 4.0)
+        quiet = collect(executor, 0, until=(1, CurveArrays))  # training (a worker starts slower on a loaded machine)
+        quiet += collect(executor, 3.0)  # unwatched
         assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet, 1)
 
         executor.watch(1, True)

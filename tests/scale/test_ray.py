@@ -193,10 +193,14 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(
     from server.executor.ray_backend import RayExecutor
     from sim.presets import load_preset
 
-    def collect(seconds: float) -> list:
+    def collect(seconds: float, until: type | None = None) -> list:
+        """Events for `seconds`, or (`until`) until the first of that type, within `seconds`."""
         events, deadline = [], time.monotonic() + seconds
         while time.monotonic() < deadline:
             events.extend(executor.poll(0.1))
+            if until is not None and any(isinstance(e, until) for _, e in events):
+                return events
+        assert until is None, f"no {until.__name__} within {seconds} s: {[type(e).__name__ for _, e in events]}"
         return events
 
     def frames(events: list) -> list[Frame]:
@@ -209,8 +213,10 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(
     executor = RayExecutor(address=ray_cluster, batch=5, grace_s=2.0)
     try:
         executor.submit(1, spec.model_dump_json(), None)
-        quiet = collect(6.0)
-        assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet)
+        # A Ray worker for the job's runtime environment starts first: seconds, more on a loaded machine.
+        quiet = collect(120.0, until=CurveArrays)
+        quiet += collect(4.0)  # training, unwatched
+        assert not frames(quiet)
         executor.watch(1, True)
         watched = collect(5.0)
         got = frames(watched)
