@@ -32,6 +32,7 @@ def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from server.app import create_app
+    from server.cli.listen import PortUnavailable, bind, dashboard_url
     from server.db.lock import DatabaseInUse, DatabaseUnavailable, instance_lock
     from server.executor.choice import ExecutorUnavailable, check
     from server.settings import Settings
@@ -46,14 +47,20 @@ def run(args: argparse.Namespace) -> int:
         if lock is not None:
             lock.acquire()
             lock.release()
-    # in use, unreachable, a data directory we may not write, an executor that is not installed
-    except (DatabaseInUse, DatabaseUnavailable, OSError, ExecutorUnavailable) as e:
+        listening = bind(settings.host, settings.port)
+    # in use, unreachable, a data directory we may not write, an executor that is not installed, a taken port
+    except (DatabaseInUse, DatabaseUnavailable, PortUnavailable, OSError, ExecutorUnavailable) as e:
         print(f"evonav: error: {e}", file=sys.stderr)
         return 2
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    # The live view's viser server listens on an internal port of its own, which the dashboard proxies under
+    # /live/; its websockets library announcing that port only misleads a newcomer into opening it.
+    logging.getLogger("websockets").setLevel(max(logging.WARNING, logging.getLogger().level))
+    url = dashboard_url(listening)
     print(
-        f"evonav: serving on http://{settings.host}:{settings.port} (docs at /docs), database {shown_url(settings)}, "
-        f"executor {settings.executor}"
+        f"evonav: the dashboard is at {url} (API docs at {url}docs, live view at {url}live/); database "
+        f"{shown_url(settings)}, executor {settings.executor}",
+        flush=True,
     )
     app = create_app(settings)
     server = uvicorn.Server(
@@ -68,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     # When the database stops being this server's (its file removed or replaced, its lock taken by another
     # server), the supervisor stops writing and asks for this: the same graceful stop as Ctrl-C, then an error.
     app.state.stop_serving = lambda: setattr(server, "should_exit", True)
-    server.run()
+    server.run(sockets=[listening])
     fatal = getattr(app.state, "fatal", None)
     if fatal:
         print(f"evonav: error: {fatal}; the server stopped without writing anything more", file=sys.stderr)

@@ -47,11 +47,11 @@ class Exporter:
     def stop(self) -> None:
         with self._lock:
             if self._server is not None:
-                self._server.stop()
+                viser_adapter.stop_server(self._server)
                 self._server = None
 
     def _studio(self) -> viser.ViserServer:
         if self._server is None:
-            self._server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+            self._server = viser_adapter.start_server(host="127.0.0.1", port=0)
             self._server.scene.set_up_direction("+z")
         return self._server

@@ -38,11 +38,11 @@ class LiveView:
         self._lock = threading.Lock()
 
     def start(self) -> None:
-        server = viser.ViserServer(host="127.0.0.1", port=self._port, label="evonav", verbose=False)
+        server = viser_adapter.start_server(host="127.0.0.1", port=self._port, label="evonav")
         try:
             viser_adapter.check(server)  # a viser whose internals moved is refused here, saying which
         except viser_adapter.ViserInternalsMoved:
-            server.stop()
+            viser_adapter.stop_server(server)
             raise
         server.gui.configure_theme(show_share_button=False, control_width="medium")
         viser_adapter.disable_sharing(server)
@@ -58,7 +58,7 @@ class LiveView:
         for session in sessions:
             session.close()
         if self._server is not None:
-            self._server.stop()
+            viser_adapter.stop_server(self._server)
             self._server = None
 
     @property

@@ -19,6 +19,8 @@ against the installed viser, so an upgrade that moves one fails there, plainly, 
 
 from __future__ import annotations
 
+import contextlib
+import io
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -39,6 +41,21 @@ class ViserInternalsMoved(RuntimeError):
             f"{purpose}. Adapt {ADAPTER} (the one module that uses viser's internals) to this viser, or install "
             "the viser pinned in pyproject.toml."
         )
+
+
+def start_server(**kwargs: Any) -> viser.ViserServer:
+    """A ViserServer, started without its banner. viser prints the banner, which names its own port, whatever
+    `verbose` says; evonav's viser listens on an internal loopback port that the dashboard proxies under /viser/,
+    so a newcomer who opens the printed one finds a bare viewer. The banner goes to stdout alone (public
+    behaviour, no internals), so only the start's own output is set aside."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return viser.ViserServer(**kwargs, verbose=False)
+
+
+def stop_server(server: viser.ViserServer) -> None:
+    """Stop it without its "(viser) Server stopped" line, for the same reason."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
 
 
 def _share_messages() -> tuple[type, type]:
