@@ -17,7 +17,7 @@ export const CURVE_METRICS = [
 ];
 export const BANDS = [
   ["sd", "± 1 standard deviation"],
-  ["ci", "95% confidence interval"],
+  ["ci95", "95% confidence interval"],
   ["both", "both"],
   ["none", "none"],
 ];
@@ -58,7 +58,7 @@ function xs(curve) {
 // One learner's trace group: its mean, a band (+- 1 standard deviation between runs, the 95% confidence interval
 // of the mean, or both) and, on demand, every run's line. The legend says how many runs the mean is over. Points
 // without a value yet (runs still training) are left out.
-export function learnerTraces(curve, { name, group, color, dash = "solid", perRun = false, band = "sd" }) {
+export function learnerTraces(curve, { name, group, color, dash = "solid", perRun = false, band = "sd", hidden = false }) {
   const x = xs(curve);
   const keep = curve.mean.map((m, i) => m !== null && curve.n[i] > 0);
   const kx = x.filter((_, i) => keep[i]);
@@ -107,7 +107,7 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
     meta: { group, role },
   });
   if (band === "sd" || band === "both") traces.push(bandTrace(std, "± std", "band", 0.14));
-  if (band === "ci" || band === "both") traces.push(bandTrace(ci, "95% CI", "ci", 0.3));
+  if (band === "ci95" || band === "both") traces.push(bandTrace(ci, "95% CI", "ci", 0.3));
   const runs = curve.runs ?? Math.max(0, ...curve.n);
   traces.push({
     type: traceType(kx.length),
@@ -121,14 +121,62 @@ export function learnerTraces(curve, { name, group, color, dash = "solid", perRu
     hovertemplate: `${name}<br>episode %{x}<br>mean %{y:.2f} ± %{customdata[0]:.2f} (sd), ± %{customdata[1]:.2f} (95% CI)<extra></extra>`,
     meta: { group, role: "mean", runs },
   });
+  // A learner hidden from the legend (or by the link's ?learners=) stays in it, greyed, one click from shown.
+  if (hidden) for (const t of traces) t.visible = "legendonly";
   return traces;
 }
 
-export function layout({ xTitle = "episode", yTitle = PERFORMANCE, title } = {}) {
+// The y-axis range that fits the shown means (and every run's line when those are shown), padded: a wide band,
+// as the 95% interval of two runs is, would otherwise stretch the axis until the means are flat lines. The band
+// is drawn past the edges, clipped.
+export function fittedRange(traces) {
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const t of traces) {
+    if (t.visible === "legendonly" || !["mean", "runs"].includes(t.meta?.role)) continue;
+    for (const y of t.y) {
+      if (y === null || !Number.isFinite(y)) continue;
+      lo = Math.min(lo, y);
+      hi = Math.max(hi, y);
+    }
+  }
+  if (!Number.isFinite(lo)) return null;
+  const pad = hi > lo ? 0.08 * (hi - lo) : Math.max(1, Math.abs(hi) * 0.1);
+  return [lo - pad, hi + pad];
+}
+
+// Student's t at 95% for 1 to 4 degrees of freedom: what makes an interval of 2 to 5 runs wide.
+const T95 = [12.71, 4.3, 3.18, 2.78];
+
+// A sentence for a chart whose interval rests on few runs (null when every curve has 5 or more).
+export function smallSampleNote(traces, band) {
+  if (band !== "ci95" && band !== "both") return null;
+  const runs = traces.filter((t) => t.meta?.role === "mean").map((t) => t.meta.runs);
+  const fewest = Math.min(...runs);
+  if (!runs.length || fewest >= 5) return null;
+  if (fewest < 2) return "A curve of one run has no confidence interval: its band is empty until a second run ends.";
+  return (
+    `The 95% intervals are wide because n is small: with ${fewest} runs Student's t is ${T95[fewest - 2]} ` +
+    "(1.96 for many runs); more runs narrow them."
+  );
+}
+
+// Which legend groups the reader has hidden by clicking the legend: `callback(hiddenGroups)` after each click.
+export function onLegendToggle(el, callback) {
+  if (el.dataset.legendWatched) return;
+  el.dataset.legendWatched = "1";
+  el.on("plotly_restyle", () => {
+    const hidden = new Set();
+    for (const t of el.data) if (t.meta?.role === "mean" && t.visible === "legendonly") hidden.add(t.meta.group);
+    callback(hidden);
+  });
+}
+
+export function layout({ xTitle = "episode", yTitle = PERFORMANCE, title, yRange = null } = {}) {
   return {
     title: title ? { text: title, font: { size: 14 } } : undefined,
     xaxis: { title: { text: xTitle }, zeroline: false },
-    yaxis: { title: { text: yTitle }, zeroline: false },
+    yaxis: { title: { text: yTitle }, zeroline: false, ...(yRange ? { range: yRange, autorange: false } : {}) },
     legend: { orientation: "h", y: -0.22 },
     margin: { l: 64, r: 16, t: title ? 40 : 16, b: 72 },
     uirevision: "keep",

@@ -2,7 +2,8 @@
 // also by clicking its learning curve: the picked run's objective per episode, with its learner's mean over
 // runs, drawn like the dashboard's curves (web/lib/charts.js, plotly.js from the server).
 
-import { COLORS, draw, layout, PERFORMANCE, purge } from "/web/lib/charts.js";
+import { autoSmooth, readChartState, SMOOTH_MAX, writeChartState } from "/web/lib/chart-state.js";
+import { COLORS, draw, fittedRange, layout, PERFORMANCE, purge } from "/web/lib/charts.js";
 import { create } from "./live.js";
 
 const experiments = document.getElementById("live-experiment");
@@ -10,6 +11,11 @@ const experimentStatus = document.getElementById("live-experiment-status");
 const curve = document.getElementById("live-curve");
 const curveNote = document.getElementById("live-curve-note");
 const holder = document.getElementById("live-panel");
+const smoothInput = document.getElementById("live-smooth");
+// The run's curve is smoothed like the dashboard's (a trailing moving average, by default over 2% of the run),
+// drawn over its raw episodes, which stay clickable; ?smooth= keeps the window in a shared link.
+const chart = { ...readChartState(new URLSearchParams(location.search)), band: "sd", perRun: false, learners: null };
+let autoWindow = 1;
 let panel = null;
 let controller = null;
 let picked = null; // the run the curve shows: clicks replay its episodes
@@ -28,6 +34,7 @@ async function loadExperiments() {
       const o = document.createElement("option");
       o.value = String(e.id);
       o.textContent = `#${e.id} ${e.name} (${e.status})`;
+      o.dataset.episodes = String(e.episodes);
       return o;
     }),
   );
@@ -46,6 +53,10 @@ async function pick() {
   controller = new AbortController();
   const { signal } = controller;
   const id = Number(experiments.value);
+  autoWindow = autoSmooth(Number(experiments.selectedOptions[0]?.dataset.episodes ?? 0));
+  const asked = readChartState(new URLSearchParams(location.search)).smooth;
+  chart.smooth = asked ?? autoWindow;
+  smoothInput.value = String(chart.smooth);
   panel = create({ id, signal });
   holder.replaceChildren(panel.el);
   const runs = await getJSON(`/api/experiments/${id}/runs`, signal);
@@ -54,6 +65,12 @@ async function pick() {
   const learner = document.getElementById("live-learner");
   const redraw = () => drawCurve(id, runs, Number(run.value), signal).catch(show);
   run.addEventListener("change", redraw);
+  smoothInput.onchange = () => {
+    chart.smooth = Math.max(1, Math.min(SMOOTH_MAX, Number.parseInt(smoothInput.value, 10) || autoWindow));
+    smoothInput.value = String(chart.smooth);
+    writeChartState(chart, { autoWindow });
+    redraw();
+  };
   learner.addEventListener("change", () => setTimeout(redraw));
   const params = new URLSearchParams(location.search);
   if (params.get("run")) {
@@ -72,10 +89,15 @@ async function drawCurve(experimentId, runs, runId, signal) {
     return;
   }
   curveNote.textContent = "Loading the curve…";
-  const data = await getJSON(`/api/experiments/${experimentId}/curves?runs=true`, signal);
+  const path = `/api/experiments/${experimentId}/curves?runs=true`;
+  const [data, smoothed] = await Promise.all([
+    getJSON(path, signal),
+    chart.smooth > 1 ? getJSON(`${path}&smooth=${chart.smooth}`, signal) : null,
+  ]);
   const index = data.learners.findIndex((c) => (c.run_values ?? []).some((r) => r.run_id === runId));
-  const mine = data.learners[index];
-  const values = mine?.run_values.find((r) => r.run_id === runId)?.values ?? [];
+  const mine = (smoothed ?? data).learners[index];
+  const values = data.learners[index]?.run_values.find((r) => r.run_id === runId)?.values ?? [];
+  const trend = mine?.run_values.find((r) => r.run_id === runId)?.values ?? values;
   if (!values.some((v) => v !== null)) {
     purge(curve);
     curveNote.textContent = `Run ${picked.index} of ${picked.learner} has no episodes yet (${picked.status}).`;
@@ -96,17 +118,38 @@ async function drawCurve(experimentId, runs, runId, signal) {
     },
     {
       type: "scatter",
-      mode: values.length < 60 ? "lines+markers" : "lines",
+      mode: values.length < 60 ? "lines+markers" : "markers",
       x: mine.episode,
       y: values,
-      name: `${picked.learner}, run ${picked.index}`,
-      line: { color, width: 1.6 },
+      name: `${picked.learner}, run ${picked.index}: each episode`,
+      marker: { color, size: 3, opacity: chart.smooth > 1 ? 0.25 : 0.8 },
+      line: { color, width: 1 },
       hovertemplate: "episode %{x}<br>objective %{y:.2f}<br>click to replay<extra></extra>",
       meta: { role: "run", run: runId },
     },
   ];
-  await draw(curve, traces, { ...layout({ yTitle: PERFORMANCE }), hovermode: "closest", legend: { orientation: "h", y: -0.3 } });
-  curveNote.textContent = `${values.filter((v) => v !== null).length} episodes of run ${picked.index} (${picked.status}).`;
+  if (chart.smooth > 1) {
+    traces.push({
+      type: "scatter",
+      mode: "lines",
+      x: mine.episode,
+      y: trend,
+      name: `${picked.learner}, run ${picked.index}: smoothed over ${chart.smooth}`,
+      line: { color, width: 2.2 },
+      hoverinfo: "skip",
+      meta: { role: "mean", smoothed: chart.smooth },
+    });
+  }
+  // The axis fits the smoothed curves, so single bad episodes (a collision's -400) do not flatten them.
+  const fitted = fittedRange(chart.smooth > 1 ? traces.filter((t) => t.meta.role === "mean") : traces.map((t) => ({ ...t, meta: { role: "mean" } })));
+  await draw(curve, traces, {
+    ...layout({ yTitle: PERFORMANCE, yRange: fitted }),
+    hovermode: "closest",
+    legend: { orientation: "h", y: -0.3 },
+  });
+  curveNote.textContent =
+    `${values.filter((v) => v !== null).length} episodes of run ${picked.index} (${picked.status})` +
+    (chart.smooth > 1 ? `; the lines are smoothed over ${chart.smooth} episodes (trailing moving average).` : ".");
   if (!curve.dataset.replayClicks) {
     curve.dataset.replayClicks = "1";
     curve.on("plotly_click", (event) => {

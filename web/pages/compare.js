@@ -3,7 +3,17 @@
 
 import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
-import { COLORS, DASHES, draw, layout, learnerTraces, PERFORMANCE } from "../lib/charts.js";
+import {
+  COLORS,
+  DASHES,
+  draw,
+  fittedRange,
+  layout,
+  learnerTraces,
+  onLegendToggle,
+  PERFORMANCE,
+  smallSampleNote,
+} from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
@@ -35,7 +45,10 @@ export async function mount(root, { query, signal }) {
       onsubmit: (ev) => {
         ev.preventDefault();
         const chosen = [...picks.querySelectorAll("input:checked")].map((i) => i.value);
-        navigate(`/compare?ids=${chosen.join(",")}`);
+        const next = new URLSearchParams(location.search); // the chart's settings carry over
+        next.set("ids", chosen.join(","));
+        next.delete("learners"); // the curves shown are the chosen experiments'
+        navigate(`/compare?${next}`);
       },
     },
     h("fieldset", { class: "group" }, h("legend", {}, "Experiments to compare"), picks),
@@ -56,6 +69,7 @@ export async function mount(root, { query, signal }) {
   const paramSelect = h("select", { id: "parameter" });
   const errorBars = h("select", { id: "error-bars" }, h("option", { value: "ci" }, "95% confidence interval"), h("option", { value: "sd" }, "± 1 standard deviation"));
   const controls = curveControls(() => drawCurves().catch(report));
+  const curvesNote = h("p", { class: "muted chart-note", "aria-live": "polite" });
   const finalNote = h("p", { class: "muted", "aria-live": "polite" });
   const table = h("div", { class: "table-wrap" });
   root.append(
@@ -65,6 +79,7 @@ export async function mount(root, { query, signal }) {
       h("h2", { id: "cmp-curves-h" }, "Learning curves"),
       h("div", { class: "chart-controls" }, controls.el),
       curvesChart,
+      curvesNote,
     ),
     h(
       "section",
@@ -93,19 +108,33 @@ export async function mount(root, { query, signal }) {
         api.curves(e.id, { points: Math.min(POINTS, e.episodes), metric: c.metric, smooth: c.smooth }, { signal }),
       ),
     );
+    // Every (experiment, learner) pair its own line: a learner's colour, the experiment's dash, so two learners
+    // of one experiment differ in colour and one learner in two experiments in dash.
     const labels = [...new Set(comparison.experiments.flatMap((e) => e.final.map((f) => f.learner)))];
+    const groups = [];
     const traces = comparison.experiments.flatMap((e, i) =>
-      curves[i].learners.flatMap((cv) =>
-        learnerTraces(cv, {
+      curves[i].learners.flatMap((cv) => {
+        const group = `${e.id}:${cv.learner}`;
+        groups.push(group);
+        return learnerTraces(cv, {
           name: `${e.name} · ${cv.learner}`,
-          group: `${e.id}:${cv.learner}`,
-          color: COLORS[i % COLORS.length],
-          dash: DASHES[labels.indexOf(cv.learner) % DASHES.length],
+          group,
+          color: COLORS[labels.indexOf(cv.learner) % COLORS.length],
+          dash: DASHES[i % DASHES.length],
           band: c.band,
-        }),
-      ),
+          hidden: c.learners !== null && !c.learners.has(group),
+        });
+      }),
     );
-    await draw(curvesChart, traces, layout({ yTitle: controls.label() }));
+    await draw(curvesChart, traces, layout({ yTitle: controls.label(), yRange: fittedRange(traces) }));
+    curvesNote.textContent =
+      `Mean over runs; each run smoothed over ${c.smooth} episode${c.smooth === 1 ? "" : "s"} (trailing moving average). ` +
+      "Colour: the learner; dash: the experiment. " +
+      (smallSampleNote(traces, c.band) ?? "");
+    onLegendToggle(curvesChart, (hidden) => {
+      const shown = groups.filter((g) => !hidden.has(g));
+      controls.set({ learners: shown.length === groups.length ? null : new Set(shown) });
+    });
   }
 
   async function drawFinal() {
@@ -179,6 +208,7 @@ export async function mount(root, { query, signal }) {
 
   async function refresh() {
     comparison = await api.compare(ids, { signal });
+    controls.setEpisodes(Math.max(0, ...comparison.experiments.map((e) => e.episodes)));
     const keys = [...comparison.numeric, ...comparison.differing.filter((k) => !comparison.numeric.includes(k))];
     const previous = paramSelect.value;
     if (keys.join() !== [...paramSelect.options].map((o) => o.value).join()) {

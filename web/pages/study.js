@@ -4,7 +4,8 @@
 
 import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
-import { COLORS, DASHES, draw, layout } from "../lib/charts.js";
+import { autoSmooth, readChartState, SMOOTH_MAX, writeChartState } from "../lib/chart-state.js";
+import { COLORS, CURVE_METRICS, DASHES, draw, layout } from "../lib/charts.js";
 import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
@@ -13,14 +14,6 @@ import * as transfer from "../panels/transfer.js";
 
 const EVERY_MS = 2000;
 const CURVES_EVERY_MS = 4000;
-const CURVE_METRICS = [
-  ["objective", "performance (equation 1)"],
-  ["reached", "success (reached the destination)"],
-  ["collision_time_s", "collision time (s)"],
-  ["path_length_m", "path length (m)"],
-  ["time_s", "episode time (s)"],
-  ["spl", "SPL"],
-];
 
 const key = (v) => JSON.stringify(v);
 // A list of stages (a transfer's axis) reads as its worlds in order: "density (obstacles 5) × 500 → dense × 1500".
@@ -49,8 +42,13 @@ export async function mount(root, { params, signal }) {
   const early = { results: api.studyResults(id, "final_performance", { signal }), curves: null };
   early.results.catch(() => {}); // a failure shows when it is used
   let study = await api.study(id, { signal });
+  // The small multiples' settings from the URL, the smoothing by default from the base experiment's run length.
+  const asked = readChartState(new URLSearchParams(location.search));
+  const runLength = study.base.episodes ?? (study.base.stages ?? []).reduce((n, s) => n + (s.episodes ?? 0), 0);
+  const autoWindow = autoSmooth(runLength);
+  const curveState = { metric: asked.metric, smooth: asked.smooth ?? autoWindow, band: "sd", perRun: false, learners: null };
   // The small multiples' curves are the heaviest request: asked for once the detail is in, so it is not held up.
-  early.curves = api.studyCurves(id, { points: 60, metric: "objective", smooth: 1 }, { signal });
+  early.curves = api.studyCurves(id, { points: 60, metric: curveState.metric, smooth: curveState.smooth }, { signal });
   early.curves.catch(() => {});
   const paths = study.axes.map((a) => a.path);
   const learners = study.learners;
@@ -131,8 +129,8 @@ export async function mount(root, { params, signal }) {
   }
 
   // -- small multiples --------------------------------------------------------------------------------------
-  const curveMetric = select("multiples-metric", "curve", CURVE_METRICS, "objective");
-  const smooth = h("input", { type: "number", id: "multiples-smooth", min: 1, max: 100000, step: 1, value: 1, class: "short" });
+  const curveMetric = select("multiples-metric", "curve", CURVE_METRICS, curveState.metric);
+  const smooth = h("input", { type: "number", id: "multiples-smooth", min: 1, max: SMOOTH_MAX, step: 1, value: curveState.smooth, class: "short" });
   const multiples = smallMultiples();
   root.append(
     h(
@@ -155,8 +153,15 @@ export async function mount(root, { params, signal }) {
   metric.el.addEventListener("change", () => refreshResults().catch(report));
   xAxis.el.addEventListener("change", () => drawResults().catch(report));
   for (const s of [a.el, b.el]) s.addEventListener("change", () => refreshVerdicts().catch(report));
-  curveMetric.el.addEventListener("change", () => refreshCurves(true).catch(report));
-  smooth.addEventListener("change", () => refreshCurves(true).catch(report));
+  const chartChanged = () => {
+    curveState.metric = curveMetric.el.value;
+    curveState.smooth = Math.max(1, Math.min(SMOOTH_MAX, Number.parseInt(smooth.value, 10) || autoWindow));
+    smooth.value = curveState.smooth;
+    writeChartState(curveState, { autoWindow });
+    refreshCurves(true).catch(report);
+  };
+  curveMetric.el.addEventListener("change", chartChanged);
+  smooth.addEventListener("change", chartChanged);
 
   async function onCancel() {
     if (!confirm(`Cancel "${study.name}"? Every point's queued runs stop at once, running ones within seconds.`)) return;
@@ -312,16 +317,13 @@ export async function mount(root, { params, signal }) {
   }
 
   async function refreshCurves(force = false) {
-    const stamp = `${study.progress.episodes_done}|${curveMetric.el.value}|${smooth.value}`;
+    const stamp = `${study.progress.episodes_done}|${curveState.metric}|${curveState.smooth}`;
     if (!force && (stamp === curvesKey || performance.now() - curvesAt < CURVES_EVERY_MS)) return;
     curvesAt = performance.now();
+    const first = curvesKey === "" ? early.curves : null; // asked for with the settings the page opened with
     curvesKey = stamp;
-    const w = Math.max(1, Math.min(100000, Number.parseInt(smooth.value, 10) || 1));
-    const first = early.curves;
     early.curves = null;
-    const data = await (first && curveMetric.el.value === "objective" && w === 1
-      ? first
-      : api.studyCurves(id, { points: 60, metric: curveMetric.el.value, smooth: w }, { signal }));
+    const data = await (first ?? api.studyCurves(id, { points: 60, metric: curveState.metric, smooth: curveState.smooth }, { signal }));
     multiples.update(data, study, learners);
   }
 

@@ -3,7 +3,17 @@
 // Plotly.react as new points arrive.
 
 import { api } from "../lib/api.js";
-import { COLORS, draw, layout, learnerTraces, PERFORMANCE, stageShapes } from "../lib/charts.js";
+import {
+  COLORS,
+  draw,
+  fittedRange,
+  layout,
+  learnerTraces,
+  onLegendToggle,
+  PERFORMANCE,
+  smallSampleNote,
+  stageShapes,
+} from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, h } from "../lib/dom.js";
 
@@ -14,8 +24,8 @@ export const POINTS = 400;
 export function create({ id, signal }) {
   const chart = h("div", { class: "chart", id: "curves-chart", role: "img", "aria-label": "Learning curves" });
   const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
-  const view = { name: "learning", perRun: false };
   const controls = curveControls(() => redraw());
+  const view = { name: "learning", perRun: controls.state.perRun };
   const radio = (value, label, checked) =>
     h(
       "label",
@@ -32,7 +42,8 @@ export function create({ id, signal }) {
   const perRun = h("input", {
     type: "checkbox",
     id: "per-run",
-    onchange: () => ((view.perRun = perRun.checked), redraw()),
+    checked: view.perRun,
+    onchange: () => ((view.perRun = perRun.checked), controls.set({ perRun: view.perRun }), redraw()),
   });
   const el = h(
     "section",
@@ -82,7 +93,8 @@ export function create({ id, signal }) {
     }
     const p = experiment.progress;
     const c = controls.state;
-    const key = `${view.name}|${view.perRun}|${c.metric}|${c.smooth}|${c.band}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
+    const shown = c.learners ? [...c.learners].join(",") : "all";
+    const key = `${view.name}|${view.perRun}|${c.metric}|${c.smooth}|${c.band}|${shown}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
     if (!force && key === drawnKey) return;
     // New points while training: a heavy chart (every run's line) is redrawn at most every 5x what a redraw
     // costs, so the page stays responsive; the final state is always drawn.
@@ -93,27 +105,37 @@ export function create({ id, signal }) {
     try {
       const learners = experiment.config.learners.map((l) => l.label);
       const colour = (label) => COLORS[learners.indexOf(label) % COLORS.length];
+      const hidden = (label) => c.learners !== null && !c.learners.has(label);
+      const traced = (curve) =>
+        learnerTraces(curve, {
+          name: curve.learner,
+          group: curve.learner,
+          color: colour(curve.learner),
+          perRun: view.perRun,
+          band: c.band,
+          hidden: hidden(curve.learner),
+        });
       let traces;
       let chartLayout;
       if (view.name === "learning") {
         const points = Math.min(POINTS, experiment.episodes);
         const data = await api.curves(id, { points, runs: view.perRun, metric: c.metric, smooth: c.smooth }, { signal });
-        traces = data.learners.flatMap((curve) =>
-          learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
-        );
-        chartLayout = { ...layout({ yTitle: controls.label() }), ...stageShapes(data.stages) };
+        traces = data.learners.flatMap(traced);
+        chartLayout = { ...layout({ yTitle: controls.label(), yRange: fittedRange(traces) }), ...stageShapes(data.stages) };
         const bucket = Math.ceil(experiment.episodes / points);
         note.textContent =
           `Mean over runs${bandText(c.band)}; ` +
           (data.stages ? `dotted lines: where each of the ${data.stages.length} stages begins; ` : "") +
           (c.smooth > 1 ? `each run smoothed over ${c.smooth} episodes (trailing moving average); ` : "") +
-          (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.");
+          (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.") +
+          (smallSampleNote(traces, c.band) ? ` ${smallSampleNote(traces, c.band)}` : "");
       } else {
         const data = await api.evaluations(id, { runs: view.perRun }, { signal });
-        traces = data.learners.flatMap((curve) =>
-          learnerTraces(curve, { name: curve.learner, group: curve.learner, color: colour(curve.learner), perRun: view.perRun, band: c.band }),
-        );
-        chartLayout = { ...layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}` }), ...stageShapes(data.stages) };
+        traces = data.learners.flatMap(traced);
+        chartLayout = {
+          ...layout({ xTitle: "episodes trained", yTitle: `greedy ${PERFORMANCE}`, yRange: fittedRange(traces) }),
+          ...stageShapes(data.stages),
+        };
         note.textContent =
           data.eval_every > 0
             ? `Every ${data.eval_every} episodes each run's best policy drives ${data.eval_starts} fixed starts greedily; mean over runs${bandText(c.band)}.`
@@ -121,6 +143,11 @@ export function create({ id, signal }) {
       }
       await draw(chart, traces, chartLayout);
       chart.dataset.view = view.name;
+      onLegendToggle(chart, (hiddenGroups) => {
+        const shownNow = learners.filter((l) => !hiddenGroups.has(l));
+        controls.set({ learners: shownNow.length === learners.length ? null : new Set(shownNow) });
+        redraw();
+      });
       drawnKey = key;
     } finally {
       busy = false;
@@ -136,6 +163,7 @@ export function create({ id, signal }) {
   return {
     el,
     update: async (state) => {
+      if (!experiment) controls.setEpisodes(state.experiment.episodes);
       experiment = state.experiment;
       await redraw(false);
     },
@@ -145,7 +173,7 @@ export function create({ id, signal }) {
 function bandText(band) {
   return {
     sd: " with a ± 1 standard deviation band",
-    ci: " with its 95% confidence interval (Student's t over runs)",
+    ci95: " with its 95% confidence interval (Student's t over runs)",
     both: " with ± 1 standard deviation (light) and its 95% confidence interval (dark)",
     none: "",
   }[band];
