@@ -51,7 +51,7 @@ from pathlib import Path
 import httpx
 from service_common import Server
 
-from learners.statistics import summarise
+from learners.statistics import over_runs
 
 
 def become_subreaper() -> None:
@@ -183,7 +183,7 @@ def main() -> None:
             for what, a, b in (("wall", service[m], train), ("CPU", service_cpu[m], train_cpu),
                                ("CPU without server start", experiment_cpu[m], train_cpu)):  # fmt: skip
                 ratios = [overhead(x, y) for x, y in zip(a, b, strict=True)]
-                summary = summarise(ratios)
+                summary = over_runs(ratios)
                 print(f"  pairs' overhead, {what}: median {statistics.median(ratios):+.1f}%, mean "
                       f"{summary.mean:+.1f}%, 95% interval of the mean {summary.ci95_low:+.1f}% to "
                       f"{summary.ci95_high:+.1f}% (n = {summary.n})")  # fmt: skip

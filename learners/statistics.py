@@ -1,25 +1,35 @@
-"""Confidence over runs: Student's t intervals for one learner, Welch's interval for the difference of two.
+"""The project's statistics, one rule each: the final window of a run, the summary over runs, the intervals
+and the bootstrap. The service (a study's results and comparisons, curve bands), `evonav train`, `evonav study`,
+the transfer report and the reproduction of the paper all read their numbers through here, so a number means
+the same thing everywhere:
 
-One implementation for the service (a study's results and comparisons, curve bands), the `evonav study` command
-and whatever reproduces the paper from them, so a number means the same thing everywhere:
+- *the final window* of a curve of n episodes is its last ceil(n / 10), at least 1 (2000 episodes: the last
+  200; 45: the last 5). Rounding up means a short run is never judged on less than a tenth of it. An episode
+  without a value (NaN: a point not stored) is left out of the mean and does not widen the window; a window
+  with no value has no mean (None, never NaN). *The first window* is the first ceil(n / 10) by the same rule:
+  where a curve starts;
+- *the summary over runs* of one number per run: n, the mean, the sample standard deviation (ddof = 1: the runs
+  are a sample of the runs the learner could have had, each with its own seed) and the 95% confidence interval
+  of the mean, mean +- t(0.975, n - 1) * sd / sqrt(n). None and NaN (unfinished runs) are left out; below 2
+  runs there is no sd and no interval (None), never a 0 that would read as "no spread";
+- *intervals*, all 95%: Student's t for one learner's mean (and, per episode, for a band of curves); Welch's
+  for the difference of two learners' means (unequal variances, Welch-Satterthwaite degrees of freedom), with a
+  verdict that reads it: `exceeds` when it lies above 0, `below` when below, `matches` when it contains 0
+  ("no difference shown at this number of runs", not "equal"); a paired t interval for differences over the
+  same starts;
+- *the bootstrap*, for a statistic of mean curves that has no per-run value meaning the same (the episode at
+  which the mean curve converges, say): each group's runs resampled with replacement, independently, 1000 times,
+  the statistic recomputed on the resampled mean curves, and the 2.5% and 97.5% quantiles (percentile
+  interval); seeded, so a report is reproducible.
 
-- a learner's result at a point is one number per run (its final performance, say); over n runs it is reported
-  as the mean, the sample standard deviation (n - 1 in the denominator) and the 95% confidence interval of the
-  mean, mean +- t(0.975, n - 1) * sd / sqrt(n): runs are independent (each has its own seed), and a mean of a
-  few tens of runs is close enough to normal for the t interval to hold;
-- two learners at a point are compared by the difference of their means with Welch's 95% interval (unequal
-  variances, Welch-Satterthwaite degrees of freedom), and a verdict that reads the interval: `exceeds` when it
-  lies above 0, `below` when it lies below 0, `matches` when it contains 0. "Matches" means "no difference
-  shown at this number of runs", not "equal".
-
-No scipy: the t quantile is the inverse of the t distribution's
-CDF (the regularised incomplete beta function), found by Newton's method from the Cornish-Fisher expansion.
+No scipy: the t quantile is the inverse of the t distribution's CDF (the regularised incomplete beta function),
+found by Newton's method from the Cornish-Fisher expansion.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from statistics import NormalDist
@@ -28,6 +38,9 @@ from typing import Literal
 import numpy as np
 
 CONFIDENCE = 0.95
+FINAL_DIVISOR = 10  # the final window is the last 1 / FINAL_DIVISOR of a curve's episodes
+DDOF = 1  # the standard deviation over runs is the sample's
+BOOTSTRAP_DRAWS = 1000
 Verdict = Literal["exceeds", "matches", "below"]
 
 
@@ -124,6 +137,47 @@ def t_critical_many(df: np.ndarray, confidence: float = CONFIDENCE) -> np.ndarra
     return out
 
 
+# -- the final window -------------------------------------------------------------------------------------------
+
+
+def final_window(episodes: int) -> int:
+    """How many of a curve's last episodes its final mean averages: ceil(episodes / 10), at least 1."""
+    if episodes < 0:
+        raise ValueError(f"a run has 0 or more episodes, not {episodes}")
+    return max(1, -(-episodes // FINAL_DIVISOR))
+
+
+def _window_mean(window: np.ndarray) -> float | None:
+    window = window[~np.isnan(window)]
+    return float(window.mean()) if window.size else None
+
+
+def _curve(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 1:
+        raise ValueError(f"expected one value per episode (a 1-D sequence), got shape {v.shape}")
+    return v
+
+
+def final_mean(values: Sequence[float] | np.ndarray) -> float | None:
+    """The mean of a curve's final window, NaN left out; None when the window holds no number."""
+    v = _curve(values)
+    return _window_mean(v[-final_window(v.size) :])
+
+
+def first_mean(values: Sequence[float] | np.ndarray) -> float | None:
+    """The mean of a curve's first window (as many episodes as its final window), NaN left out; None without a
+    number."""
+    v = _curve(values)
+    return _window_mean(v[: final_window(v.size)])
+
+
+def final_means(curves: np.ndarray, episodes: int | None = None) -> list[float | None]:
+    """final_mean of each row of a runs x episodes matrix, over its first `episodes` columns (all by default)."""
+    m = np.asarray(curves, dtype=np.float64)
+    return [final_mean(row) for row in (m if episodes is None else m[:, :episodes])]
+
+
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average along the last axis over `window` values, NaN-aware: each point averages the
     values it has among itself and the window - 1 before it (the first points average what exists so far), and
@@ -140,7 +194,7 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
         return np.where(valid, sums / counts, np.nan)
 
 
-# -- one learner over runs -------------------------------------------------------------------------------------
+# -- over runs -------------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,7 +203,7 @@ class Summary:
 
     n: int
     mean: float | None
-    sd: float | None  # sample standard deviation (n - 1); None below 2 runs
+    sd: float | None  # sample standard deviation (ddof = 1); None below 2 runs
     ci95_low: float | None  # Student's t interval of the mean; None below 2 runs
     ci95_high: float | None
 
@@ -161,7 +215,7 @@ def _finite(values: Iterable[float | None]) -> list[float]:
     return [float(v) for v in values if v is not None and math.isfinite(v)]
 
 
-def summarise(values: Iterable[float | None]) -> Summary:
+def over_runs(values: Iterable[float | None]) -> Summary:
     """n, mean, sample sd and the 95% t interval of the mean; None and NaN values (unfinished runs) left out."""
     xs = _finite(values)
     n = len(xs)
@@ -170,12 +224,71 @@ def summarise(values: Iterable[float | None]) -> Summary:
     mean = math.fsum(xs) / n
     if n == 1:
         return Summary(1, mean, None, None, None)
-    sd = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1))
+    sd = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - DDOF))
     half = t_critical(n - 1) * sd / math.sqrt(n)
     return Summary(n, mean, sd, mean - half, mean + half)
 
 
-# -- two learners ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class PerEpisode:
+    """Statistics over runs per episode of a runs x episodes matrix: NaN where too few runs have a value."""
+
+    mean: np.ndarray
+    sd: np.ndarray  # sample standard deviation (ddof = 1); NaN below 2 runs
+    ci95: np.ndarray  # the half-width of the t interval of the mean; NaN below 2 runs
+    n: np.ndarray  # the runs with a value
+
+
+def per_episode(curves: np.ndarray) -> PerEpisode:
+    """over_runs at every episode (column), as arrays: a band of learning curves."""
+    m = np.asarray(curves, dtype=np.float64)
+    valid = ~np.isnan(m)
+    n = valid.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(valid, m, 0.0).sum(axis=0) / n
+        sd = np.sqrt((np.where(valid, m - mean, 0.0) ** 2).sum(axis=0) / (n - DDOF))
+        sd = np.where(n > DDOF, sd, np.nan)
+        ci95 = t_critical_many(n - 1.0) * sd / np.sqrt(n)
+    return PerEpisode(mean, sd, ci95, n)
+
+
+# -- intervals -------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A number with its 95% interval and what it rests on (n runs, or n draws)."""
+
+    value: float
+    low: float
+    high: float
+    n: int
+
+    def text(self, digits: int = 2, unit: str = "") -> str:
+        f = f"{{:.{digits}f}}"
+        return f"{f.format(self.value)}{unit} [{f.format(self.low)}, {f.format(self.high)}]"
+
+    def above(self, x: float = 0.0) -> bool:
+        return self.low > x
+
+    def below(self, x: float = 0.0) -> bool:
+        return self.high < x
+
+    def within(self, lo: float, hi: float) -> bool:
+        return lo <= self.low and self.high <= hi
+
+
+def t_interval(values: Iterable[float | None]) -> Interval:
+    """The mean over runs with Student's t interval; ValueError when fewer than 2 runs have the number."""
+    s = over_runs(values)
+    if s.n < 2 or s.mean is None or s.ci95_low is None or s.ci95_high is None:
+        raise ValueError(f"needs at least 2 finished runs; {s.n} have it")
+    return Interval(s.mean, s.ci95_low, s.ci95_high, s.n)
+
+
+def paired_interval(a: Sequence[float], b: Sequence[float]) -> Interval:
+    """mean(a - b) over pairs (the same starts, say) with Student's t interval."""
+    return t_interval([x - y for x, y in zip(a, b, strict=True)])
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,3 +330,37 @@ def welch(a: Summary, b: Summary) -> Difference:
     df = (va + vb) ** 2 / (va**2 / (a.n - 1) + vb**2 / (b.n - 1))
     half = t_critical(df) * se
     return Difference(a.n, b.n, diff, diff - half, diff + half, df, verdict(diff - half, diff + half))
+
+
+def welch_interval(a: Iterable[float | None], b: Iterable[float | None]) -> Interval:
+    """mean(a) - mean(b) over independent runs with Welch's interval; ValueError when either side has fewer
+    than 2 runs."""
+    sa, sb = over_runs(a), over_runs(b)
+    for s in (sa, sb):
+        if s.n < 2:
+            raise ValueError(f"needs at least 2 finished runs; {s.n} have it")
+    d = welch(sa, sb)
+    assert d.difference is not None and d.ci95_low is not None and d.ci95_high is not None
+    return Interval(d.difference, d.ci95_low, d.ci95_high, min(d.n_a, d.n_b))
+
+
+# -- the bootstrap ---------------------------------------------------------------------------------------------
+
+
+def bootstrap(groups: Sequence[np.ndarray], statistic: Callable[[list[np.ndarray]], float], seed: int = 0) -> Interval:
+    """statistic(the mean curve of each group (runs x episodes)), with the bootstrap percentile interval: each
+    group's runs resampled with replacement, independently of the others, BOOTSTRAP_DRAWS times. Resamples in
+    which the statistic is undefined (NaN) are left out; ValueError when that is most of them, or a group has
+    fewer than 2 runs."""
+    ns = [g.shape[0] for g in groups]
+    if min(ns) < 2:
+        raise ValueError(f"needs at least 2 finished runs; {min(ns)} have it")
+    rng = np.random.default_rng(seed)
+    value = statistic([g.mean(axis=0) for g in groups])
+    draws = np.array(
+        [statistic([g[rng.integers(0, len(g), len(g))].mean(axis=0) for g in groups]) for _ in range(BOOTSTRAP_DRAWS)]
+    )
+    draws = draws[np.isfinite(draws)]
+    if draws.size < BOOTSTRAP_DRAWS // 2:
+        raise ValueError("the statistic is undefined in most resamples of the runs")
+    return Interval(value, float(np.quantile(draws, 0.025)), float(np.quantile(draws, 0.975)), min(ns))

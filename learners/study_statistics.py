@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from learners.finals import DESCRIPTIONS, FINAL_METRICS
-from learners.statistics import Summary, summarise, welch
+from learners.statistics import Summary, over_runs, welch
 
 STATS = ("n", "mean", "sd", "ci95_low", "ci95_high")
 
@@ -28,7 +28,7 @@ class LearnerRuns:
     finals: list[Mapping[str, float | None]] = field(default_factory=list)
 
     def summary(self, metric: str) -> Summary:
-        return summarise(f.get(metric) for f in self.finals)
+        return over_runs(f.get(metric) for f in self.finals)
 
 
 @dataclass
@@ -85,8 +85,8 @@ def compare_rows(
     rows = []
     for p in points:
         by_label = {le.label: le for le in p.learners}
-        sa = by_label[a].summary(metric) if a in by_label else summarise(())
-        sb = by_label[b].summary(metric) if b in by_label else summarise(())
+        sa = by_label[a].summary(metric) if a in by_label else over_runs(())
+        sb = by_label[b].summary(metric) if b in by_label else over_runs(())
         d = welch(sa, sb)
         better = None
         if d.verdict in ("exceeds", "below"):

@@ -8,12 +8,14 @@ hard world from the start. The two sides here, at equal episodes in the target w
 - *from scratch*: the same learner, seed and target world from episode 0 (it may train longer than the staged
   run's target stage; its first `T` episodes are what the staged run's `T` target episodes are compared with).
 
-Reported, each with its 95% confidence interval over runs (Student's t; differences by Welch):
+Reported, each with its 95% confidence interval over runs (learners/statistics.py: Student's t; differences by
+Welch):
 
-- the initial performance in the target world (the first 10% of its episodes there: what the staged learner
-  brings, the "jumpstart" of the transfer literature), staged and from scratch, and their difference;
+- the initial performance in the target world (the first window of its episodes there, as many episodes as
+  the final one: what the staged learner brings, the "jumpstart" of the transfer literature), staged and from
+  scratch, and their difference;
 - final performance in the target world: the mean objective of the last 10% of the `T` target episodes
-  (learners/finals.py's rule), staged and from scratch (at its episode `T`, and at its own end if it trains
+  (learners/statistics.py's final window), staged and from scratch (at its episode `T`, and at its own end if it trains
   longer), their difference, and the difference relative to the from-scratch value;
 - episodes to reach a threshold in the target world. The objective is a cost (equation 1: 0 is a perfect
   episode, values are negative), so "90% of the from-scratch final performance" would be a level above where
@@ -37,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from learners import statistics
-from learners.finals import final_window
+from learners.statistics import final_means, final_window, first_mean
 
 DEFAULT_THRESHOLD = 0.9
 
@@ -58,16 +60,6 @@ class Side:
     @property
     def runs(self) -> int:
         return int(self.objective.shape[0])
-
-
-def _final(m: np.ndarray, upto: int) -> list[float | None]:
-    w = final_window(upto)
-    out: list[float | None] = []
-    for row in m[:, :upto]:
-        window = row[upto - w : upto]
-        window = window[~np.isnan(window)]
-        out.append(float(window.mean()) if window.size else None)
-    return out
 
 
 def _start_level(m: np.ndarray, upto: int) -> float | None:
@@ -112,11 +104,11 @@ def _wall(side: Side, sim_s: list[float | None]) -> list[float | None]:
 
 
 def _summary(values: list[float | None]) -> dict[str, Any]:
-    return statistics.summarise(values).as_dict()
+    return statistics.over_runs(values).as_dict()
 
 
 def _saving(scratch: list[float | None], staged: list[float | None]) -> dict[str, Any]:
-    a, b = statistics.summarise(scratch), statistics.summarise(staged)
+    a, b = statistics.over_runs(scratch), statistics.over_runs(staged)
     d = statistics.welch(a, b).as_dict()
     d["fraction"] = None if not a.mean or b.mean is None else 1.0 - b.mean / a.mean
     return d
@@ -129,7 +121,7 @@ def _curve(m: np.ndarray, window: int, points: int) -> dict[str, Any]:
     episode, mean, ci = [], [], []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         per_run = np.nanmean(smooth[:, a:b], axis=1) if np.isfinite(smooth[:, a:b]).any() else np.full(1, np.nan)
-        s = statistics.summarise(per_run.tolist())
+        s = statistics.over_runs(per_run.tolist())
         episode.append(int(a))
         mean.append(s.mean)
         ci.append(None if s.ci95_high is None or s.mean is None else s.ci95_high - s.mean)
@@ -144,22 +136,20 @@ def compare(staged: Side, scratch: Side, threshold: float = DEFAULT_THRESHOLD, p
     t_scratch = int(scratch.objective.shape[1])
     if t < 1 or t_scratch < t:
         raise ValueError(f"from scratch trains {t_scratch} episodes, fewer than the target stage's {t}")
-    staged_final = _final(staged.objective, t)
-    scratch_final = _final(scratch.objective, t)
-    a, b = statistics.summarise(staged_final), statistics.summarise(scratch_final)
+    staged_final = final_means(staged.objective, t)
+    scratch_final = final_means(scratch.objective, t)
+    a, b = statistics.over_runs(staged_final), statistics.over_runs(scratch_final)
     difference = statistics.welch(a, b).as_dict()
     difference["relative"] = None if not b.mean or a.mean is None else (a.mean - b.mean) / abs(b.mean)
     final = {
         "staged": a.as_dict(),
         "scratch": b.as_dict(),
         "difference": difference,
-        "scratch_at_its_end": _summary(_final(scratch.objective, t_scratch)) if t_scratch > t else None,
+        "scratch_at_its_end": _summary(final_means(scratch.objective, t_scratch)) if t_scratch > t else None,
     }
     # Where each side starts in the target world (transfer's "jumpstart"): the mean of its first window there.
-    w = final_window(t)
-    head = [None if not np.isfinite(r[:w]).any() else float(np.nanmean(r[:w])) for m in (staged, scratch)
-            for r in m.objective]  # fmt: skip
-    i0, i1 = statistics.summarise(head[: staged.runs]), statistics.summarise(head[staged.runs :])
+    head = [first_mean(r[:t]) for m in (staged, scratch) for r in m.objective]
+    i0, i1 = statistics.over_runs(head[: staged.runs]), statistics.over_runs(head[staged.runs :])
     initial = {"staged": i0.as_dict(), "scratch": i1.as_dict(), "difference": statistics.welch(i0, i1).as_dict()}
     start, end = _start_level(scratch.objective, t), b.mean
     report: dict[str, Any] = {

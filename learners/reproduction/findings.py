@@ -2,7 +2,7 @@
 
 A finding is judged `reproduced`, `partly` or `not` by its rule; `not run` when an item it needs has no runs,
 `not judged` when the runs cannot decide it (too short, too few: the message says what is missing). Rules read
-95% intervals over runs (measures.py): "A exceeds B" means the interval of A - B lies above 0. The margins
+95% intervals over runs (learners/statistics.py): "A exceeds B" means the interval of A - B lies above 0. The margins
 named in a rule were chosen with the rule, before any number of this reproduction was seen.
 
 Learner labels: R random, RB rule-based, NE neuro-evolution, PG policy gradient.
@@ -20,6 +20,7 @@ import numpy as np
 from learners.reproduction import measures as m
 from learners.reproduction.items import DENSITIES, NOISE_LEVELS
 from learners.reproduction.runs import Curves, StudyRuns
+from learners.statistics import Interval, bootstrap, paired_interval, t_interval, welch_interval
 
 RB, NE, R, PG = "rule-based", "neuroevolution", "random", "policy-gradient"
 VERDICTS = ("reproduced", "partly", "not", "not judged", "not run")
@@ -66,7 +67,7 @@ class Finding:
     judge: Callable[[Evidence], Judgement]
 
 
-def _iv(x: m.Interval) -> dict[str, float]:
+def _iv(x: Interval) -> dict[str, float]:
     return {"value": x.value, "low": x.low, "high": x.high, "n": x.n}
 
 
@@ -79,9 +80,8 @@ def _obj(c: Curves) -> np.ndarray:
 
 def f6a(ev: Evidence) -> Judgement:
     r = ev.curves("fig6", R)
-    n = r.episodes
-    change = m.interval([b - a for a, b in zip(m.window(r, 0, n // 10), m.window(r, n - n // 10, n), strict=True)])
-    gaps = {le: m.difference(m.final(ev.curves("fig6", le)), m.final(r)) for le in (RB, NE)}
+    change = t_interval(m.first_to_final(r))
+    gaps = {le: welch_interval(m.final(ev.curves("fig6", le)), m.final(r)) for le in (RB, NE)}
     flat = change.within(-1.0, 1.0)
     below = all(g.above(0) for g in gaps.values())
     verdict = "reproduced" if flat and below else "partly" if flat or below else "not"
@@ -94,22 +94,22 @@ def f6a(ev: Evidence) -> Judgement:
 
 
 def f6b(ev: Evidence) -> Judgement:
-    rb = m.interval(m.final(ev.curves("fig6", RB)))
+    rb = t_interval(m.final(ev.curves("fig6", RB)))
     verdict = "reproduced" if rb.within(-2.0, 0.0) else "partly" if rb.value > -2.0 else "not"
     return Judgement(verdict, f"RB's final performance {rb.text()}", {"rule-based": _iv(rb)})
 
 
 def f6c(ev: Evidence) -> Judgement:
     ne, rb = _obj(ev.curves("fig6", NE)), _obj(ev.curves("fig6", RB))
-    e = m.bootstrap([ne, rb], lambda c: m.parity_episode(c[0], c[1], 1.0))
+    e = bootstrap([ne, rb], lambda c: m.parity_episode(c[0], c[1], 1.0))
     verdict = "reproduced" if e.value <= 900 else "partly" if e.value <= 1500 else "not"
     return Judgement(verdict, f"NE within 1.0 of RB from episode {e.text(0)}", {"parity_episode": _iv(e)})
 
 
 def f6d(ev: Evidence) -> Judgement:
     ne, rb = ev.curves("fig6", NE), ev.curves("fig6", RB)
-    gap = m.difference(m.final(ne), m.final(rb))
-    greedy = m.difference(m.final(ne, "greedy_performance"), m.final(rb))
+    gap = welch_interval(m.final(ne), m.final(rb))
+    greedy = welch_interval(m.final(ne, "greedy_performance"), m.final(rb))
     closer = abs(greedy.value) < abs(gap.value)
     verdict = "reproduced" if gap.below(0) and closer else "partly" if gap.below(0) or gap.value < 0 else "not"
     return Judgement(
@@ -123,7 +123,7 @@ def f6d(ev: Evidence) -> Judgement:
 
 
 def f7a(ev: Evidence) -> Judgement:
-    d = m.difference(m.final(ev.curves("fig7", RB)), m.final(ev.curves("fig6", RB)))
+    d = welch_interval(m.final(ev.curves("fig7", RB)), m.final(ev.curves("fig6", RB)))
     verdict = "reproduced" if d.within(-2.0, 2.0) else "partly" if abs(d.value) <= 2.0 else "not"
     return Judgement(verdict, f"RB on fence - RB on no-obstacles {d.text()}", {"difference": _iv(d)})
 
@@ -135,15 +135,14 @@ def f7b(ev: Evidence) -> Judgement:
     return Judgement(verdict, f"{stages} stage(s) of learning in NE's mean curve", {"stages": stages})
 
 
-def _relative_gap(rb: np.ndarray, ne: np.ndarray) -> m.Interval:
+def _relative_gap(rb: np.ndarray, ne: np.ndarray) -> Interval:
     """(RB - NE) / abs(RB) over the last 10% of the mean curves, bootstrap interval."""
 
     def gap(c: list[np.ndarray]) -> float:
-        k = max(1, math.ceil(len(c[0]) / 10))
-        a, b = float(np.mean(c[0][-k:])), float(np.mean(c[1][-k:]))
+        a, b = m.final_level(c[0]), m.final_level(c[1])
         return (a - b) / abs(a) if a != 0 else math.nan
 
-    return m.bootstrap([rb, ne], gap)
+    return bootstrap([rb, ne], gap)
 
 
 def f7c(ev: Evidence) -> Judgement:
@@ -157,14 +156,14 @@ def f7c(ev: Evidence) -> Judgement:
 
 def f8a(ev: Evidence) -> Judgement:
     dense, fence = _obj(ev.curves("fig8", NE)), _obj(ev.curves("fig7", NE))
-    d = m.bootstrap([dense, fence], lambda c: m.episodes_to_converge(c[0]) - m.episodes_to_converge(c[1]))
+    d = bootstrap([dense, fence], lambda c: m.episodes_to_converge(c[0]) - m.episodes_to_converge(c[1]))
     verdict = "reproduced" if d.below(0) else "partly" if d.value < 0 else "not"
     return Judgement(verdict, f"episodes to 90% of the final level, dense - fence: {d.text(0)}", {"difference": _iv(d)})
 
 
 def f8b(ev: Evidence) -> Judgement:
-    gap = m.difference(m.final(ev.curves("fig8", NE)), m.final(ev.curves("fig8", RB)))
-    reduced = m.difference(m.final(ev.curves("fig8", RB)), m.final(ev.curves("fig6", RB)))
+    gap = welch_interval(m.final(ev.curves("fig8", NE)), m.final(ev.curves("fig8", RB)))
+    reduced = welch_interval(m.final(ev.curves("fig8", RB)), m.final(ev.curves("fig6", RB)))
     verdict = "reproduced" if gap.above(0) and reduced.below(0) else "partly" if gap.value > 0 else "not"
     return Judgement(
         verdict,
@@ -184,7 +183,7 @@ def f9(ev: Evidence) -> Judgement:
     for metric in ("path_length_m", "mean_clearance_m"):
         ne = [float(np.mean([net[s][metric] for net in p["neuroevolution"]])) for s in range(p["starts"])]
         rb = [p["rule-based"][s][metric] for s in range(p["starts"])]
-        out[metric] = m.paired(ne, rb)
+        out[metric] = paired_interval(ne, rb)
     shorter, closer = out["path_length_m"].below(0), out["mean_clearance_m"].below(0)
     verdict = "reproduced" if shorter and closer else "partly" if shorter or closer else "not"
     return Judgement(
@@ -206,7 +205,7 @@ def f10a(ev: Evidence) -> Judgement:
     out, falls = {}, []
     for label in (R, RB, NE):
         cs = _by_density(ev, label)
-        drop = m.bootstrap([_obj(cs[0]), _obj(cs[-1])], lambda c: m.peak(c[1]) - m.peak(c[0]))
+        drop = bootstrap([_obj(cs[0]), _obj(cs[-1])], lambda c: m.peak(c[1]) - m.peak(c[0]))
         out[label] = drop
         falls.append(drop.below(0))
     verdict = "reproduced" if all(falls) else "partly" if any(falls) else "not"
@@ -218,7 +217,7 @@ def f10b(ev: Evidence) -> Judgement:
     cs = _by_density(ev, RB)
     finals = [m.final(c) for c in cs]
     slope = m.linear_slope(DENSITIES, finals)
-    r2 = m.r_squared(DENSITIES, [m.interval(f).value for f in finals])
+    r2 = m.r_squared(DENSITIES, [t_interval(f).value for f in finals])
     verdict = "reproduced" if slope.below(0) and r2 >= 0.8 else "partly" if slope.below(0) else "not"
     return Judgement(
         verdict, f"RB's final performance per obstacle {slope.text(3)} (R^2 of a line {r2:.2f})",
@@ -229,8 +228,8 @@ def f10b(ev: Evidence) -> Judgement:
 def f10c(ev: Evidence) -> Judgement:
     cs = _by_density(ev, NE)
     o0, o15, o20 = _obj(cs[0]), _obj(cs[3]), _obj(cs[4])
-    steep = m.bootstrap([o0, o15, o20], lambda c: (m.peak(c[1]) - m.peak(c[2])) - (m.peak(c[0]) - m.peak(c[1])))
-    success = m.interval(m.final(cs[4], "success_rate"))
+    steep = bootstrap([o0, o15, o20], lambda c: (m.peak(c[1]) - m.peak(c[2])) - (m.peak(c[0]) - m.peak(c[1])))
+    success = t_interval(m.final(cs[4], "success_rate"))
     verdict = "reproduced" if steep.above(0) and success.value < 1 else "partly" if steep.value > 0 else "not"
     return Judgement(
         verdict,
@@ -243,9 +242,9 @@ def f10c(ev: Evidence) -> Judgement:
 def f11(ev: Evidence) -> Judgement:
     out = {}
     for label in (RB, NE):
-        out[label] = m.difference(m.final(ev.curves("fig10", label, obstacles=20)),
+        out[label] = welch_interval(m.final(ev.curves("fig10", label, obstacles=20)),
                                   m.final(ev.curves("fig10", label, obstacles=15)))  # fmt: skip
-    broke = [v.below(0) and v.value < -0.25 * abs(m.interval(m.final(ev.curves("fig10", k, obstacles=15))).value)
+    broke = [v.below(0) and v.value < -0.25 * abs(t_interval(m.final(ev.curves("fig10", k, obstacles=15))).value)
              for k, v in out.items()]  # fmt: skip
     verdict = "reproduced" if all(broke) else "partly" if any(v.below(0) for v in out.values()) else "not"
     text = "; ".join(f"{k}: 20 - 15 obstacles {v.text()}" for k, v in out.items())
@@ -258,8 +257,8 @@ def f11(ev: Evidence) -> Judgement:
 
 def f12a(ev: Evidence) -> Judgement:
     noisy, clean = ev.curves("fig12", NE), ev.curves("fig8", NE)
-    below = m.difference(m.window(noisy, 100, 900), m.window(clean, 100, 900))
-    slower = m.bootstrap([_obj(noisy)[:, :900], _obj(clean)[:, :900]],
+    below = welch_interval(m.window(noisy, 100, 900), m.window(clean, 100, 900))
+    slower = bootstrap([_obj(noisy)[:, :900], _obj(clean)[:, :900]],
                          lambda c: m.episodes_to_converge(c[0]) - m.episodes_to_converge(c[1]))  # fmt: skip
     verdict = "reproduced" if below.below(0) and slower.value > 0 else "partly" if below.below(0) else "not"
     return Judgement(
@@ -270,14 +269,14 @@ def f12a(ev: Evidence) -> Judgement:
     )
 
 
-def _ramp_change(c: Curves) -> m.Interval:
-    return m.paired(m.window(c, 1100, 1300), m.window(c, 700, 900))
+def _ramp_change(c: Curves) -> Interval:
+    return paired_interval(m.window(c, 1100, 1300), m.window(c, 700, 900))
 
 
 def f12b(ev: Evidence) -> Judgement:
     ne = ev.curves("fig12", NE)
     change = _ramp_change(ne)
-    margin = 0.10 * abs(m.interval(m.window(ne, 700, 900)).value)
+    margin = 0.10 * abs(t_interval(m.window(ne, 700, 900)).value)
     verdict = "reproduced" if change.within(-margin, margin) else "partly" if abs(change.value) <= margin else "not"
     return Judgement(
         verdict,
@@ -289,7 +288,7 @@ def f12b(ev: Evidence) -> Judgement:
 def f12c(ev: Evidence) -> Judgement:
     rb, ne = ev.curves("fig12", RB), ev.curves("fig12", NE)
     rb_change = _ramp_change(rb)
-    after = m.difference(m.window(ne, 1100, ne.episodes), m.window(rb, 1100, rb.episodes))
+    after = welch_interval(m.window(ne, 1100, ne.episodes), m.window(rb, 1100, rb.episodes))
     verdict = (
         "reproduced" if rb_change.below(0) and after.above(0) else "partly" if rb_change.below(0) or after.above(0)
         else "not"
@@ -302,7 +301,7 @@ def f12c(ev: Evidence) -> Judgement:
 
 
 def f12d(ev: Evidence) -> Judgement:
-    pg = m.interval(m.final(ev.curves("fig12", PG)))
+    pg = t_interval(m.final(ev.curves("fig12", PG)))
     return Judgement("reproduced", f"PG's curve is on figure 12; its final performance {pg.text()}", {"pg": _iv(pg)})
 
 
@@ -312,7 +311,7 @@ def f12d(ev: Evidence) -> Judgement:
 def f13(ev: Evidence) -> Judgement:
     out = {}
     for label in (RB, NE):
-        out[label] = m.difference(m.final(ev.curves("fig13", label, obstacles=20)),
+        out[label] = welch_interval(m.final(ev.curves("fig13", label, obstacles=20)),
                                   m.final(ev.curves("fig10", label, obstacles=15)))  # fmt: skip
     verdict = "reproduced" if all(v.below(0) for v in out.values()) else "partly" if any(
         v.below(0) for v in out.values()) else "not"  # fmt: skip
@@ -333,11 +332,11 @@ def f14(ev: Evidence) -> Judgement:
         # The best other learner: random and rule-based (a sensitivity study may run rule-based alone).
         present = [k for k in (RB, R) if ev.study("fig14").point(level=level).curves.get(k) is not None]
         others = [_obj(ev.curves("fig14", k, level=level)) for k in present]
-        above[level] = m.bootstrap([ne, *others], lambda c: m.peak(c[0]) - max(m.peak(x) for x in c[1:]))
+        above[level] = bootstrap([ne, *others], lambda c: m.peak(c[0]) - max(m.peak(x) for x in c[1:]))
     best_everywhere = all(v.above(0) for v in above.values())
     cs = {lv: _obj(ev.curves("fig14", NE, level=lv)) for lv in (0.0, 0.2, 0.3)}
     # Per percentage point of noise: the fall beyond 20% minus the fall up to 20%.
-    knee = m.bootstrap([cs[0.0], cs[0.2], cs[0.3]],
+    knee = bootstrap([cs[0.0], cs[0.2], cs[0.3]],
                        lambda c: (m.peak(c[1]) - m.peak(c[2])) / 10 - (m.peak(c[0]) - m.peak(c[1])) / 20)  # fmt: skip
     count = sum(v.above(0) for v in above.values())
     verdict = "reproduced" if best_everywhere and knee.above(0) else "partly" if count or knee.above(0) else "not"
@@ -362,7 +361,7 @@ def a1(ev: Evidence) -> Judgement:
         cases[f"{k} obstacles"] = (ev.curves("fig10", RB, obstacles=k), ev.curves("fig10", NE, obstacles=k))
     for lv in [lv for lv in _noise_levels(ev) if lv > 0]:
         cases[f"noise {lv:.0%}"] = (ev.curves("fig14", RB, level=lv), ev.curves("fig14", NE, level=lv))
-    gains = {name: m.bootstrap([_obj(rb), _obj(ne)], _advantage) for name, (rb, ne) in cases.items()}
+    gains = {name: bootstrap([_obj(rb), _obj(ne)], _advantage) for name, (rb, ne) in cases.items()}
     best = max(gains, key=lambda k: gains[k].value)
     g = gains[best]
     verdict = "reproduced" if g.above(0) and g.value >= 0.4 else "partly" if g.above(0) else "not"
@@ -375,8 +374,7 @@ def a1(ev: Evidence) -> Judgement:
 
 
 def _advantage(c: list[np.ndarray]) -> float:
-    k = max(1, math.ceil(len(c[0]) / 10))
-    rb, ne = float(np.mean(c[0][-k:])), float(np.mean(c[1][-k:]))
+    rb, ne = m.final_level(c[0]), m.final_level(c[1])
     return (ne - rb) / abs(rb) if rb != 0 else math.nan
 
 
@@ -398,8 +396,8 @@ def t1a(ev: Evidence) -> Judgement:
     default = _trial_values(t["rule-based, default, pioneer-3dx (untuned speed map)"]["trials"])
     tuned = _trial_values(t["rule-based, tuned, pioneer-3dx"]["trials"])
     sim = _trial_values(t["rule-based, default, compact"]["trials"])
-    gain = m.paired(tuned, default)
-    similar = m.paired(tuned, sim)
+    gain = paired_interval(tuned, default)
+    similar = paired_interval(tuned, sim)
     verdict = "reproduced" if gain.above(0) and abs(similar.value) <= 3 else "partly" if gain.above(0) else "not"
     return Judgement(
         verdict,
@@ -416,10 +414,10 @@ def _network_means(per_network: list[dict[str, list]]) -> list[float]:
 def t1b(ev: Evidence) -> Judgement:
     t = _table(ev)
     rb = float(np.mean(_trial_values(t["rule-based, tuned, pioneer-3dx"]["trials"])))
-    nets = m.interval(_network_means(t["neuro-evolution, every network, pioneer-3dx"]["networks"]))
-    best = m.paired(_trial_values(t["neuro-evolution, best network, pioneer-3dx"]["trials"]),
+    nets = t_interval(_network_means(t["neuro-evolution, every network, pioneer-3dx"]["networks"]))
+    best = paired_interval(_trial_values(t["neuro-evolution, best network, pioneer-3dx"]["trials"]),
                     _trial_values(t["rule-based, tuned, pioneer-3dx"]["trials"]))  # fmt: skip
-    shifted = m.Interval(nets.value - rb, nets.low - rb, nets.high - rb, nets.n)
+    shifted = Interval(nets.value - rb, nets.low - rb, nets.high - rb, nets.n)
     verdict = "reproduced" if shifted.value >= -2.0 and shifted.high >= 0 else "partly" if best.high >= 0 else "not"
     return Judgement(
         verdict,
@@ -462,8 +460,8 @@ def t1d(ev: Evidence) -> Judgement:
     networks = t["neuro-evolution, every network, pioneer-3dx"]["networks"]
     ne = [float(np.mean(_trial_values(rows, 1))) for rows in networks]
     rb = _trial_values(t["rule-based, tuned, pioneer-3dx"]["trials"], 1)
-    ne_i, rb_i = m.interval(ne), m.interval(rb)
-    diff = m.difference(ne, rb)
+    ne_i, rb_i = t_interval(ne), t_interval(rb)
+    diff = welch_interval(ne, rb)
     ratio = ne_i.value / rb_i.value if rb_i.value > 0 else math.nan
     short = ne_i.value < 10 and rb_i.value < 10
     less = diff.value <= 0

@@ -1,69 +1,29 @@
-"""The numbers the findings are judged by: each one number per run, or a statistic of the mean curve with a
-bootstrap interval over runs, always with its 95% confidence interval.
-
-Per-run numbers use learners/statistics.py (Student's t for one learner, Welch for two), as the service's
-studies do. A statistic of the mean curve (the episode at which it converges, say) has no per-run value that
-means the same, so its interval is the bootstrap's: the runs resampled with replacement, the statistic
-recomputed, the 2.5% and 97.5% quantiles (percentile interval; a fixed seed, so a report is reproducible).
+"""The numbers the findings are judged by: each one number per run, or a statistic of the mean curve, read
+from an item's runs. Their intervals are learners/statistics.py's, as the service's studies' are: Student's t
+for one learner, Welch's for two, the bootstrap over runs for a statistic of mean curves (which has no per-run
+value that means the same).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 
 import numpy as np
 
 from learners.reproduction.runs import Curves
-from learners.statistics import Difference, Summary, moving_average, summarise, t_critical, welch
+from learners.statistics import (
+    Interval,
+    bootstrap,
+    final_mean,
+    first_mean,
+    moving_average,
+    over_runs,
+    t_critical,
+    t_interval,
+)
 
 SMOOTH = 100  # episodes: the moving window of curves whose shape is read (convergence, plateaus, maxima)
-BOOTSTRAP = 1000
-
-
-@dataclass(frozen=True)
-class Interval:
-    """A number with its 95% interval and what it rests on (n runs, or n draws)."""
-
-    value: float
-    low: float
-    high: float
-    n: int
-
-    def text(self, digits: int = 2, unit: str = "") -> str:
-        f = f"{{:.{digits}f}}"
-        return f"{f.format(self.value)}{unit} [{f.format(self.low)}, {f.format(self.high)}]"
-
-    def above(self, x: float = 0.0) -> bool:
-        return self.low > x
-
-    def below(self, x: float = 0.0) -> bool:
-        return self.high < x
-
-    def within(self, lo: float, hi: float) -> bool:
-        return lo <= self.low and self.high <= hi
-
-
-def interval(values: Sequence[float | None]) -> Interval:
-    """Mean over runs with Student's t interval; ValueError when fewer than 2 runs have the number."""
-    s: Summary = summarise(values)
-    if s.n < 2 or s.mean is None or s.ci95_low is None or s.ci95_high is None:
-        raise ValueError(f"needs at least 2 finished runs; {s.n} have it")
-    return Interval(s.mean, s.ci95_low, s.ci95_high, s.n)
-
-
-def difference(a: Sequence[float | None], b: Sequence[float | None]) -> Interval:
-    """mean(a) - mean(b) with Welch's interval (independent runs)."""
-    interval(a), interval(b)  # raise when either side is too short
-    d: Difference = welch(summarise(a), summarise(b))
-    assert d.difference is not None and d.ci95_low is not None and d.ci95_high is not None
-    return Interval(d.difference, d.ci95_low, d.ci95_high, min(d.n_a, d.n_b))
-
-
-def paired(a: Sequence[float], b: Sequence[float]) -> Interval:
-    """mean(a - b) over pairs with Student's t interval (the same starts, say)."""
-    return interval([x - y for x, y in zip(a, b, strict=True)])
 
 
 def linear_slope(xs: Sequence[float], groups: Sequence[Sequence[float | None]]) -> Interval:
@@ -71,9 +31,9 @@ def linear_slope(xs: Sequence[float], groups: Sequence[Sequence[float | None]]) 
     (independent groups; normal approximation with the smallest group's t quantile)."""
     means, variances, ns = [], [], []
     for g in groups:
-        s = interval(g)
+        s = t_interval(g)
         means.append(s.value)
-        sd = summarise(g).sd or 0.0
+        sd = over_runs(g).sd or 0.0
         variances.append(sd**2 / s.n)
         ns.append(s.n)
     x = np.asarray(xs, dtype=float)
@@ -102,6 +62,17 @@ def window(curves: Curves, lo: int, hi: int, metric: str = "objective") -> list[
     return [float(v) for v in np.nanmean(curves.arrays[metric][:, lo:hi], axis=1)]
 
 
+def first_to_final(curves: Curves, metric: str = "objective") -> list[float | None]:
+    """Each run's change from its first window to its final window (learners/statistics.py's windows)."""
+    if curves.n == 0:
+        raise ValueError(f"{curves.label}: no finished run")
+    out: list[float | None] = []
+    for row in curves.arrays[metric]:
+        first, last = first_mean(row), final_mean(row)
+        out.append(None if first is None or last is None else last - first)
+    return out
+
+
 def final(curves: Curves, metric: str = "final_performance") -> list[float | None]:
     """Each run's final number (learners/finals.py: its last 10% of episodes)."""
     if curves.n == 0:
@@ -127,21 +98,10 @@ def max_achieved(curves: Curves) -> Interval:
 # -- statistics of mean curves, with bootstrap intervals -------------------------------------------------------
 
 
-def bootstrap(groups: Sequence[np.ndarray], statistic: Callable[[list[np.ndarray]], float], seed: int = 0) -> Interval:
-    """statistic(the mean curve of each group), with the bootstrap percentile interval: each group's runs (rows)
-    resampled with replacement, independently of the others, BOOTSTRAP times."""
-    ns = [g.shape[0] for g in groups]
-    if min(ns) < 2:
-        raise ValueError(f"needs at least 2 finished runs; {min(ns)} have it")
-    rng = np.random.default_rng(seed)
-    value = statistic([g.mean(axis=0) for g in groups])
-    draws = np.array(
-        [statistic([g[rng.integers(0, len(g), len(g))].mean(axis=0) for g in groups]) for _ in range(BOOTSTRAP)]
-    )
-    draws = draws[np.isfinite(draws)]
-    if draws.size < BOOTSTRAP // 2:  # the statistic is undefined in most resamples: no interval to give
-        raise ValueError("the statistic is undefined in most resamples of the runs")
-    return Interval(value, float(np.quantile(draws, 0.025)), float(np.quantile(draws, 0.975)), min(ns))
+def final_level(curve: np.ndarray) -> float:
+    """Where a mean curve ends: the mean of its final window; NaN when the window has no value."""
+    level = final_mean(curve)
+    return math.nan if level is None else level
 
 
 def smoothed(curve: np.ndarray) -> np.ndarray:
@@ -157,8 +117,8 @@ def episodes_to_converge(curve: np.ndarray, fraction: float = 0.9) -> float:
     s = smoothed(curve)
     w = smoothing(len(curve))
     start = float(np.nanmean(curve[:w]))
-    end = float(np.nanmean(curve[-max(1, math.ceil(len(curve) / 10)) :]))
-    if end <= start:
+    end = final_level(curve)
+    if not end > start:
         return math.nan
     hit = np.nonzero(s >= start + fraction * (end - start))[0]
     return float(hit[0]) if hit.size else math.nan

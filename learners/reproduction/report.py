@@ -9,6 +9,7 @@ they read change.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import time
 from collections import Counter
@@ -23,6 +24,7 @@ from learners.reproduction.cache import cached
 from learners.reproduction.findings import PAPER_TABLE1, VERDICTS, Evidence, judge_all
 from learners.reproduction.items import DENSITIES, ITEMS, NOISE_LEVELS, RAMP, TUNED_RULE_BASED
 from learners.reproduction.runs import StudyRuns, best_network, load
+from learners.statistics import over_runs, t_interval
 from learners.version import evonav_version
 
 CURVE_FIGURES = {  # item -> (the study it reads, its point, title)
@@ -83,12 +85,18 @@ def _paper_rows() -> dict[str, list]:
         "neuro-evolution, real"]}  # fmt: skip
 
 
+def _mean_sd(trials: list[float]) -> tuple[float, float]:
+    """The mean and the sample sd (NaN with one trial) of a start's trials: learners/statistics.py's rule."""
+    s = over_runs(trials)
+    assert s.mean is not None, "a start of table 1 has trials"
+    return s.mean, math.nan if s.sd is None else s.sd
+
+
 def table1_rows(t: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
     rows = {}
     for name, row in t.items():
         if "trials" in row:
-            rows[name] = {s: (float(np.mean([x[0] for x in v])), float(np.std([x[0] for x in v]))) for s, v in
-                          row["trials"].items()}  # fmt: skip
+            rows[name] = {s: _mean_sd([x[0] for x in v]) for s, v in row["trials"].items()}
     return rows
 
 
@@ -104,8 +112,8 @@ def _learner_table(s: StudyRuns) -> list[str]:
             if c.n < 2:
                 lines.append(f"| {values} | {label} | {c.n} of {c.planned} | - | - | - | - |")
                 continue
-            fin, peak = m.interval(m.final(c)), m.max_achieved(c)
-            succ, coll = m.interval(m.final(c, "success_rate")), m.interval(m.final(c, "collision_time_s"))
+            fin, peak = t_interval(m.final(c)), m.max_achieved(c)
+            succ, coll = t_interval(m.final(c, "success_rate")), t_interval(m.final(c, "collision_time_s"))
             lines.append(f"| {values} | {label} | {c.n} of {c.planned} | {fin.text()} | {peak.text()} | "
                          f"{succ.value:.0%} | {coll.value:.1f} |")  # fmt: skip
     return lines
@@ -117,14 +125,13 @@ def _table1_md(t: dict[str, Any]) -> list[str]:
     lines = [head, "|---" * (len(starts) + 2) + "|"]
     for name, row in t.items():
         if "trials" in row:
-            objectives = {s: [x[0] for x in row["trials"][s]] for s in starts}
-            cells = [f"{np.mean(objectives[s]):.1f} +- {np.std(objectives[s]):.1f}" for s in starts]
+            cells = ["{:.1f} +- {:.1f}".format(*_mean_sd([x[0] for x in row["trials"][s]])) for s in starts]
             rec = np.mean([x[1] for s in starts for x in row["trials"][s]])
         else:
             nets = row["networks"]
             cells = []
             for s in starts:
-                iv = m.interval([float(np.mean([x[0] for x in net[s]])) for net in nets])
+                iv = t_interval([float(np.mean([x[0] for x in net[s]])) for net in nets])
                 cells.append(f"{iv.value:.1f} [{iv.low:.1f}, {iv.high:.1f}]")
             rec = np.mean([x[1] for net in nets for s in starts for x in net[s]])
             name = f"{name} ({len(nets)} networks: mean [95% CI] over networks)"
@@ -187,7 +194,7 @@ def write_report(out: Path, names: list[str], meta: dict[str, Any]) -> dict[str,
             md += ["Not run yet.", ""]
         if name == "table1" and ev.table1 is not None:
             tuned = json.dumps(TUNED_RULE_BASED)
-            md += ["Objective mean +- sd over 10 trials per start (random heading); \"compact\" is the paper's "
+            md += ["Objective mean +- sample sd over 10 trials per start (random heading); \"compact\" is the paper's "
                    f"\"sim\", \"pioneer-3dx\" its \"real\". Tuned rule-based parameters: `{tuned}`; the Pioneer's "
                    "tuned speed map is its platform's (sim/platform.py). The best network is the one with the best "
                    "final performance in figure 8's training.", ""] + _table1_md(ev.table1) + [""]  # fmt: skip

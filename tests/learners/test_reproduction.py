@@ -45,13 +45,13 @@ def flat(v: float):
     return lambda e: np.full(e.shape, v)
 
 
-def test_intervals_cover_what_they_should() -> None:
-    iv = m.interval([1.0, 2.0, 3.0])
-    assert iv.value == 2.0 and iv.low < 2.0 < iv.high and iv.n == 3
-    assert m.difference([5.0, 5.1, 4.9, 5.0], [1.0, 1.1, 0.9, 1.0]).above(0)
-    assert m.paired([2.0, 3.0, 4.0], [1.0, 2.0, 3.1]).value == pytest.approx(0.9666, abs=1e-3)
-    with pytest.raises(ValueError, match="at least 2"):
-        m.interval([1.0])
+def test_the_first_and_final_windows_round_up() -> None:
+    # 45 episodes: windows of 5 (rounding down would read 4), each run's change from the first to the final one
+    objective = np.array([np.arange(45.0), np.r_[np.full(40, 1.0), np.full(5, 3.0)]])
+    arrays = {k: np.zeros_like(objective) for k in METRICS} | {"objective": objective}
+    c = Curves("random", "random", arrays, [{}, {}], [None, None], [[], []], [0, 1], 2)
+    assert m.first_to_final(c) == [40.0, 2.0]
+    assert m.final_level(objective[0]) == 42.0
 
 
 def test_a_line_has_its_slope_and_r_squared_one() -> None:

@@ -1,5 +1,7 @@
-"""Confidence over runs: Student's t quantiles, the t interval of a mean, Welch's interval of a difference and
-its verdict, and the NaN-aware moving average of curves (learners/statistics.py)."""
+"""The statistics module's rules (learners/statistics.py): the final and first windows (ceil, NaN left out), the
+summary over runs (the sample sd), Student's t quantiles and intervals, Welch's interval and its verdict, the
+paired interval, the per-episode band, the bootstrap, and the NaN-aware moving average of curves. Intervals are
+checked against values computed by hand from a t table."""
 
 from __future__ import annotations
 
@@ -10,14 +12,23 @@ import pytest
 
 from learners.statistics import (
     Summary,
+    bootstrap,
+    final_mean,
+    final_means,
+    final_window,
+    first_mean,
     moving_average,
-    summarise,
+    over_runs,
+    paired_interval,
+    per_episode,
     t_cdf,
     t_critical,
     t_critical_many,
+    t_interval,
     t_quantile,
     verdict,
     welch,
+    welch_interval,
 )
 
 # Two-sided 95% critical values of Student's t, from any statistics table.
@@ -50,13 +61,13 @@ def test_a_vector_of_degrees_of_freedom() -> None:
 
 
 def test_summary_of_runs() -> None:
-    s = summarise([1.0, 2.0, 3.0, 4.0, None, float("nan")])  # unfinished runs (None, NaN) are left out
+    s = over_runs([1.0, 2.0, 3.0, 4.0, None, float("nan")])  # unfinished runs (None, NaN) are left out
     assert s.n == 4 and s.mean == 2.5
     assert s.sd == pytest.approx(math.sqrt(5 / 3))  # the sample sd, n - 1
     half = TABLE[3] * math.sqrt(5 / 3) / 2
     assert (s.ci95_low, s.ci95_high) == pytest.approx((2.5 - half, 2.5 + half), abs=1e-3)
-    assert summarise([]) == Summary(0, None, None, None, None)
-    assert summarise([7.0]) == Summary(1, 7.0, None, None, None)  # one run: a mean, no interval
+    assert over_runs([]) == Summary(0, None, None, None, None)
+    assert over_runs([7.0]) == Summary(1, 7.0, None, None, None)  # one run: a mean, no interval
 
 
 def test_the_interval_covers_the_true_mean_95_percent_of_the_time() -> None:
@@ -65,7 +76,7 @@ def test_the_interval_covers_the_true_mean_95_percent_of_the_time() -> None:
     covered = 0
     trials = 4000
     for _ in range(trials):
-        s = summarise(rng.normal(3.0, 2.0, size=5))
+        s = over_runs(rng.normal(3.0, 2.0, size=5))
         covered += s.ci95_low <= 3.0 <= s.ci95_high
     assert 0.935 <= covered / trials <= 0.965
 
@@ -75,8 +86,8 @@ def test_welch_covers_the_true_difference_with_unequal_variances_and_sizes() -> 
     covered = 0
     trials = 3000
     for _ in range(trials):
-        a = summarise(rng.normal(1.0, 1.0, size=5))
-        b = summarise(rng.normal(0.0, 3.0, size=12))
+        a = over_runs(rng.normal(1.0, 1.0, size=5))
+        b = over_runs(rng.normal(0.0, 3.0, size=12))
         d = welch(a, b)
         covered += d.ci95_low <= 1.0 <= d.ci95_high
         assert 4 <= d.df <= 15  # between min(n) - 1 and n_a + n_b - 2
@@ -85,7 +96,7 @@ def test_welch_covers_the_true_difference_with_unequal_variances_and_sizes() -> 
 
 def test_welch_on_a_textbook_case() -> None:
     # R: t.test(c(1, 2, 3, 4), c(3, 4, 5, 6, 7)) gives t = -2.6112, df = 6.9808, 95% CI [-4.7652, -0.2348].
-    d = welch(summarise([1, 2, 3, 4]), summarise([3, 4, 5, 6, 7]))
+    d = welch(over_runs([1, 2, 3, 4]), over_runs([3, 4, 5, 6, 7]))
     assert d.difference == -2.5
     assert d.df == pytest.approx(6.9808, abs=1e-4)
     assert (d.ci95_low, d.ci95_high) == pytest.approx((-4.7652, -0.2348), abs=1e-4)
@@ -97,16 +108,16 @@ def test_the_verdict_reads_the_interval() -> None:
     assert verdict(-2.0, -0.1) == "below"
     assert verdict(-0.1, 2.0) == "matches"
     assert verdict(0.0, 2.0) == "matches"  # exceeds only when the interval excludes 0
-    clear = welch(summarise([10, 11, 12, 10, 11]), summarise([1, 2, 1, 2, 1]))
+    clear = welch(over_runs([10, 11, 12, 10, 11]), over_runs([1, 2, 1, 2, 1]))
     assert clear.verdict == "exceeds" and clear.ci95_low > 0
 
 
 def test_welch_with_too_few_runs_or_no_spread() -> None:
-    few = welch(summarise([1.0]), summarise([1.0, 2.0]))
+    few = welch(over_runs([1.0]), over_runs([1.0, 2.0]))
     assert few.verdict is None and few.ci95_low is None and few.difference == -0.5
-    exact = welch(summarise([2.0, 2.0, 2.0]), summarise([1.0, 1.0]))  # deterministic learners: exact difference
+    exact = welch(over_runs([2.0, 2.0, 2.0]), over_runs([1.0, 1.0]))  # deterministic learners: exact difference
     assert (exact.difference, exact.ci95_low, exact.ci95_high, exact.verdict) == (1.0, 1.0, 1.0, "exceeds")
-    same = welch(summarise([2.0, 2.0]), summarise([2.0, 2.0]))
+    same = welch(over_runs([2.0, 2.0]), over_runs([2.0, 2.0]))
     assert same.verdict == "matches"
 
 
@@ -116,3 +127,71 @@ def test_moving_average_is_trailing_and_leaves_missing_points_missing() -> None:
     assert out[0, :4].tolist() == [1.0, 1.5, 2.5, 3.5] and np.isnan(out[0, 4])
     assert np.isnan(out[1, 1]) and out[1, [0, 2, 3, 4]].tolist() == [1.0, 3.0, 4.0, 6.0]
     assert moving_average(m, 1) is not None and np.array_equal(moving_average(m, 1), m, equal_nan=True)
+
+
+@pytest.mark.parametrize(("episodes", "window"), [(0, 1), (1, 1), (10, 1), (11, 2), (45, 5), (2000, 200)])
+def test_the_final_window_is_a_tenth_rounded_up(episodes: int, window: int) -> None:
+    assert final_window(episodes) == window  # 45 episodes: 5, where rounding down would judge on 4
+
+
+def test_the_windows_leave_missing_points_out_without_widening() -> None:
+    curve = np.arange(45, dtype=float)  # windows of 5: the first 0-4, the last 40-44
+    assert first_mean(curve) == 2.0 and final_mean(curve) == 42.0
+    curve[[0, 44]] = np.nan
+    assert first_mean(curve) == 2.5 and final_mean(curve) == 41.5  # 1-4 and 40-43, not 1-5 and 39-43
+    curve[40:] = np.nan
+    assert final_mean(curve) is None  # no value in the window: no number, never NaN
+    assert final_mean([]) is None and first_mean([]) is None
+    with pytest.raises(ValueError, match="1-D"):
+        final_mean(np.zeros((2, 3)))
+
+
+def test_final_means_per_run_over_the_first_episodes() -> None:
+    runs = np.array([np.arange(20.0), np.full(20, np.nan)])
+    assert final_means(runs) == [18.5, None]  # the last 2 of 20
+    assert final_means(runs, 11) == [9.5, None]  # the last 2 of the first 11: episodes 9 and 10
+
+
+def test_the_t_interval_by_hand() -> None:
+    iv = t_interval([1.0, 2.0, 3.0, None])  # mean 2, sd 1, t(0.975, 2) = 4.303: 2 +- 4.303 / sqrt(3)
+    assert (iv.value, iv.n) == (2.0, 3)
+    assert (iv.low, iv.high) == pytest.approx((2 - 2.4843, 2 + 2.4843), abs=1e-3)
+    with pytest.raises(ValueError, match="at least 2"):
+        t_interval([1.0, float("nan")])
+
+
+def test_the_paired_interval_by_hand() -> None:
+    # differences 1, 1, 0.9: mean 0.96667, sd 0.057735; half-width 4.303 * 0.057735 / sqrt(3) = 0.14343
+    iv = paired_interval([2.0, 3.0, 4.0], [1.0, 2.0, 3.1])
+    assert iv.value == pytest.approx(0.96667, abs=1e-5)
+    assert (iv.low, iv.high) == pytest.approx((0.96667 - 0.14343, 0.96667 + 0.14343), abs=1e-4)
+
+
+def test_the_welch_interval_is_welchs_difference() -> None:
+    iv = welch_interval([1, 2, 3, 4], [3, 4, 5, 6, 7])  # the textbook case above
+    assert (iv.value, iv.n) == (-2.5, 4)
+    assert (iv.low, iv.high) == pytest.approx((-4.7652, -0.2348), abs=1e-4)
+    assert iv.below(0) and iv.above(-5) and iv.within(-5, 0)
+    with pytest.raises(ValueError, match="at least 2"):
+        welch_interval([1.0], [1.0, 2.0])
+
+
+def test_the_band_per_episode_by_hand() -> None:
+    band = per_episode(np.array([[1.0, 2.0, 7.0], [3.0, np.nan, np.nan], [5.0, 6.0, np.nan]]))
+    assert band.n.tolist() == [3, 2, 1] and band.mean.tolist() == [3.0, 4.0, 7.0]
+    # episode 0: sd sqrt((4 + 0 + 4) / 2) = 2, half-width 4.303 * 2 / sqrt(3); episode 1: sd sqrt(8), 12.706 / 1
+    assert band.sd[:2] == pytest.approx([2.0, math.sqrt(8)])
+    assert band.ci95[:2] == pytest.approx([TABLE[2] * 2 / math.sqrt(3), TABLE[1] * 2.0], abs=2e-3)
+    assert np.isnan(band.sd[2]) and np.isnan(band.ci95[2])  # one run: no spread known, not a spread of 0
+
+
+def test_the_bootstrap_by_hand() -> None:
+    # Two runs, 0 and 1: a resample's mean is 0, 0.5 or 1 (1/4, 1/2, 1/4), so the 95% percentile interval is [0, 1].
+    iv = bootstrap([np.array([[0.0], [1.0]])], lambda means: float(means[0][0]))
+    assert (iv.value, iv.low, iv.high, iv.n) == (0.5, 0.0, 1.0, 2)
+    again = bootstrap([np.array([[0.0], [1.0]])], lambda means: float(means[0][0]))
+    assert again == iv  # seeded
+    with pytest.raises(ValueError, match="at least 2"):
+        bootstrap([np.array([[0.0]])], lambda means: 0.0)
+    with pytest.raises(ValueError, match="undefined"):
+        bootstrap([np.array([[0.0], [1.0]])], lambda means: math.nan)

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from server_harness import LiveServer
 
-from learners.finals import FINAL_PERFORMANCE, final_mean, final_performance, final_window
+from learners.finals import FINAL_PERFORMANCE, final_performance
+from learners.statistics import final_mean, final_window
 
 
 @pytest.mark.parametrize(("episodes", "window"), [(0, 1), (1, 1), (9, 1), (10, 1), (11, 2), (15, 2), (25, 3),

@@ -11,8 +11,8 @@ from server_harness import LiveServer, experiment_body
 
 from learners.events import CurvePoints
 from learners.experiment import run_seed
-from learners.finals import final_window
 from learners.stages import RunStage
+from learners.statistics import final_window
 from learners.training import RunSpec, execute
 
 STAGES = [
