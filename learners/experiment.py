@@ -21,9 +21,10 @@ import numpy as np
 
 from learners import worker_start
 from learners.events import ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint, TrainingEvent
-from learners.finals import FINAL_PERFORMANCE, final_mean, final_performance
+from learners.finals import FINAL_PERFORMANCE, final_performance
 from learners.mlp import MLPArchitecture
 from learners.stages import RunStage, first_episodes
+from learners.statistics import final_mean, over_runs
 from learners.training import RunSpec, execute
 from sim.scenario import Scenario
 
@@ -200,7 +201,7 @@ def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path,
         save_json(Network.from_params(arch, np.array(o.network.params), provenance=prov),
                   nets / f"{o.learner}-run{o.run:02d}.json")  # fmt: skip
 
-    summary = summarise(config, outcomes, elapsed_s)
+    summary = experiment_summary(config, outcomes, elapsed_s)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     boundaries = []
     if config.stages is not None:
@@ -211,25 +212,27 @@ def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path,
     return summary
 
 
-def summarise(config: ExperimentSpec, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
+def experiment_summary(config: ExperimentSpec, outcomes: list[RunOutcome], elapsed_s: float) -> dict:
+    """summary.json: the experiment's settings and, per learner, its finals over runs (the sample sd: `null`
+    with one run)."""
     learners: dict[str, Any] = {}
     for entry in config.learners:
         kind = entry.label
         mine = [o for o in outcomes if o.learner == kind]
         runs = [o.final_performance for o in mine]
-        finals = np.array([f for f in runs if f is not None])
-        evals = np.array([o.evaluations[-1].objective_mean for o in mine if o.evaluations])
-        reached = np.array([f for f in (o.final_reached_fraction for o in mine) if f is not None])
+        finals = over_runs(runs)
+        evals = over_runs(o.evaluations[-1].objective_mean for o in mine if o.evaluations)
+        reached = over_runs(o.final_reached_fraction for o in mine)
         learners[kind] = {
             "kind": entry.kind,
             "params": entry.params,
             "runs": len(mine),
-            "final_performance_mean": float(finals.mean()) if finals.size else None,
-            "final_performance_std": float(finals.std()) if finals.size else None,
+            "final_performance_mean": finals.mean,
+            "final_performance_std": finals.sd,
             "final_performance_runs": runs,
-            "final_reached_fraction": float(reached.mean()) if reached.size else None,
-            "final_greedy_evaluation_mean": float(evals.mean()) if evals.size else None,
-            "final_greedy_evaluation_std": float(evals.std()) if evals.size else None,
+            "final_reached_fraction": reached.mean,
+            "final_greedy_evaluation_mean": evals.mean,
+            "final_greedy_evaluation_std": evals.sd,
         }
     stages = None
     if config.stages is not None:

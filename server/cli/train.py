@@ -92,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
     summary = write_outputs(config, outcomes, args.out, elapsed)
     print(f"{what} in {elapsed:.1f} s -> {args.out}")
     for kind, s in summary["learners"].items():
-        print(f"  {kind:<16} final {s['final_performance_mean']:8.2f} +- {s['final_performance_std']:.2f}")
+        sd = "" if s["final_performance_std"] is None else f" +- {s['final_performance_std']:.2f}"  # one run: no sd
+        print(f"  {kind:<16} final {s['final_performance_mean']:8.2f}{sd}")
     return 0
 
 

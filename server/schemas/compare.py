@@ -13,7 +13,7 @@ class FinalPerformance(BaseModel):
     runs: int = Field(description="runs of this learner")
     n: int = Field(description="runs that have a final performance (finished runs)")
     mean: float | None = Field(description="mean over runs of the final performance (null: no run finished)")
-    std: float | None = Field(description="population standard deviation over runs")
+    std: float | None = Field(description="sample standard deviation over runs (n - 1; null below 2 runs)")
     min: float | None
     max: float | None
     ci95_low: float | None = Field(description="95% confidence interval of the mean (Student's t; null below 2 runs)")

@@ -1,4 +1,5 @@
-"""Compare experiments: flatten each one's settings, find those that differ, and summarise final performance.
+"""Compare experiments: flatten each one's settings, find those that differ, and each learner's final performance
+over runs (learners/statistics.py: the sample sd and the t interval of the mean).
 
 This is what the paper's figures 10 and 14 plot: the final performance of each learner against a parameter
 (obstacle count, noise level) that changes from one experiment to the next.
@@ -9,12 +10,11 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Any
 
-import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from learners.finals import FINAL_PERFORMANCE
-from learners.statistics import summarise
+from learners.statistics import over_runs
 from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments
 
@@ -53,15 +53,11 @@ def _final(s: Session, exp: ExperimentRecord) -> list[dict[str, Any]]:
     out = []
     for learner in exp.learners:
         label = learner["label"]
-        v = np.array(values[label])
-        stats = (
-            {"mean": float(v.mean()), "std": float(v.std()), "min": float(v.min()), "max": float(v.max())}
-            if v.size
-            else {"mean": None, "std": None, "min": None, "max": None}
-        )
-        ci = summarise(values[label])
-        stats |= {"ci95_low": ci.ci95_low, "ci95_high": ci.ci95_high}
-        out.append({"learner": label, "kind": learner["kind"], "runs": runs[label], "n": int(v.size), **stats})
+        v = values[label]
+        s = over_runs(v)
+        stats = {"mean": s.mean, "std": s.sd, "min": min(v, default=None), "max": max(v, default=None),
+                 "ci95_low": s.ci95_low, "ci95_high": s.ci95_high}  # fmt: skip
+        out.append({"learner": label, "kind": learner["kind"], "runs": runs[label], "n": s.n, **stats})
     return out
 
 

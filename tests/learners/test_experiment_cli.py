@@ -5,8 +5,11 @@ from __future__ import annotations
 import csv
 import json
 import os
+import statistics
 import subprocess
 import sys
+
+import pytest
 
 from learners.network_file import load
 
@@ -33,7 +36,8 @@ def test_train_writes_curves_summary_networks_and_figure(tmp_path):
     for kind in ("rule-based", "neuroevolution"):
         s = summary["learners"][kind]
         assert s["runs"] == 2 and isinstance(s["final_performance_mean"], float)
-        assert s["final_performance_std"] >= 0
+        # the sample sd over the runs (ddof = 1), as every summary over runs reports it
+        assert s["final_performance_std"] == pytest.approx(statistics.stdev(s["final_performance_runs"]), rel=1e-12)
     assert summary["scenario"]["name"] == "no-obstacles" and summary["episodes"] == 30
     assert summary["learners"]["literal"] == {**summary["learners"]["literal"], "kind": "neuroevolution",
                                               "params": {"parent_credit": False}}  # fmt: skip

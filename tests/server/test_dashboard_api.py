@@ -48,12 +48,12 @@ def test_compare_names_what_differs_and_each_learners_final_performance(server: 
     assert first["parameters"]["obstacles.count"] == 10 and first["parameters"]["noise.level"] == 0.05
     assert first["parameters"]["learners.rule-based.safe_min_m"] == 0.25
     assert first["parameters"]["preset"] == "density" and first["parameters"]["platform"] == "compact"
-    # Final performance per learner: the mean and spread of the runs' own final performance.
+    # Final performance per learner: the mean and the sample sd (n - 1) of the runs' own final performance.
     runs = server.runs(b)
     for f in first["final"]:
         mine = [r["final_performance"] for r in runs if r["learner"] == f["learner"]]
         assert f["runs"] == f["n"] == 2
-        assert f["mean"] == pytest.approx(np.mean(mine)) and f["std"] == pytest.approx(np.std(mine))
+        assert f["mean"] == pytest.approx(np.mean(mine)) and f["std"] == pytest.approx(np.std(mine, ddof=1))
         assert f["min"] == min(mine) and f["max"] == max(mine)
         # and the 95% confidence interval of the mean over the runs (Student's t, 1 degree of freedom here)
         half = 12.7062 * np.std(mine, ddof=1) / np.sqrt(2)
