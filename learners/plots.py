@@ -1,4 +1,5 @@
-"""Learning curves in the style of the paper's figures: mean +- standard deviation over runs per learner."""
+"""Learning curves in the style of the paper's figures: the mean over runs per learner, +- the sample standard
+deviation over runs (learners/statistics.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from learners.statistics import moving_average
+from learners.figure_files import pyplot
+from learners.statistics import moving_average, per_episode
 
 COLOURS = {
     "random": "#7f7f7f",
@@ -27,18 +29,14 @@ def plot_curves(
     outcomes, path: Path, title: str = "", window: int | None = None, boundaries: list[tuple[int, str]] = ()
 ) -> None:
     """`boundaries`: a staged experiment's (first episode, name) of each stage after the first, drawn as lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     learners = list(dict.fromkeys(o.learner for o in outcomes))
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
     for kind in learners:
         m = curve_matrix(outcomes, kind)
         w = window or max(1, m.shape[1] // 40)
-        s = moving_average(m, w)
-        mean, std = s.mean(axis=0), s.std(axis=0)
+        band = per_episode(moving_average(m, w))
+        mean, std = band.mean, band.sd
         x = np.arange(1, m.shape[1] + 1)
         colour = COLOURS.get(kind)
         ax.plot(x, mean, color=colour, lw=1.6, label=f"{kind} ({m.shape[0]} runs)")

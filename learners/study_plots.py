@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from learners.figure_files import pyplot, save
 from learners.finals import DESCRIPTIONS
 from learners.plots import COLOURS
 from learners.statistics import moving_average
@@ -22,23 +23,6 @@ from learners.study import format_value, short_path
 
 SMALL_MULTIPLES_MAX = 36  # points drawn as small multiples; a larger study's figure says how many it left out
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig: Any, stem: Path) -> list[Path]:
-    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
-    for path in paths:
-        fig.savefig(path)
-    _pyplot().close(fig)
-    return paths
 
 
 def json_key(value: Any) -> str:
@@ -55,7 +39,7 @@ def _colour(label: str, i: int) -> str:
 
 def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]], metric: str, stem: Path) -> list[Path]:
     """`metric` against the first axis, a line per learner (and value of the other axes), 95% CI error bars."""
-    plt = _pyplot()
+    plt = pyplot()
     first = axes[0]
     xs = list(first["values"])
     numeric = _numeric(xs)
@@ -93,12 +77,12 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
 
 
 def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Path) -> list[Path]:
     """Every point's learning curves (mean objective over finished runs per learner), one small chart each."""
-    plt = _pyplot()
+    plt = pyplot()
     points = plan.points[:SMALL_MULTIPLES_MAX]
     cols = min(6, max(1, math.ceil(math.sqrt(len(points)))))
     rows = max(1, math.ceil(len(points) / cols))
@@ -124,4 +108,4 @@ def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Pa
     title = "learning curves per point: mean objective over runs (moving average)"
     fig.suptitle(title + (f"; {left_out} more points not drawn" if left_out else ""), fontsize=9)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
-    return _save(fig, stem)
+    return save(fig, stem)

@@ -1,7 +1,8 @@
 """The reproduction's figures in the style of the paper's: the same axes and learners, 40-run means with bands.
 
 - learning curves (figures 6, 7, 8, 11, 12, 13): the objective against the episode, the mean over runs of a
-  50-episode moving mean, with its 95% confidence band over runs (Student's t per episode);
+  50-episode moving mean, with its 95% confidence band over runs (learners/statistics.py: Student's t per
+  episode);
 - maxima against a setting (figures 10, 14): "maximum system objective achieved" (measures.max_achieved) per
   learner with bootstrap 95% error bars, and beside it the final performance (last 10%) with t intervals;
 - figure 9: sample paths of the rule-based navigator and the best network from the same starts in `dense`, with
@@ -16,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from learners.figure_files import pyplot, save
 from learners.plots import COLOURS
 from learners.reproduction import measures as m
 from learners.reproduction.runs import Point
-from learners.statistics import moving_average, t_critical
-from learners.study_plots import _pyplot, _save
+from learners.statistics import moving_average, per_episode, t_interval
 
 NAMES = {"random": "random", "rule-based": "rule-based", "neuroevolution": "neuro-evolution",
          "policy-gradient": "policy gradient"}  # fmt: skip
@@ -28,20 +29,18 @@ CURVE_WINDOW = 50
 
 
 def learning_curves(point: Point, title: str, stem: Path, ramp: tuple[int, int] | None = None) -> list[Path]:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.2), dpi=110)
     for label, c in point.curves.items():
         if c.n == 0:
             continue
         w = min(CURVE_WINDOW, c.episodes)
-        rows = np.array([moving_average(r, w) for r in c.arrays["objective"]])
-        mean = rows.mean(axis=0)
+        band = per_episode(moving_average(c.arrays["objective"], w))
         x = np.arange(1, c.episodes + 1)
         colour = COLOURS.get(c.kind)
-        ax.plot(x, mean, color=colour, lw=1.5, label=f"{NAMES.get(c.kind, label)} ({c.n} runs)")
+        ax.plot(x, band.mean, color=colour, lw=1.5, label=f"{NAMES.get(c.kind, label)} ({c.n} runs)")
         if c.n >= 2:
-            half = t_critical(c.n - 1) * rows.std(axis=0, ddof=1) / np.sqrt(c.n)
-            ax.fill_between(x, mean - half, mean + half, color=colour, alpha=0.2, lw=0)
+            ax.fill_between(x, band.mean - band.ci95, band.mean + band.ci95, color=colour, alpha=0.2, lw=0)
     if ramp is not None:
         ax.axvspan(*ramp, color="#999999", alpha=0.15, lw=0, label="noise ramp 5% to 10%")
     ax.set_xlabel("episode")
@@ -50,11 +49,11 @@ def learning_curves(point: Point, title: str, stem: Path, ramp: tuple[int, int] 
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
 
 
 def against_setting(points: list[Point], xs: list[float], xlabel: str, title: str, stem: Path) -> list[Path]:
-    plt = _pyplot()
+    plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(10.0, 4.0), dpi=110)
     labels = list(dict.fromkeys(label for p in points for label in p.curves))
     for k, label in enumerate(labels):
@@ -65,7 +64,7 @@ def against_setting(points: list[Point], xs: list[float], xlabel: str, title: st
             if c is None or c.n < 2:
                 continue
             peaks.append(m.max_achieved(c))
-            finals.append(m.interval(m.final(c)))
+            finals.append(t_interval(m.final(c)))
             px.append(x)
             fx.append(x)
         colour, offset = COLOURS.get(kind), (k - (len(labels) - 1) / 2) * 0.006 * (max(xs) - min(xs) or 1)
@@ -88,11 +87,11 @@ def against_setting(points: list[Point], xs: list[float], xlabel: str, title: st
     left.legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
 
 
 def sample_paths(scenario: dict[str, Any], paths: dict[str, list], stem: Path, dt: float) -> list[Path]:
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.patches import Circle, Rectangle
 
     fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.6), dpi=110)
@@ -117,12 +116,12 @@ def sample_paths(scenario: dict[str, Any], paths: dict[str, list], stem: Path, d
         ax.set_title(f"{NAMES.get(label, label)}: converged policy", fontsize=10)
     fig.suptitle("figure 9: sample paths in dense (a star every second)", fontsize=10)
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
 
 
 def table1(rows: dict[str, dict[str, tuple[float, float]]], paper: dict[str, list], stem: Path) -> list[Path]:
     """rows: name -> start -> (mean, sd) of the objective; paper: the paper's rows, (mean, sd) per start."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9.5, 4.2), dpi=110)
     names = list(rows) + [f"paper: {k}" for k in paper]
     starts = sorted(next(iter(rows.values())))
@@ -140,4 +139,4 @@ def table1(rows: dict[str, dict[str, tuple[float, float]]], paper: dict[str, lis
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=6.5, ncol=2, loc="lower left")
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
