@@ -36,7 +36,7 @@ def bucket_starts(episodes: int, points: int | None) -> np.ndarray:
     return np.unique(np.linspace(0, episodes, points + 1)[:-1].astype(np.int64))
 
 
-def summarise(m: np.ndarray, starts: np.ndarray, *, per_run: bool = False) -> dict[str, np.ndarray]:
+def bucket_statistics(m: np.ndarray, starts: np.ndarray, *, per_run: bool = False) -> dict[str, np.ndarray]:
     """Bucket statistics of matrix `m` (see the module's docstring); buckets without any value are left out."""
     runs, episodes = m.shape
     starts = starts[starts < episodes] if episodes else starts[:0]

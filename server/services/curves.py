@@ -96,7 +96,7 @@ def _learner_curves(
     for learner in exp.learners:
         runs = runs_of.get(learner["label"], [])
         m = aggregate.matrix([data.get(r.id, np.empty(0)) for r in runs], length)
-        stats = aggregate.summarise(statistics.moving_average(m, smooth), starts, per_run=per_run)
+        stats = aggregate.bucket_statistics(statistics.moving_average(m, smooth), starts, per_run=per_run)
         stats["ci95"] = ci95(stats["std"], stats["n"])
         curve: dict[str, Any] = {"learner": learner["label"], "kind": learner["kind"], "runs": len(runs)}
         curve |= {k: stats[k] for k in CURVE_COLUMNS}

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from server.services.aggregate import across_runs, bucket_starts, matrix, summarise
+from server.services.aggregate import across_runs, bucket_starts, bucket_statistics, matrix
 
 
 def brute_force(m: np.ndarray, starts: list[int]) -> list[dict]:
@@ -28,13 +28,13 @@ def brute_force(m: np.ndarray, starts: list[int]) -> list[dict]:
 
 
 @pytest.mark.parametrize("points", [None, 7, 50, 100, 1000])
-def test_summarise_matches_the_definitions(points: int | None) -> None:
+def test_bucket_statistics_match_the_definitions(points: int | None) -> None:
     rng = np.random.default_rng(3)
     m = rng.normal(size=(5, 100))
     m[3, 60:] = np.nan  # a run that is behind
     m[4, :] = np.nan  # a run that has not started
     starts = bucket_starts(100, points)
-    got = summarise(m, starts)
+    got = bucket_statistics(m, starts)
     want = brute_force(m, starts.tolist())
     assert len(got["mean"]) == len(want)
     for key in want[0]:
@@ -43,7 +43,7 @@ def test_summarise_matches_the_definitions(points: int | None) -> None:
 
 def test_without_downsampling_every_episode_is_its_own_bucket() -> None:
     m = np.array([[1.0, 2.0, 3.0], [3.0, 4.0, np.nan]])
-    s = summarise(m, bucket_starts(3, None))
+    s = bucket_statistics(m, bucket_starts(3, None))
     np.testing.assert_array_equal(s["episode"], [0, 1, 2])
     np.testing.assert_array_equal(s["mean"], [2.0, 3.0, 3.0])
     np.testing.assert_array_equal(s["mean_min"], s["mean"])
@@ -55,7 +55,7 @@ def test_a_narrow_spike_survives_downsampling() -> None:
     m = np.zeros((3, 2000))
     m[:, 1234] = 50.0  # one episode where every run did very well
     m[1, 777] = -80.0  # one bad episode of one run
-    s = summarise(m, bucket_starts(2000, 20))
+    s = bucket_statistics(m, bucket_starts(2000, 20))
     assert s["mean"].size == 20
     assert s["max"].max() == 50.0 and s["mean_max"].max() == 50.0
     assert s["min"].min() == -80.0
@@ -64,8 +64,8 @@ def test_a_narrow_spike_survives_downsampling() -> None:
 
 def test_buckets_do_not_move_while_an_experiment_trains() -> None:
     starts = bucket_starts(2000, 10)
-    early = summarise(np.ones((2, 450)), starts)
-    late = summarise(np.ones((2, 1900)), starts)
+    early = bucket_statistics(np.ones((2, 450)), starts)
+    late = bucket_statistics(np.ones((2, 1900)), starts)
     np.testing.assert_array_equal(late["episode"][: early["episode"].size], early["episode"])
     assert early["episode_last"][-1] == 449  # the bucket being filled ends where the data ends
 
@@ -73,15 +73,15 @@ def test_buckets_do_not_move_while_an_experiment_trains() -> None:
 def test_per_run_values_are_each_runs_bucket_mean() -> None:
     m = np.arange(12, dtype=float).reshape(2, 6)
     m[1, 4:] = np.nan
-    s = summarise(m, bucket_starts(6, 3), per_run=True)
+    s = bucket_statistics(m, bucket_starts(6, 3), per_run=True)
     np.testing.assert_array_equal(s["run_values"][0], [0.5, 2.5, 4.5])
     np.testing.assert_array_equal(s["run_values"][1][:2], [6.5, 8.5])
     assert np.isnan(s["run_values"][1][2])
 
 
 def test_empty_inputs() -> None:
-    assert summarise(np.empty((0, 0)), bucket_starts(10, None))["mean"].size == 0
-    assert summarise(np.full((2, 5), np.nan), bucket_starts(5, None))["mean"].size == 0
+    assert bucket_statistics(np.empty((0, 0)), bucket_starts(10, None))["mean"].size == 0
+    assert bucket_statistics(np.full((2, 5), np.nan), bucket_starts(5, None))["mean"].size == 0
     assert across_runs(np.empty((0, 3)))["mean"].size == 0
 
 
