@@ -8,14 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from learners.figure_files import pyplot
-from learners.statistics import moving_average, per_episode
-
-COLOURS = {
-    "random": "#7f7f7f",
-    "rule-based": "#1f77b4",
-    "neuroevolution": "#d62728",
-    "policy-gradient": "#2ca02c",
-}
+from learners.palette import learner_colour
+from learners.statistics import default_smoothing, moving_average, per_episode
 
 
 def curve_matrix(outcomes, learner: str) -> np.ndarray:
@@ -32,14 +26,14 @@ def plot_curves(
     plt = pyplot()
     learners = list(dict.fromkeys(o.learner for o in outcomes))
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
-    for kind in learners:
-        m = curve_matrix(outcomes, kind)
-        w = window or max(1, m.shape[1] // 40)
+    for i, label in enumerate(learners):
+        m = curve_matrix(outcomes, label)
+        w = window or default_smoothing(m.shape[1])
         band = per_episode(moving_average(m, w))
         mean, std = band.mean, band.sd
         x = np.arange(1, m.shape[1] + 1)
-        colour = COLOURS.get(kind)
-        ax.plot(x, mean, color=colour, lw=1.6, label=f"{kind} ({m.shape[0]} runs)")
+        colour = learner_colour(label, i)  # a learner's label is its kind unless the experiment named it
+        ax.plot(x, mean, color=colour, lw=1.6, label=f"{label} ({m.shape[0]} runs)")
         ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
     for first, name in boundaries:
         ax.axvline(first + 0.5, color="#555", ls=":", lw=1.2)

@@ -178,6 +178,13 @@ def final_means(curves: np.ndarray, episodes: int | None = None) -> list[float |
     return [final_mean(row) for row in (m if episodes is None else m[:, :episodes])]
 
 
+def default_smoothing(episodes: int) -> int:
+    """The moving average's window a curve of `episodes` is drawn with unless asked otherwise: 2% of the run
+    (40 episodes of 2000), so per-episode noise reads as a trend whose steps still show. The dashboard's
+    web/lib/chart-state.js autoSmooth is the same rule."""
+    return max(1, round(episodes / 50))
+
+
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average along the last axis over `window` values, NaN-aware: each point averages the
     values it has among itself and the window - 1 before it (the first points average what exists so far), and

@@ -17,7 +17,7 @@ import numpy as np
 
 from learners.figure_files import pyplot, save
 from learners.finals import DESCRIPTIONS
-from learners.plots import COLOURS
+from learners.palette import learner_colour
 from learners.statistics import moving_average
 from learners.study import format_value, short_path
 
@@ -31,10 +31,6 @@ def json_key(value: Any) -> str:
 
 def _numeric(values: Sequence[Any]) -> bool:
     return all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-
-
-def _colour(label: str, i: int) -> str:
-    return COLOURS.get(label) or f"C{i % 10}"
 
 
 def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]], metric: str, stem: Path) -> list[Path]:
@@ -66,7 +62,7 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
         if rest:
             label += " · " + ", ".join(f"{short_path(p)}={v}" for p, v in zip(others, rest, strict=True))
         j = combos.index(tuple(rest))
-        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=_colour(learner, learners.index(learner)),
+        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=learner_colour(learner, learners.index(learner)),
                     marker=MARKERS[j % len(MARKERS)], linestyle=("-", "--", ":", "-.")[j % 4], label=label)  # fmt: skip
     if not numeric:
         ax.set_xticks(range(len(xs)), [format_value(v) for v in xs])
@@ -95,7 +91,7 @@ def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Pa
                 continue
             m = np.array([r[: min(map(len, runs))] for r in runs], dtype=float)
             mean = moving_average(m, max(1, m.shape[1] // 40)).mean(axis=0)
-            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=_colour(label, labels.index(label)),
+            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=learner_colour(label, labels.index(label)),
                     label=f"{label} ({len(runs)})")  # fmt: skip
         ax.set_title(", ".join(f"{short_path(k)}={format_value(v)}" for k, v in p.values.items()), fontsize=8)
         ax.tick_params(labelsize=7)

@@ -34,6 +34,7 @@ from server.routers import (
     compare,
     curves,
     experiments,
+    figures,
     health,
     networks,
     scenario_preview,
@@ -144,6 +145,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         studies.build(guard, settings),
         transfers.build(guard, settings),
         curves.router,
+        figures.router,
         networks.router,
     )
     for router in routers:

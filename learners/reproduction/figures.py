@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from learners.figure_files import pyplot, save
-from learners.plots import COLOURS
+from learners.palette import learner_colour
 from learners.reproduction import measures as m
 from learners.reproduction.runs import Point
 from learners.statistics import moving_average, per_episode, t_interval
@@ -37,7 +37,7 @@ def learning_curves(point: Point, title: str, stem: Path, ramp: tuple[int, int] 
         w = min(CURVE_WINDOW, c.episodes)
         band = per_episode(moving_average(c.arrays["objective"], w))
         x = np.arange(1, c.episodes + 1)
-        colour = COLOURS.get(c.kind)
+        colour = learner_colour(c.kind)
         ax.plot(x, band.mean, color=colour, lw=1.5, label=f"{NAMES.get(c.kind, label)} ({c.n} runs)")
         if c.n >= 2:
             ax.fill_between(x, band.mean - band.ci95, band.mean + band.ci95, color=colour, alpha=0.2, lw=0)
@@ -67,7 +67,7 @@ def against_setting(points: list[Point], xs: list[float], xlabel: str, title: st
             finals.append(t_interval(m.final(c)))
             px.append(x)
             fx.append(x)
-        colour, offset = COLOURS.get(kind), (k - (len(labels) - 1) / 2) * 0.006 * (max(xs) - min(xs) or 1)
+        colour, offset = learner_colour(kind), (k - (len(labels) - 1) / 2) * 0.006 * (max(xs) - min(xs) or 1)
         for ax, ivs, xx in ((left, peaks, px), (right, finals, fx)):
             if not ivs:
                 continue
@@ -108,7 +108,7 @@ def sample_paths(scenario: dict[str, Any], paths: dict[str, list], stem: Path, d
         ax.add_patch(Circle((d["x"], d["y"]), scenario["goal_radius_m"], fill=False, color="#2ca02c", lw=1.5))
         for xy in runs:
             xy = np.asarray(xy)
-            ax.plot(xy[:, 0], xy[:, 1], color=COLOURS.get(label), lw=1.2)
+            ax.plot(xy[:, 0], xy[:, 1], color=learner_colour(label), lw=1.2)
             ax.plot(xy[::every, 0], xy[::every, 1], "k*", ms=3)
         ax.set_xlim(0, w)
         ax.set_ylim(0, h)

@@ -3,6 +3,7 @@ interval rests on few runs), and its settings live in the URL, so a reloaded or 
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from urllib.parse import parse_qs, urlsplit
 
 from playwright.sync_api import expect
@@ -76,6 +77,18 @@ def test_a_curve_is_smoothed_fitted_and_its_settings_survive_a_reload(server: Li
     shown = {t["meta"]["group"] for t in traces if t["visible"] is True}
     assert hidden == {"rule-based"} and shown == {"neuroevolution"}
     assert {t["meta"]["role"] for t in traces} >= {"mean", "ci", "runs"}
+
+    # The figure beside the chart is this chart: its link carries the settings, and the SVG it gives parses.
+    with page.expect_download() as download:
+        page.locator(".figure-download", has_text="SVG").click()
+    saved = download.value
+    assert saved.suggested_filename == f"experiment-{exp['id']}-objective.svg"
+    assert "smooth=5" in saved.url and "band=ci95" in saved.url and "learners=neuroevolution" in saved.url
+    root = ET.parse(saved.path()).getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    for fmt in ("PDF", "PNG"):
+        href = page.locator(".figure-download", has_text=fmt).get_attribute("href")
+        assert server.get(href).status_code == 200, href
 
     # A value a link may not ask for falls back to the default instead of breaking the page.
     page.goto(f"{server.url}/experiments/{exp['id']}?smooth=-3&band=wide&metric=nonsense")

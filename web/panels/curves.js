@@ -45,6 +45,9 @@ export function create({ id, signal }) {
     checked: view.perRun,
     onchange: () => ((view.perRun = perRun.checked), controls.set({ perRun: view.perRun }), redraw()),
   });
+  // The chart as a figure for a paper, drawn by the server from the same data, settings and palette.
+  const figureLinks = ["svg", "pdf", "png"].map((fmt) => h("a", { class: "figure-download", "data-format": fmt }, fmt.toUpperCase()));
+  const figureMenu = h("span", { class: "downloads" }, "Download figure: ", figureLinks[0], " · ", figureLinks[1], " · ", figureLinks[2]);
   const el = h(
     "section",
     { class: "panel", "aria-labelledby": "curves-h" },
@@ -73,6 +76,7 @@ export function create({ id, signal }) {
           "greedy evaluations (CSV)",
         ),
       ),
+      figureMenu,
     ),
     chart,
     note,
@@ -122,6 +126,12 @@ export function create({ id, signal }) {
         const data = await api.curves(id, { points, runs: view.perRun, metric: c.metric, smooth: c.smooth }, { signal });
         traces = data.learners.flatMap(traced);
         chartLayout = { ...layout({ yTitle: controls.label(), yRange: fittedRange(traces) }), ...stageShapes(data.stages) };
+        const figure = new URLSearchParams({ metric: c.metric, smooth: String(c.smooth), band: c.band });
+        if (c.learners) figure.set("learners", [...c.learners].join(","));
+        for (const a of figureLinks) {
+          a.href = `/api/experiments/${id}/figures/curves.${a.dataset.format}?${figure}`;
+          a.download = `experiment-${id}-${c.metric}.${a.dataset.format}`;
+        }
         const bucket = Math.ceil(experiment.episodes / points);
         note.textContent =
           `Mean over runs${bandText(c.band)}; ` +
@@ -143,6 +153,7 @@ export function create({ id, signal }) {
       }
       await draw(chart, traces, chartLayout);
       chart.dataset.view = view.name;
+      figureMenu.hidden = view.name !== "learning"; // the figure is the learning curve's
       onLegendToggle(chart, (hiddenGroups) => {
         const shownNow = learners.filter((l) => !hiddenGroups.has(l));
         controls.set({ learners: shownNow.length === learners.length ? null : new Set(shownNow) });

@@ -1,0 +1,65 @@
+"""/api/experiments/{id}/figures/curves.{svg,pdf,png}: an experiment's learning curves as a figure for a paper."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Query, Response
+
+from learners.statistics import default_smoothing
+from server.deps import SessionDep
+from server.errors import InvalidInput
+from server.schemas.common import INVALID, NOT_FOUND
+from server.schemas.curves import Metric
+from server.services import curves, experiments, figures
+
+router = APIRouter(prefix="/experiments", tags=["curves"], responses={**INVALID, **NOT_FOUND})
+
+ExperimentId = Annotated[int, Path(ge=1, le=2**62, description="the experiment's id")]
+FIGURE = {media: {"schema": {"type": "string", "format": "binary"}} for media in figures.MEDIA_TYPES.values()}
+# The dashboard's curves are drawn at this many buckets per learner (web/panels/curves.js POINTS)
+POINTS = 400
+
+
+@router.get(
+    "/{experiment_id}/figures/curves.{fmt}",
+    summary="Learning curves as a figure (SVG, PDF or PNG)",
+    responses={200: {"content": FIGURE, "description": "the figure file"}},
+    response_class=Response,
+)
+def curves_figure(
+    experiment_id: ExperimentId,
+    fmt: Annotated[figures.Format, Path(description="svg (text as paths), pdf (fonts embedded) or png (200 dpi)")],
+    session: SessionDep,
+    metric: Annotated[Metric, Query(description="which per-episode value")] = "objective",
+    smooth: Annotated[
+        int | None,
+        Query(ge=1, le=100_000, description="moving-average window in episodes (default: 2% of the run, as the page)"),
+    ] = None,
+    band: Annotated[figures.Band, Query(description="sd, ci95 (the mean's 95% interval), both or none")] = "sd",
+    learners: Annotated[
+        str | None, Query(max_length=2000, description="comma-separated learner labels to draw (default: all)")
+    ] = None,
+    title: Annotated[str, Query(max_length=200, description="a title above the chart (default: none)")] = "",
+) -> Response:
+    """The chart of the experiment page, with the same query parameters as its URL, drawn by the server from the
+    same data and palette: for a paper or a slide. The file's name says the experiment and the metric."""
+    exp = experiments.get(session, experiment_id)
+    labels = [learner["label"] for learner in exp.learners]
+    shown = None
+    if learners is not None:
+        shown = {label.strip() for label in learners.split(",") if label.strip()}
+        unknown = sorted(shown - set(labels))
+        if unknown or not shown:
+            raise InvalidInput.at(
+                ("query", "learners"),
+                f"{', '.join(unknown) or 'nothing'} is not a learner of experiment {exp.id}; allowed: "
+                f"{', '.join(labels)}",
+            )
+    window = smooth if smooth is not None else default_smoothing(exp.episodes)
+    data = curves.learning_curves(session, exp, metric, min(POINTS, exp.episodes), False, window)
+    body = figures.curves_figure(data, band=band, shown=shown, title=title, fmt=fmt)
+    name = f"experiment-{exp.id}-{metric}.{fmt}"
+    return Response(
+        body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": f'attachment; filename="{name}"'}
+    )
