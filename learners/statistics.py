@@ -182,7 +182,7 @@ def default_smoothing(episodes: int) -> int:
     """The moving average's window a curve of `episodes` is drawn with unless asked otherwise: 2% of the run
     (40 episodes of 2000), so per-episode noise reads as a trend whose steps still show. The dashboard's
     web/lib/chart-state.js autoSmooth is the same rule."""
-    return max(1, round(episodes / 50))
+    return max(1, int(episodes / 50 + 0.5))  # rounds half up, as JavaScript's Math.round
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
