@@ -21,6 +21,7 @@ from setuptools.command.build_ext import build_ext
 FLAGS = ["-O3", "-std=c11", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno", "-fno-trapping-math", "-Wall"]
 SOURCES = [
     "module.c",
+    "contract.c",
     "episode.c",
     "exp.c",
     "geometry.c",
@@ -28,8 +29,10 @@ SOURCES = [
     "pcg64.c",
     "physics.c",
     "policies.c",
+    "policy_spec.c",
     "policy_gradient.c",
     "sectors.c",
+    "testing.c",
 ]
 
 
@@ -37,7 +40,7 @@ def engine(name: str, build: str, macros: list[tuple[str, str]]) -> Extension:
     return Extension(
         f"sim.native.{name}",
         sources=[f"sim/native/{source}" for source in SOURCES],
-        depends=["sim/native/engine.h", "sim/native/exp_table.h"],
+        depends=["sim/native/engine.h", "sim/native/face.h", "sim/native/exp_table.h"],
         include_dirs=[np.get_include()],
         library_dirs=[str(Path(np.__file__).parent / "random" / "lib")],
         libraries=["npyrandom", "m"],

@@ -13,7 +13,7 @@ driver (the paper's baseline, which never arrives: most of a paper-scale experim
 
 The engines alternate repetition by repetition (native, reference, native, ...) so that a change in the
 machine's speed hits both; the ratio is the median of the per-pair ratios of CPU time. With `--plain`, the
-native engine with its shortcuts off (`NativeEngine.shortcuts = False`: every path evaluated and every draw
+native engine with its shortcuts off (`sim.native.testing.without_shortcuts`: every path evaluated and every draw
 made as the reference does) is timed too, in the same rotation, and the shortcuts' speed-up printed. All of
 them drive the same episodes and give the same numbers (tests/test_native_engine.py,
 tests/test_native_shortcuts.py); this only times them.
@@ -46,6 +46,7 @@ from learners.random_driver import RandomPolicy  # noqa: E402
 from learners.rule_based import RuleBasedPolicy  # noqa: E402
 from sim import native  # noqa: E402
 from sim.episode import Simulator  # noqa: E402
+from sim.native import testing  # noqa: E402
 from sim.policy import PathQualityPolicy  # noqa: E402
 from sim.presets import load_preset  # noqa: E402
 
@@ -98,7 +99,7 @@ def simulator(config: Config, engine: str) -> Simulator:
         overrides["platform"] = config.platform
     sim = Simulator(load_preset(config.preset, overrides), engine="native" if engine == "plain" else engine)
     if engine == "plain":
-        sim._native.shortcuts = False
+        testing.without_shortcuts(sim.native_engine)
     return sim
 
 

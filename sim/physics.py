@@ -12,6 +12,8 @@ import math
 
 import pymunk
 
+from sim import chipmunk
+from sim.engine_contract import MAX_SUBSTEPS, SUBSTEP_TRAVEL_M, body_reach
 from sim.platform import Platform
 from sim.scenario import Circle, Scenario
 
@@ -19,14 +21,12 @@ ROBOT = 1
 OBSTACLE = 2
 # pymunk's default slop (0.1) assumes pixels; our unit is the metre.
 COLLISION_SLOP_M = 0.001
-SUBSTEP_TRAVEL_M = 0.005
-MAX_SUBSTEPS = 20
 
-# The per-step reads and writes of the body go straight to Chipmunk through pymunk's own binding (`pymunk.cp`,
-# on the body's Chipmunk handle `Body._body`): the same C functions that pymunk's Body properties call, minus
-# their Python layers (a __setattr__ hook, an assert, a Vec2d per read), which here cost more than the C
-# physics step itself. Everything else (building the world, stepping the space, queries) uses pymunk's API.
-_cp = pymunk.cp
+# The per-step reads and writes of the body go straight to Chipmunk through pymunk's own binding (sim/chipmunk.py,
+# on the body's Chipmunk handle): the same C functions that pymunk's Body properties call, minus their Python
+# layers (a __setattr__ hook, an assert, a Vec2d per read), which here cost more than the C physics step itself.
+# Everything else (building the world, stepping the space, queries) uses pymunk's API.
+_cp = chipmunk.lib
 
 
 class World:
@@ -55,15 +55,12 @@ class World:
         self.parts = [walls[3], walls[1], walls[0], walls[2]] + circles + squares
 
         self.platform = platform
-        self.body, self.shape = self._robot()
-        self.space.add(self.body, self.shape)
+        self._place_body(*self._robot())
         # How far the body reaches from its rotation centre, and how far a turn sweeps a point of its
-        # outline per radian (a circle turning about its centre sweeps nothing new).
-        if platform.footprint == "circle":
-            self.reach, self.turn_sweep = platform.radius_m, 0.0
-        else:
-            self.reach = max(math.hypot(x, y) for x, y in platform.box_corners())
-            self.turn_sweep = self.reach
+        # outline per radian.
+        self.reach, self.turn_sweep = body_reach(platform)
+        # The Chipmunk handles of the static parts, for the pairwise contact test.
+        self._part_handles = [chipmunk.handle(part) for part in self.parts]
 
     def _robot(self) -> tuple[pymunk.Body, pymunk.Shape]:
         p = self.platform
@@ -97,10 +94,15 @@ class World:
         # episode, making an episode depend on the one before it (and a resumed run differ from an
         # uninterrupted one).
         self.space.remove(self.body, self.shape)
-        self.body, self.shape = self._robot()
-        self.body.position = (x, y)
-        self.body.angle = heading
-        self.space.add(self.body, self.shape)
+        body, shape = self._robot()
+        body.position = (x, y)
+        body.angle = heading
+        self._place_body(body, shape)
+
+    def _place_body(self, body: pymunk.Body, shape: pymunk.Shape) -> None:
+        self.body, self.shape = body, shape
+        self._body_handle, self._shape_handle = chipmunk.handle(body), chipmunk.handle(shape)
+        self.space.add(body, shape)
 
     def advance(self, v: float, omega: float, dt: float, clearance: float) -> tuple[float, float, float]:
         """Drive at forward speed v (m/s) and turn rate omega (rad/s) for dt seconds; returns the new pose.
@@ -112,7 +114,7 @@ class World:
         if travel > 0 and clearance < travel + SUBSTEP_TRAVEL_M:
             substeps = min(MAX_SUBSTEPS, math.ceil(travel / SUBSTEP_TRAVEL_M))
         h = dt / substeps
-        body = self.body._body
+        body = self._body_handle
         step = self.space.step
         # The drive's velocity is set once per control step, not before every substep: chipmunk moves the
         # body with its velocity before it solves contacts, so setting it again each substep would undo the
@@ -137,7 +139,7 @@ class World:
         gives the same answer, without the Python objects pymunk builds for each hit (some 4 us a query).
         """
         if only is not None:
-            contact = _cp.cpShapesCollide(self.shape._shape, self.parts[only]._shape)
+            contact = _cp.cpShapesCollide(self._shape_handle, self._part_handles[only])
             if not contact.count:
                 return None
             p = contact.points[0].pointA
@@ -158,6 +160,6 @@ class World:
         return (math.atan2(py - y, px - x) - h + math.pi) % (2 * math.pi) - math.pi
 
     def pose(self) -> tuple[float, float, float]:
-        body = self.body._body
+        body = self._body_handle
         p = _cp.cpBodyGetPosition(body)
         return p.x, p.y, _cp.cpBodyGetAngle(body)

@@ -14,6 +14,7 @@ import numpy as np
 from test_native_engine import TRAJECTORY, both, policies  # this script's folder is on its path
 
 from sim import native
+from sim.native import testing
 
 
 def main() -> None:
@@ -30,8 +31,7 @@ def main() -> None:
             compared += 1
             if not same:
                 differed.append([preset, platform, noise, name])
-    engine = native.compiled()
-    print(json.dumps({"build": native.build_name(), "cpu": engine.cpu_features(), "exp_mode": engine.exp_mode(),
+    print(json.dumps({"build": native.build_name(), "cpu": testing.cpu_features(), "exp_mode": testing.exp_mode(),
                       "compared": compared, "differed": differed}))  # fmt: skip
 
 

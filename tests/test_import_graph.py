@@ -15,11 +15,7 @@ PACKAGES = ("sim", "learners", "server", "migrations")
 
 # The loops known today, each with what will end it. The test fails when a loop is added, and also when one of these
 # ends, so that its line here goes with it.
-KNOWN_LOOPS = {
-    # sim/native/__init__.py's NativeEngine takes the Simulator and reads its fields (a type-only import): the
-    # engine contract of the house plan (issue 28, item 1) gives both engines one frozen description instead.
-    frozenset({"sim.episode", "sim.native"}),
-}
+KNOWN_LOOPS: set[frozenset[str]] = set()
 
 
 def modules() -> dict[str, Path]:

@@ -27,6 +27,7 @@ from pathlib import Path
 import pytest
 
 from sim import native
+from sim.native import testing
 
 QEMU = shutil.which("qemu-x86_64")
 SCRIPT = Path(__file__).with_name("emulated_cpu_episodes.py")
@@ -108,7 +109,7 @@ def test_asking_for_the_avx2_build_on_a_cpu_without_avx2_is_refused_with_the_rea
 
 
 def test_the_fastest_build_this_cpu_runs_is_loaded_and_a_build_can_be_named() -> None:
-    features = native.compiled().cpu_features()
+    features = testing.cpu_features()
     assert native.build_name() == ("avx2" if features["avx2"] and features["fma"] else "baseline")
     named = start([], EVONAV_NATIVE_BUILD="avx2x")
     _, stderr = named.communicate(timeout=120)

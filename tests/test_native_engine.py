@@ -20,6 +20,7 @@ from learners.training import RunSpec, execute
 from sim import native
 from sim.episode import Simulator
 from sim.goal_seeking import GoalSeekingPolicy
+from sim.native import testing
 from sim.platform import PIONEER_3DX
 from sim.policy import N_PATHS, PathState
 from sim.presets import load_preset
@@ -71,7 +72,7 @@ def test_the_sonar_and_the_clearance_queries_are_the_numba_kernels(preset: str, 
     _, sim = both(preset, platform)
     ring = FastSonar(sim.platform.sonar, sim.obstacles)
     query = ClearanceQuery(sim.obstacles)
-    engine = sim._native
+    engine = sim.native_engine
     rng = np.random.default_rng(1)
     out = np.zeros(len(sim.platform.sonar.sonars))
     w, h = sim.obstacles.width, sim.obstacles.height
@@ -79,8 +80,8 @@ def test_the_sonar_and_the_clearance_queries_are_the_numba_kernels(preset: str, 
         x, y = float(rng.uniform(-0.3, w + 0.3)), float(rng.uniform(-0.3, h + 0.3))
         heading = float(rng.choice([rng.uniform(-math.pi, math.pi), rng.uniform(-50.0, 50.0), 0.0, math.pi / 2]))
         ring.read(x, y, heading, out)
-        assert engine.sonar(x, y, heading) == out.tolist()
-        assert engine.nearest(x, y) == query.nearest(x, y)
+        assert testing.sonar(engine, x, y, heading) == out.tolist()
+        assert testing.nearest(engine, x, y) == query.nearest(x, y)
         assert engine.clearance(x, y) == nearest_clearance(sim.obstacles, x, y)
 
 
@@ -101,7 +102,7 @@ def test_the_path_state_is_the_reference_state(platform: str) -> None:
                 else (sim.destination[0], sim.destination[1], 0.0)
             )
         expected = builder.update(readings, estimate, sim.destination)
-        sim._native.path_state(readings, estimate, mine)
+        testing.path_state(sim.native_engine, readings, estimate, mine)
         assert np.array_equal(mine.distance, expected.distance)
         assert np.array_equal(mine.heading_diff, expected.heading_diff)
 
@@ -118,9 +119,9 @@ def test_each_policy_chooses_the_path_its_python_code_chooses() -> None:
             ref_policy, nat_policy = make(), make()
             q_ref, q_nat = np.zeros(N_PATHS), np.zeros(N_PATHS)
             expected = ref_policy.choose_path(state, q_ref)
-            assert sim._native.choose(nat_policy.native(), state, q_nat) == expected
+            assert testing.choose(sim.native_engine, nat_policy.native(), state, q_nat) == expected
             assert np.array_equal(q_nat, q_ref)
-            assert sim._native.choose(nat_policy.native(), state) == ref_policy.choose_path(state)
+            assert testing.choose(sim.native_engine, nat_policy.native(), state) == ref_policy.choose_path(state)
 
 
 @pytest.mark.parametrize("hidden", [1, 3, 10, 33])
@@ -134,7 +135,7 @@ def test_networks_of_any_size_and_scale_choose_as_the_kernels_do(hidden: int) ->
         state = random_state(rng)
         q_ref, q_nat = np.zeros(N_PATHS), np.zeros(N_PATHS)
         expected = policy.choose_path(state, q_ref)
-        assert sim._native.choose(policy.native(), state, q_nat) == expected, k
+        assert testing.choose(sim.native_engine, policy.native(), state, q_nat) == expected, k
         assert np.array_equal(q_nat, q_ref)
 
 
@@ -217,8 +218,6 @@ def test_the_engine_choice_is_checked() -> None:
 
 
 def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
-    _engine = native.compiled()
-
     rng = np.random.default_rng(5)
     x = np.concatenate(
         [
@@ -229,26 +228,24 @@ def test_the_vectorised_exp_is_the_c_librarys_exp() -> None:
         ]
     )
     out = np.empty_like(x)
-    _engine.exp(x, out)
+    testing.exp(x, out)
     expected = np.array([math.exp(v) for v in x.tolist()])
-    assert np.array_equal(out.view(np.uint64), expected.view(np.uint64)), _engine.exp_mode()
+    assert np.array_equal(out.view(np.uint64), expected.view(np.uint64)), testing.exp_mode()
     big = np.array([710.0, 1e6, np.inf, -np.inf, np.nan, -1e6])
     out = np.empty_like(big)
-    _engine.exp(big, out)
+    testing.exp(big, out)
     assert out[0] == out[1] == out[2] == np.inf and out[3] == out[5] == 0.0 and np.isnan(out[4])
 
 
 def test_the_vectorised_exp_around_an_element_it_leaves_to_the_c_library() -> None:
     """An argument outside exp.c's range (the softmax's exp(0), every step) anywhere in arrays of any length."""
-    _engine = native.compiled()
-
     rng = np.random.default_rng(6)
     for n in (1, 3, 4, 5, 15, 16, 17, 33, 359, 360, 361):
         for where in {0, n // 2, n - 1, max(n - 5, 0)}:
             x = rng.uniform(-60.0, 20.0, n)
             x[where] = float(rng.choice([0.0, -0.0, 1e-300, 600.0, -800.0, np.nan]))
             out = np.empty_like(x)
-            _engine.exp(x, out)
+            testing.exp(x, out)
             expected = np.array([math.exp(v) if not math.isnan(v) else math.nan for v in x.tolist()])
             assert np.array_equal(out.view(np.uint64), expected.view(np.uint64), equal_nan=False), (n, where)
 
@@ -275,5 +272,8 @@ def test_the_networks_argmax_by_bounds_is_the_argmax_of_every_path(platform: str
             estimate = (gx, gy - 1.0, math.radians(90.0 - int(rng.integers(-179, 180)) - 0.5 * (k % 2)))
         state = builder.update(readings, estimate, sim.destination)
         expected = policy.choose_path(state)
-        assert sim._native.choose_at(policy.native(), readings, estimate) == expected, k
-        assert sim._native.choose_at(policy.native(), readings, estimate, plain=True) == expected, k
+        assert testing.choose(sim.native_engine, policy.native(), readings=readings, estimate=estimate) == expected, k
+        assert (
+            testing.choose(sim.native_engine, policy.native(), readings=readings, estimate=estimate, plain=True)
+            == expected
+        ), k

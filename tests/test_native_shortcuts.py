@@ -9,7 +9,7 @@
 - The policy gradient's step keeps its hidden layer a row a unit (sim/native/policy_gradient.c): the same
   choice, qualities, eligibility trace and generator state as the kernel's layout, a row a path.
 
-Each is compared with the engine's plain computation (`plain=True`, `NativeEngine.shortcuts = False`, which
+Each is compared with the engine's plain computation (`plain=True`, `testing.without_shortcuts`, which
 tests/test_native_engine.py holds to the reference engine) and with the Python policy itself. Equality is
 exact.
 """
@@ -29,6 +29,7 @@ from learners.random_driver import RandomPolicy
 from learners.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim import native
 from sim.episode import Simulator
+from sim.native import testing
 from sim.policy import N_PATHS, PathState
 from sim.presets import load_preset
 from sim.state import PathStateBuilder
@@ -56,9 +57,7 @@ def simulator(preset: str = "dense", platform: str = "compact") -> Simulator:
 
 def counts() -> tuple[int, int]:
     """sectors.c's (answered, declined) since the last call."""
-    _engine = native.compiled()
-
-    return _engine.sector_counts(True)
+    return testing.sector_counts()
 
 
 # --- the random driver -------------------------------------------------------------------------------------
@@ -77,21 +76,23 @@ def generators(seed: int) -> list[np.random.Generator]:
 
 def test_the_inline_draws_are_the_generators_draws() -> None:
     sim = simulator()
-    engine = sim._native._engine
     state = PathState()
     for seed in range(300):
         for rng in generators(seed):
-            assert engine.draws_inline(rng.bit_generator.capsule)
+            assert testing.draws_inline(sim.native_engine, rng)
             twin = np.random.Generator(np.random.PCG64())
             twin.bit_generator.state = rng.bit_generator.state
             expected = np.zeros(N_PATHS)
             path, quality = RandomPolicy(twin).choose_path(state, expected)
             recorded = np.zeros(N_PATHS)
             if seed % 2:  # recorded: every draw written out
-                assert sim._native.choose(native.policies.uniform(rng), state, recorded) == (path, quality)
+                assert testing.choose(sim.native_engine, native.policies.uniform(rng), state, recorded) == (
+                    path,
+                    quality,
+                )
                 assert np.array_equal(recorded, expected)
             else:
-                assert sim._native.choose(native.policies.uniform(rng), state) == (path, quality)
+                assert testing.choose(sim.native_engine, native.policies.uniform(rng), state) == (path, quality)
             assert rng.bit_generator.state == twin.bit_generator.state
             assert rng.random() == twin.random() and rng.integers(2**32, dtype=np.uint32) == twin.integers(
                 2**32, dtype=np.uint32
@@ -101,10 +102,9 @@ def test_the_inline_draws_are_the_generators_draws() -> None:
 @pytest.mark.parametrize("bit_generator", [np.random.PCG64DXSM, np.random.MT19937, np.random.Philox, np.random.SFC64])
 def test_another_bit_generator_is_drawn_through_numpy(bit_generator) -> None:
     sim = simulator()
-    engine = sim._native._engine
     for seed in range(20):
         rng, twin = np.random.Generator(bit_generator(seed)), np.random.Generator(bit_generator(seed))
-        assert not engine.draws_inline(rng.bit_generator.capsule)
+        assert not testing.draws_inline(sim.native_engine, rng)
         a = sim.run_episode(RandomPolicy(rng), np.random.default_rng(seed), record=True)
         ref = Simulator(sim.scenario, engine="reference")
         b = ref.run_episode(RandomPolicy(twin), np.random.default_rng(seed), record=True)
@@ -163,8 +163,8 @@ def test_the_rule_based_argmax_by_sectors_is_the_argmax_of_every_path(platform: 
         readings, estimate = episode_like_state(sim, rng, k)
         expected = policy.choose_path(builder.update(readings, estimate, sim.destination))
         spec = policy.native()
-        assert sim._native.choose_at(spec, readings, estimate) == expected, k
-        assert sim._native.choose_at(spec, readings, estimate, plain=True) == expected, k
+        assert testing.choose(sim.native_engine, spec, readings=readings, estimate=estimate) == expected, k
+        assert testing.choose(sim.native_engine, spec, readings=readings, estimate=estimate, plain=True) == expected, k
     answered, declined = counts()
     assert answered > 0.85 * (answered + declined)  # the shortcut is what was tested, mostly
     assert declined > 0  # and so is its way out (every sector blocked: a best quality of 0)
@@ -192,14 +192,15 @@ def test_the_rule_based_shortcut_on_any_state_path_state_makes(readings, x, y, h
     )
     readings = np.array(readings)
     expected = policy.choose_path(PathStateBuilder(sim.platform).update(readings, (x, y, heading), sim.destination))
-    assert sim._native.choose_at(policy.native(), readings, (x, y, heading)) == expected
+    assert testing.choose(sim.native_engine, policy.native(), readings=readings, estimate=(x, y, heading)) == expected
 
 
 def test_the_loops_the_shortcut_relies_on_are_checked_elementwise() -> None:
     sim = simulator()
-    engine = sim._native._engine
     for exponent in (1.0, 2.5, 4.0, 0.1, 20.0, 2.0, 0.5):
-        assert engine.sector_shortcut(exponent), exponent  # numpy's loops on this machine: the shortcut is on
+        assert testing.sector_shortcut(sim.native_engine, exponent), (
+            exponent
+        )  # numpy's loops on this machine: the shortcut is on
 
 
 # --- whole episodes ------------------------------------------------------------------------------------
@@ -210,7 +211,7 @@ def test_the_loops_the_shortcut_relies_on_are_checked_elementwise() -> None:
 def test_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platform: str) -> None:
     """Random and rule-based episodes, recorded and not, every noise level: shortcuts on against off."""
     fast, plain = simulator(preset, platform), simulator(preset, platform)
-    plain._native.shortcuts = False
+    testing.without_shortcuts(plain.native_engine)
     counts()
     for noise in (0.0, 0.05, 0.3):
         for seed in range(4):
@@ -236,8 +237,6 @@ def test_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platf
 
 def test_the_arrival_test_is_math_hypots_answer() -> None:
     """episode.c asks math.hypot only when the C library's hypot cannot settle `distance <= goal radius`."""
-    _engine = native.compiled()
-
     calls = []
 
     def counted(x: float, y: float) -> float:
@@ -249,15 +248,15 @@ def test_the_arrival_test_is_math_hypots_answer() -> None:
         dx, dy = (float(v) for v in rng.uniform(-6.0, 6.0, 2) * 10.0 ** rng.integers(-8, 2, 2))
         d = math.hypot(dx, dy)
         for radius in (d, math.nextafter(d, 0.0), math.nextafter(d, 1.0), d * (1 + 1e-12), d * 0.5, 0.2, 0.0):
-            assert _engine.arrived(counted, dx, dy, radius) == (math.hypot(dx, dy) <= radius)
-    assert _engine.arrived(counted, 0.0, 0.0, 0.0) and not _engine.arrived(counted, math.nan, 0.0, 0.2)
+            assert testing.arrived(counted, dx, dy, radius) == (math.hypot(dx, dy) <= radius)
+    assert testing.arrived(counted, 0.0, 0.0, 0.0) and not testing.arrived(counted, math.nan, 0.0, 0.2)
     assert 0 < len(calls) < 20000 * 7 // 2  # the exact one asked near the radius only
 
 
 def test_a_random_driver_drawing_from_the_episodes_own_generator() -> None:
     """The policy's inline draws and the noise's draws through numpy interleave on one generator's state."""
     fast, plain = simulator(), simulator()
-    plain._native.shortcuts = False
+    testing.without_shortcuts(plain.native_engine)
     for seed in range(6):
         a_rng, b_rng = np.random.default_rng(seed), np.random.default_rng(seed)
         a = fast.run_episode(RandomPolicy(a_rng), a_rng, noise_level=0.05 * (seed % 3), record=seed % 2 == 0)
@@ -299,8 +298,8 @@ def test_the_policy_gradients_step_by_units_is_the_kernels_step(hidden: int) -> 
                 state.heading_diff[:] = 0.0
             q_fast, q_plain, q_kernel = np.zeros(N_PATHS), np.zeros(N_PATHS), np.zeros(N_PATHS)
             expected = kernel.choose_path(state, q_kernel)
-            assert sim._native.choose(fast.native(), state, q_fast) == expected, (k, step)
-            assert sim._native.choose(plain.native(), state, q_plain, plain=True) == expected, (k, step)
+            assert testing.choose(sim.native_engine, fast.native(), state, q_fast) == expected, (k, step)
+            assert testing.choose(sim.native_engine, plain.native(), state, q_plain, plain=True) == expected, (k, step)
             for got in (fast, plain):
                 assert np.array_equal(got.trace.view(np.uint64), kernel.trace.view(np.uint64)), (k, step)
                 assert np.array_equal(got._q.view(np.uint64), kernel._q.view(np.uint64)), (k, step)
@@ -312,7 +311,7 @@ def test_the_policy_gradients_step_by_units_is_the_kernels_step(hidden: int) -> 
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_policy_gradient_episodes_with_the_shortcuts_are_the_episodes_without(preset: str, platform: str) -> None:
     fast, plain = simulator(preset, platform), simulator(preset, platform)
-    plain._native.shortcuts = False
+    testing.without_shortcuts(plain.native_engine)
     rng = np.random.default_rng(71)
     for noise in (0.0, 0.05, 0.3):
         for seed in range(3):
