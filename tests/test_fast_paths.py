@@ -90,7 +90,7 @@ def test_asking_only_the_nearest_part_about_contact_agrees_with_the_space_query(
 
     def both(self, pose=None, only=None):
         answer = plain(self, pose, only)
-        assert answer == plain(self, pose)  # the space-wide query, as before the shortcut
+        assert answer == plain(self, pose)  # the space-wide query, which the shortcut must equal
         checked["pair"] += only is not None
         checked["touching"] += answer is not None
         return answer

@@ -4,7 +4,7 @@
         --axis scenario.parameters.obstacles=0,5,10,15,20 --runs 40 --episodes 2000 --workers 2 --seed 0 --out DIR
 
 The study is checked exactly as POST /api/studies checks it (server/services/study_checks.py), then run by
-learners/study_runner.py. `run_study_body` is the same for a study given as the REST body (issue 13 runs the
+learners/study_runner.py. `run_study_body` is the same for a study given as the REST body (the reproduction runs the
 paper's figures as named studies through it).
 """
 

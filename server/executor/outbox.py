@@ -6,11 +6,11 @@ each pickled, written, woken up for, polled and unpickled on both sides. The ser
 half second anyway (the supervisor coalesces it), so `Outbox` holds events and sends them as one list: at each
 checkpoint, at a run's end, and with the first event that comes `SEND_EVERY_S` or more after the last send. (It
 sees time pass only when an event comes: a slow learner, whose events are further apart than that, sends each
-at once, as before; a fast one holds them for at most about `SEND_EVERY_S`.) The curve points in a list travel
-as arrays (`as_arrays`). Nothing
-it guarantees changes: a checkpoint always travels with (or after) the points it covers, so a worker killed with
-events still held loses only episodes after its last sent checkpoint, which the resumed run trains again (and
-the recorder drops what an earlier attempt stored past that checkpoint, so nothing is stored twice).
+at once; a fast one holds them for at most about `SEND_EVERY_S`.) The curve points in a list travel as arrays
+(`as_arrays`). Holding costs no guarantee: a checkpoint always travels with (or after) the points it covers,
+so a worker killed with events still held loses only episodes after its last sent checkpoint, which the resumed
+run trains again (and the recorder drops what an earlier attempt stored past that checkpoint, so nothing is
+stored twice).
 
 `StopCheck` is `execute`'s `should_stop`, asked before every episode: the stop flag each time (a shared
 semaphore, half a microsecond), but whether the server is still alive (a poll of the parent sentinel, several

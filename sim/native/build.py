@@ -3,8 +3,8 @@
 setup.py builds the engine's C sources twice on x86-64 (sim/native/engine.h): `_engine` for any x86-64 and
 `_engine_avx2`, whose vector loops are compiled for AVX2 and FMA. The two give the same numbers,
 so the choice is one of speed; the baseline build asks the CPU whether it has AVX2 and FMA. An older CPU, or a
-virtual machine that shows a plain CPU model (QEMU's default `qemu64`), loads the baseline and runs, where a
-single AVX2 build stopped at an illegal instruction. EVONAV_NATIVE_BUILD picks a build by name instead (the
+virtual machine that shows a plain CPU model (QEMU's default `qemu64`), loads the baseline and runs, where an
+AVX2 build would stop at its first illegal instruction. EVONAV_NATIVE_BUILD picks a build by name instead (the
 tests that hold the baseline to the reference on a machine with AVX2, and benchmarks).
 """
 

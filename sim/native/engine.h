@@ -23,9 +23,9 @@
  * setup.py builds these sources twice on x86-64: `_engine`, for the baseline every x86-64 runs, and
  * `_engine_avx2` (ENGINE_AVX2), in which the loops marked AVX2_CODE are compiled for AVX2 and those marked
  * AVX2_FMA_CODE (the ones that call fma()) for AVX2 with FMA; sim/native/build.py loads it on a CPU that has
- * both: the machine code of the single AVX2 build before, function for function. Only those loops: compiling
- * everything for AVX2 (-mavx2 -mfma) made a network's step about 6% slower (docs/benchmarks.md). The builds give
- * the same numbers: vector arithmetic is IEEE arithmetic element by element, the compiler fuses nothing
+ * both. Only those loops, because they are where vectors pay: compiling everything for AVX2 (-mavx2 -mfma)
+ * made the network's step slower when measured (docs/benchmarks.md, "Any x86-64 CPU: a baseline build beside
+ * the AVX2 one"). The builds give the same numbers: vector arithmetic is IEEE arithmetic element by element, the compiler fuses nothing
  * (-ffp-contract=off), and the one fusing is explicit fma(), exact wherever it runs (an instruction, or the C
  * library's). ENGINE_BUILD names the build: "avx2" or "baseline". */
 #if !defined(ENGINE_BUILD) || !defined(ENGINE_BUILD_NAME) || !defined(ENGINE_INIT)

@@ -12,7 +12,7 @@
  * inc}), so it is checked, not assumed: pcg64_probe drives a PCG64 both ways when an Engine is made and
  * compares every draw and the state left behind. A generator is drawn inline only when that check passed and
  * its next_double is the very function the probe's was (another bit generator, or a PCG64 of another numpy,
- * goes through next_double as before). next_double never touches the buffered 32-bit draw (has_uint32,
+ * goes through its own next_double, one call per draw). next_double never touches the buffered 32-bit draw (has_uint32,
  * uinteger), and neither does this.
  */
 #include "engine.h"
