@@ -40,7 +40,7 @@ def test_compare_draws_two_experiments(server: LiveServer, page) -> None:  # noq
     bars = page.evaluate("() => document.getElementById('compare-final').data.map(t => t.error_y.arrayminus)")
     assert all(len(b) == 2 for b in bars)
     xaxis = page.evaluate("() => document.getElementById('compare-final').layout.xaxis.title.text")
-    assert xaxis == "obstacles.count"
+    assert xaxis == "obstacles"  # in words, not the setting's path
     # the curves show any per-episode metric, smoothed, with the run count in the legend
     page.get_by_label("show", exact=True).select_option("reached")
     page.wait_for_function(

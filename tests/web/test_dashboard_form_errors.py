@@ -150,3 +150,15 @@ def test_a_change_made_while_a_preset_parameter_loads_is_kept(server: LiveServer
     level.dispatch_event("change")
     page.wait_for_function("(el) => JSON.parse(el.value || '[]').length === 4", arg=layout.element_handle())
     expect(level).to_have_value("0.1")
+
+
+def test_hints_show_limits_as_they_are_and_code_as_code(server: LiveServer, page) -> None:  # noqa: ANN001
+    _open_form(server, page)
+    page.locator("#main details").evaluate_all("ds => ds.forEach(d => d.open = true)")  # every field's hint shown
+    # 2^63 is exact in a double, but its shortest decimal is not: the page prints the schema's limit digit for digit.
+    seed = page.get_by_label("seed", exact=True)
+    hint = page.locator(f"#{seed.get_attribute('aria-describedby').split()[0]}").inner_text()
+    assert "less than 9223372036854775808" in hint, hint
+    hints = page.locator(".hint").all_inner_texts()
+    assert hints and not [h for h in hints if "`" in h], "a schema's `code` shows as code, not as backticks"
+    assert page.locator(".hint code").count() > 0

@@ -76,9 +76,8 @@ def test_a_study_from_the_form_to_its_page(server: LiveServer, page) -> None:  #
         mine = [r for r in results if r["learner"] == t["meta"]["learner"]]
         assert t["y"] == [r["mean"] for r in mine]
         assert t["e"]["array"] == [r["ci95_high"] - r["mean"] for r in mine]
-    assert page.evaluate("() => document.getElementById('study-chart').layout.xaxis.title.text") == (
-        "scenario.parameters.obstacles"
-    )
+    # The axis is titled in words, not by the setting's path.
+    assert page.evaluate("() => document.getElementById('study-chart').layout.xaxis.title.text") == "obstacles"
 
     # A second metric: the same chart, the API's success rates.
     page.get_by_label("metric").select_option("success_rate")
@@ -109,7 +108,8 @@ def test_a_study_from_the_form_to_its_page(server: LiveServer, page) -> None:  #
     # The studies list.
     page.get_by_role("navigation").get_by_role("link", name="Studies").click()
     row = page.locator(f"table.studies tr[data-id='{study_id}']")
-    expect(row).to_contain_text("scenario.parameters.obstacles × 2")
+    expect(row).to_contain_text("obstacles × 2")
+    expect(row).not_to_contain_text("scenario.parameters")
     expect(row).to_contain_text("done")
 
 
@@ -128,6 +128,8 @@ def test_bad_values_are_marked_beside_their_axis_and_nothing_is_created(server: 
 
     # What only the server knows (a destination outside this arena) comes back beside the axis.
     page.get_by_label("values of obstacles").fill("0, 5")
+    # The default name says what the study sweeps, not the value the field holds (15).
+    expect(page.get_by_label("study name")).to_have_value(re.compile(r"^density obstacles 0, 5: "))
     destination = page.get_by_role("group", name="destination")
     destination.get_by_role("button", name="Sweep x").click()
     destination.get_by_label("values of x").fill("2.5, 7")

@@ -9,6 +9,7 @@ import { report } from "../app.js";
 import { ApiError, api } from "./api.js";
 import { clear, h } from "./dom.js";
 import { diff, merge, SchemaForm } from "./form.js";
+import { pathTitle } from "./words.js";
 
 const DEFAULTS = { episodes: 2000, runs: 10, learners: ["neuroevolution", "rule-based"] }; // the paper's 2000 episodes
 const SCENARIO_HIDDEN = ["name", "description"]; // the preset's own, not a parameter
@@ -21,7 +22,9 @@ function leaves(node, prefix, fn) {
   else if (node.kind) fn(node, prefix);
 }
 
-export async function experimentForm({ query, signal, decorate = null, onChange = null }) {
+// `sweeps`: a study's swept fields ([{path, values}]); the default name then says the values each one takes,
+// not the one the field holds (a density study over 0, 10, 20 is no "density 15 obstacles").
+export async function experimentForm({ query, signal, decorate = null, onChange = null, sweeps = () => [] }) {
   const [presets, learnerKinds, scenarioSchema, openapi, transfers] = await Promise.all([
     api.presets(),
     api.learners(),
@@ -315,8 +318,15 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
   top.name.input.addEventListener("input", () => (nameTouched = true));
   function autoName() {
     if (nameTouched) return;
-    const params = paramsNode ? Object.entries(paramsNode.get()).map(([k, v]) => ` ${v} ${k}`).join("") : "";
-    top.name.set(`${presetSelect.value}${params}: ${entries.map((e) => e.get().label ?? e.kind).join(", ")}`);
+    const swept = new Map(sweeps().map((a) => [a.path, a.values]));
+    const valuesOf = (path) => swept.get(path).join(", ");
+    const paramPath = (k) => `scenario.parameters.${k}`;
+    const params = paramsNode
+      ? Object.entries(paramsNode.get()).map(([k, v]) => (swept.has(paramPath(k)) ? ` ${k} ${valuesOf(paramPath(k))}` : ` ${v} ${k}`)).join("")
+      : "";
+    const others = [...swept.keys()].filter((p) => !p.startsWith("scenario.parameters.")).map((p) => `${pathTitle(p)} ${valuesOf(p)}`);
+    const learners = entries.map((e) => e.get().label ?? e.kind).join(", ");
+    top.name.set(`${presetSelect.value}${params}${others.length ? `, ${others.join(", ")}` : ""}: ${learners}`);
   }
 
   // -- the page's parts ---------------------------------------------------------------------------------------
@@ -493,6 +503,7 @@ export async function experimentForm({ query, signal, decorate = null, onChange 
     parts: { experimentGroup, learnersGroup, stagesGroup, scenarioDetails, resetButton },
     body,
     showProblems,
+    autoName,
   };
 }
 

@@ -14,11 +14,24 @@ export function labelOf(name) {
   return words.join(" ") + (unit && words.length ? ` (${unit})` : "");
 }
 
+// A limit as the schema states it: a big integer limit such as 2^63 is exact in a double, but its shortest
+// decimal form is not ("9223372036854776000"), so whole numbers beyond 2^53 print through BigInt, digit for digit.
+export function limitText(v) {
+  return Number.isInteger(v) && !Number.isSafeInteger(v) ? BigInt(v).toString() : String(v);
+}
+
 function rangeText(s) {
-  const lo = s.minimum !== undefined ? `at least ${s.minimum}` : s.exclusiveMinimum !== undefined ? `more than ${s.exclusiveMinimum}` : "";
-  const hi = s.maximum !== undefined ? `at most ${s.maximum}` : s.exclusiveMaximum !== undefined ? `less than ${s.exclusiveMaximum}` : "";
-  if (s.minimum !== undefined && s.maximum !== undefined) return `${s.minimum} to ${s.maximum}`;
+  const [min, max] = [s.minimum, s.maximum].map((v) => (v === undefined ? v : limitText(v)));
+  const lo = min !== undefined ? `at least ${min}` : s.exclusiveMinimum !== undefined ? `more than ${limitText(s.exclusiveMinimum)}` : "";
+  const hi = max !== undefined ? `at most ${max}` : s.exclusiveMaximum !== undefined ? `less than ${limitText(s.exclusiveMaximum)}` : "";
+  if (min !== undefined && max !== undefined) return `${min} to ${max}`;
   return [lo, hi].filter(Boolean).join(", ");
+}
+
+// A schema description's first line as the page shows it: its `code spans` as code, not as backticks.
+export function describe(text) {
+  const line = String(text).split("\n")[0];
+  return line.split("`").map((part, i) => (i % 2 ? h("code", {}, part) : part));
 }
 
 export function numberProblem(s, v) {
@@ -76,7 +89,7 @@ export class SchemaForm {
     const children = {};
     const error = h("p", { class: "field-error", "aria-live": "polite" });
     const el = h("fieldset", { class: "group" }, h("legend", {}, labelOf(name ?? "")), error);
-    if (s.description) el.append(h("p", { class: "hint" }, s.description.split("\n")[0]));
+    if (s.description) el.append(h("p", { class: "hint" }, describe(s.description)));
     for (const [key, child] of Object.entries(s.properties)) {
       if (hidden.includes(key)) continue;
       children[key] = this.node(child, key);
@@ -217,16 +230,16 @@ function leaf(s, name, kind) {
   }
   input.setAttribute("aria-describedby", `${hintId} ${errorId}`);
   const hints = [];
-  if (s.description) hints.push(s.description.split("\n")[0]);
-  if (kind === "number" && rangeText(s)) hints.push(`allowed: ${rangeText(s)}`);
-  if (kind === "json") hints.push(s.nullable ? "JSON, or empty for none" : "JSON");
+  if (s.description) hints.push(...describe(s.description));
+  if (kind === "number" && rangeText(s)) hints.push(`${hints.length ? "; " : ""}allowed: ${rangeText(s)}`);
+  if (kind === "json") hints.push(`${hints.length ? "; " : ""}${s.nullable ? "JSON, or empty for none" : "JSON"}`);
   const error = h("span", { class: "field-error", id: errorId, "aria-live": "polite" });
   const text = labelOf(name ?? s.title ?? "");
   const label = h("label", { for: id }, kind === "json" ? `${text} (JSON${s.type === "array" ? " list" : ""})` : text);
   const el =
     kind === "checkbox"
-      ? h("div", { class: "field check" }, input, label, h("span", { class: "hint", id: hintId }, hints.join("; ")), error)
-      : h("div", { class: "field" }, label, input, h("span", { class: "hint", id: hintId }, hints.join("; ")), error);
+      ? h("div", { class: "field check" }, input, label, h("span", { class: "hint", id: hintId }, hints), error)
+      : h("div", { class: "field" }, label, input, h("span", { class: "hint", id: hintId }, hints), error);
 
   const get = () => {
     if (kind === "checkbox") return input.checked;

@@ -4,6 +4,7 @@
 
 import { COLORS } from "./charts.js";
 import { clear, fmtNumber, h } from "./dom.js";
+import { valueText } from "./words.js";
 
 const SVG = "http://www.w3.org/2000/svg";
 const W = 240;
@@ -16,7 +17,7 @@ function svg(tag, attrs = {}) {
   return el;
 }
 
-const show = (v) => (typeof v === "string" ? v : JSON.stringify(v));
+const show = valueText;
 const shortPath = (p) => p.split(".").filter((x, i, all) => !(i === 0 && ["scenario", "learners"].includes(x) && all.length > 1) && x !== "parameters" && x !== "params").join(".");
 
 export function smallMultiples() {

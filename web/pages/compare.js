@@ -18,6 +18,7 @@ import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { POINTS } from "../panels/curves.js";
+import { pathTitle } from "../lib/words.js";
 
 const PREFERRED = ["obstacles.count", "noise.level", "noise.ramp_to"];
 const EVERY_MS = 3000;
@@ -172,7 +173,7 @@ export async function mount(root, { query, signal }) {
         line: { color: COLORS[i % COLORS.length] },
       };
     });
-    const chartLayout = layout({ xTitle: key, yTitle: `final ${PERFORMANCE}` });
+    const chartLayout = layout({ xTitle: pathTitle(key), yTitle: `final ${PERFORMANCE}` });
     if (!numeric) chartLayout.xaxis.type = "category";
     await draw(finalChart, traces, chartLayout);
     const finished = traces.some((t) => t.y.length);
@@ -212,7 +213,7 @@ export async function mount(root, { query, signal }) {
     const keys = [...comparison.numeric, ...comparison.differing.filter((k) => !comparison.numeric.includes(k))];
     const previous = paramSelect.value;
     if (keys.join() !== [...paramSelect.options].map((o) => o.value).join()) {
-      clear(paramSelect, keys.length ? keys.map((k) => h("option", { value: k }, k)) : h("option", { value: "" }, "none differs"));
+      clear(paramSelect, keys.length ? keys.map((k) => h("option", { value: k }, pathTitle(k))) : h("option", { value: "" }, "none differs"));
       paramSelect.value = keys.includes(previous) ? previous : (PREFERRED.find((k) => keys.includes(k)) ?? keys[0] ?? "");
     }
     await Promise.all([drawCurves(), drawFinal()]);

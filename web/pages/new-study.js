@@ -17,13 +17,21 @@ export async function mount(root, { query, signal }) {
   let timer = null;
   const schedule = () => {
     clearTimeout(timer);
-    timer = setTimeout(() => estimate().catch(report), ESTIMATE_AFTER_MS);
+    timer = setTimeout(() => {
+      f.autoName(); // the default name says what the study sweeps
+      estimate().catch(report);
+    }, ESTIMATE_AFTER_MS);
   };
   const f = await experimentForm({
     query,
     signal,
     decorate: (leaf, path) => axes.push(sweepControl(leaf, path, schedule)),
     onChange: schedule,
+    sweeps: () =>
+      axes
+        .filter((a) => a.active && a.leaf.el.isConnected && !a.check())
+        .sort((p, q) => p.order - q.order)
+        .map((a) => ({ path: a.path(), values: a.values() })),
   });
   // The swept fields, in the order they were swept (a removed learner's or preset's fields are gone).
   const active = () => axes.filter((a) => a.active && a.leaf.el.isConnected).sort((p, q) => p.order - q.order);

@@ -3,6 +3,7 @@
 import { report } from "../app.js";
 import { api } from "../lib/api.js";
 import { ACTIVE, clear, fmtTime, h, statusBadge } from "../lib/dom.js";
+import { pathTitle } from "../lib/words.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 
@@ -10,7 +11,7 @@ const EVERY_MS = 2000;
 const PAGE = 100;
 
 export function axesText(axes) {
-  return axes.map((a) => `${a.path} × ${a.values.length}`).join(", ");
+  return axes.map((a) => `${pathTitle(a.path)} × ${a.values.length}`).join(", ");
 }
 
 export async function mount(root, { query, signal }) {

@@ -10,6 +10,7 @@ import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 import { smallMultiples } from "../lib/small-multiples.js";
+import { pathTitle, valueText } from "../lib/words.js";
 import * as transfer from "../panels/transfer.js";
 
 const EVERY_MS = 2000;
@@ -17,18 +18,8 @@ const CURVES_EVERY_MS = 4000;
 
 const key = (v) => JSON.stringify(v);
 // A list of stages (a transfer's axis) reads as its worlds in order: "density (obstacles 5) × 500 → dense × 1500".
-const isStages = (v) => Array.isArray(v) && v.length > 0 && v.every((s) => s && typeof s === "object" && "scenario" in s && "episodes" in s);
-const stageText = (s) => {
-  const { preset, parameters, ...changes } = s.scenario;
-  const extra = [...Object.entries(parameters ?? {}), ...Object.entries(changes)].map(([k, v]) => `${k} ${typeof v === "object" ? JSON.stringify(v) : v}`);
-  return `${preset}${extra.length ? ` (${extra.join(", ")})` : ""} × ${s.episodes}`;
-};
-const show = (v) => (typeof v === "string" ? v : isStages(v) ? v.map(stageText).join(" → ") : JSON.stringify(v));
-const shortPath = (p) => {
-  const parts = p.split(".");
-  const rest = ["scenario", "learners"].includes(parts[0]) && parts.length > 1 ? parts.slice(1) : parts;
-  return rest.filter((x) => x !== "parameters" && x !== "params").join(".") || p;
-};
+const show = valueText;
+const shortPath = pathTitle;
 
 function select(id, label, options, value) {
   const el = h("select", { id }, options.map(([v, text]) => h("option", { value: v, selected: v === value }, text)));
@@ -87,7 +78,7 @@ export async function mount(root, { params, signal }) {
 
   // -- results against an axis ------------------------------------------------------------------------------
   const metric = select("study-metric", "metric", [["final_performance", "final performance"]], "final_performance");
-  const xAxis = select("study-x", "against", paths.map((p) => [p, p]), paths[0]);
+  const xAxis = select("study-x", "against", paths.map((p) => [p, pathTitle(p)]), paths[0]);
   const chart = h("div", { class: "chart", id: "study-chart", role: "img", "aria-label": "Result against the axis per learner with 95% confidence intervals" });
   const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
   const table = h("div", { class: "table-wrap", id: "study-table" });
@@ -233,7 +224,7 @@ export async function mount(root, { params, signal }) {
         meta: { learner: g.learner, n },
       };
     });
-    const chartLayout = layout({ xTitle: x, yTitle: described.label + (described.unit ? ` (${described.unit})` : "") });
+    const chartLayout = layout({ xTitle: pathTitle(x), yTitle: described.label + (described.unit ? ` (${described.unit})` : "") });
     if (!numeric) chartLayout.xaxis.type = "category";
     drawTable(); // plain HTML: the numbers show before plotly has drawn the chart
     await draw(chart, traces, chartLayout);
