@@ -40,6 +40,7 @@ from multiprocessing.synchronize import Event
 from typing import Any
 
 from learners import worker_start
+from learners.training import RunSpec
 from server.executor import worker
 from server.executor.events import Done, ExecutorEvent, Exited, Frame, RunEvent, ends_run
 from server.executor.inbox import Assign, SetWatched
@@ -95,7 +96,7 @@ class LocalExecutor:
 
     # -- the contract ---------------------------------------------------------------------------------------
 
-    def submit(self, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None) -> int:
+    def submit(self, run_id: int, spec: RunSpec, checkpoint: dict[str, Any] | None) -> int:
         """Start `run_id` in a worker (a warm one or a spare when there is one); returns the worker's pid."""
         if run_id in self._busy:
             raise RuntimeError(f"run {run_id} is already running")
@@ -105,7 +106,7 @@ class LocalExecutor:
         w.last = w.runs >= self._reuse_runs
         self._busy[run_id] = w
         try:
-            w.conn.send(Assign(run_id, spec_json, checkpoint, self._batch, w.last))
+            w.conn.send(Assign(run_id, spec.model_dump_json(), checkpoint, self._batch, w.last))
         except OSError:
             # The process died before it got its run: `poll` will report it as an unfinished exit.
             log.warning("worker %s for run %s died before it started", w.process.pid, run_id)

@@ -21,11 +21,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, Protocol
 
+from learners.training import RunSpec
 from server.executor.events import ExecutorEvent
 
 
 class Executor(Protocol):
-    def submit(self, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None) -> int:
+    def submit(self, run_id: int, spec: RunSpec, checkpoint: dict[str, Any] | None) -> int:
         """Start the run; returns the worker's pid when it is known now (0 when it comes with `Started`)."""
         ...
 

@@ -25,6 +25,7 @@ from multiprocessing.connection import wait
 from typing import Any
 
 from learners import gate
+from learners.training import RunSpec
 from server.executor import ray_run
 from server.executor.events import ExecutorEvent, Exited, RunEvent, ends_run
 
@@ -103,13 +104,14 @@ class RayExecutor:
 
     # -- the contract ---------------------------------------------------------------------------------------
 
-    def submit(self, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None) -> int:
+    def submit(self, run_id: int, spec: RunSpec, checkpoint: dict[str, Any] | None) -> int:
         """Start `run_id` as a Ray task. Returns 0: the worker's pid comes with its `started` event."""
         with self._lock:
             if run_id in self._busy:
                 raise RuntimeError(f"run {run_id} is already running")
             token = self._next_token
             self._next_token += 1
+            spec_json = spec.model_dump_json()
             ref = self._train.remote(self._relay, token, run_id, spec_json, checkpoint, self._batch, self._nice)
             task = _Task(run_id, token, ref)
             self._tasks[token] = task

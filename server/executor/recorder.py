@@ -58,7 +58,7 @@ from server.status import Status
 @dataclass(frozen=True)
 class Assignment:
     run_id: int
-    spec_json: str
+    spec: RunSpec
     checkpoint: dict[str, Any] | None
     start_episode: int
 
@@ -173,7 +173,7 @@ class Recorder:
             run.started_at = now
             run.worker_pid = None
             run_started(s, exp, now)
-            return Assignment(run_id, spec.model_dump_json(), state, start)
+            return Assignment(run_id, spec, state, start)
 
     @staticmethod
     def _usable_checkpoint(s: Session, run: RunRecord, spec: RunSpec, now: datetime) -> dict[str, Any] | None:

@@ -304,7 +304,7 @@ class Supervisor:
             if assignment is None:
                 continue  # cancelled or deleted since we looked
             try:
-                self.executor.submit(run_id, assignment.spec_json, assignment.checkpoint)
+                self.executor.submit(run_id, assignment.spec, assignment.checkpoint)
             except Exception:
                 log.exception("could not start a worker for run %s; it stays queued", run_id)
                 self.recorder.unclaim(run_id)

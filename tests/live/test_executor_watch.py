@@ -24,10 +24,9 @@ PACE = 0.02
 EPISODES = 2000
 
 
-def spec_json(episodes: int, seed: int = 1) -> str:
-    spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=episodes, seed=seed,
+def run_spec(episodes: int, seed: int = 1) -> RunSpec:
+    return RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=episodes, seed=seed,
                    eval_every=0)  # fmt: skip
-    return spec.model_dump_json()
 
 
 def collect(
@@ -52,7 +51,7 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over(process_ga
     executor = LocalExecutor(batch=5, grace_s=2.0, reuse_runs=5)
     try:
         t0 = time.monotonic()
-        executor.submit(1, spec_json(EPISODES), None)
+        executor.submit(1, run_spec(EPISODES), None)
         quiet = collect(executor, 0, until=(1, CurveArrays))  # training (a worker starts slower on a loaded machine)
         quiet += collect(executor, 3.0)  # unwatched
         assert any(isinstance(e, CurveArrays) for _, e in quiet) and not frames(quiet, 1)
@@ -82,12 +81,12 @@ def test_frames_flow_only_while_a_run_is_watched_and_never_carry_over(process_ga
             executor.poll(0.1)
 
         # A watched run that ends with done leaves its worker warm; the next run there is not watched.
-        executor.submit(3, spec_json(40, seed=3), None)
+        executor.submit(3, run_spec(40, seed=3), None)
         executor.watch(3, True)
         third = collect(executor, 0, until=(3, Done))
         assert any(isinstance(e, Done) for r, e in third if r == 3) and frames(third, 3)
         pid = next(e.pid for r, e in third if r == 3 and isinstance(e, Started))
-        executor.submit(4, spec_json(EPISODES, seed=4), None)
+        executor.submit(4, run_spec(EPISODES, seed=4), None)
         fourth = collect(executor, 3.0)
         assert next(e.pid for r, e in fourth if r == 4 and isinstance(e, Started)) == pid
         assert any(isinstance(e, CurveArrays) for r, e in fourth if r == 4) and not frames(fourth, 4)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-from test_local_executor import make_executor, spec_json, until  # noqa: F401 (a fixture)
+from test_local_executor import make_executor, run_spec, until  # noqa: F401 (a fixture)
 
 from learners.curve_arrays import CurveArrays
 from learners.events import Checkpoint, CurvePoints, Done, EpisodePoint, EpisodeReplay, EvaluationPoint
@@ -124,7 +124,7 @@ def test_stop_check_sees_the_flag_at_once_and_a_dead_server_within_its_period() 
 
 def test_the_executor_hands_the_supervisor_one_event_at_a_time(make_executor) -> None:  # noqa: F811
     executor = make_executor()
-    executor.submit(1, spec_json(episodes=12), None)
+    executor.submit(1, run_spec(episodes=12), None)
     seen = [e for _, e in until(executor, 1, Exited)]
     assert isinstance(seen[0], Started) and isinstance(seen[-2], Done) and isinstance(seen[-1], Exited)
     curve = [p.episode for e in seen if isinstance(e, CurveArrays) for p in e.points]

@@ -81,9 +81,7 @@ def test_a_claim_builds_the_run_spec_and_marks_the_run_running(db: Database, rec
     assert recorder.queued(5) == [run_id]
     a = recorder.claim(run_id)
     assert a is not None and a.checkpoint is None and a.start_episode == 0
-    from learners.training import RunSpec
-
-    spec = RunSpec.model_validate_json(a.spec_json)
+    spec = a.spec
     assert spec.learner == "neuroevolution" and spec.episodes == 30 and spec.checkpoint_every == 10
     assert spec.scenario == load_preset("no-obstacles")
     r = run(db, run_id)

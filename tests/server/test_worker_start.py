@@ -30,9 +30,8 @@ from sim.presets import load_preset
 METHODS = ["forkserver", "spawn"]
 
 
-def spec_json(episodes: int) -> str:
-    spec = RunSpec(learner="rule-based", scenario=load_preset("no-obstacles"), episodes=episodes, seed=1, eval_every=0)
-    return spec.model_dump_json()
+def run_spec(episodes: int) -> RunSpec:
+    return RunSpec(learner="rule-based", scenario=load_preset("no-obstacles"), episodes=episodes, seed=1, eval_every=0)
 
 
 def parent_of(pid: int) -> int:
@@ -47,8 +46,9 @@ SERVER = textwrap.dedent(
     """
     import json, sys, time
     from server.executor.events import Done, Started
+    from learners.training import RunSpec
     from server.executor.local import LocalExecutor
-    method, long_spec, short_spec = sys.argv[1:]
+    method, long_spec, short_spec = (sys.argv[1], *map(RunSpec.model_validate_json, sys.argv[2:]))
     executor = LocalExecutor(batch=5, start=method, reuse_runs=5, idle_s=3600)
     executor.submit(1, long_spec, None)
     executor.submit(2, short_spec, None)
@@ -82,7 +82,7 @@ def test_the_workers_of_a_killed_server_exit_by_themselves(
     server: list[subprocess.Popen[str]], gate: Gate, method: str
 ) -> None:
     p = subprocess.Popen(
-        [sys.executable, "-c", SERVER, method, spec_json(20), spec_json(2)],
+        [sys.executable, "-c", SERVER, method, run_spec(20).model_dump_json(), run_spec(2).model_dump_json()],
         stdout=subprocess.PIPE,
         text=True,
         start_new_session=True,
@@ -122,7 +122,7 @@ def test_a_killed_forkserver_costs_its_run_an_unfinished_exit_and_the_next_run_s
     events = Events(executor)
     try:
         process_gate.hold(10)  # run 1 is held mid-run (tests/conftest.py: the gate of this process's workers)
-        executor.submit(1, spec_json(20), None)
+        executor.submit(1, run_spec(20), None)
         pid = wait_until(lambda: events.first(1, Started), 60, "run 1 to start").pid
         assert process_gate.wait_held(10) == [pid]
         os.kill(parent_of(pid), signal.SIGKILL)  # the forkserver
@@ -131,7 +131,7 @@ def test_a_killed_forkserver_costs_its_run_an_unfinished_exit_and_the_next_run_s
         # Its worker lost the pipe to the executor, so it stops rather than train a run that is given to another.
         wait_until(lambda: not pid_alive(pid), 20, f"worker {pid} to exit")
 
-        executor.submit(2, spec_json(3), None)  # a new forkserver starts for it
+        executor.submit(2, run_spec(3), None)  # a new forkserver starts for it
         wait_until(lambda: events.first(2, Done), 60, "run 2 to finish")
     finally:
         executor.shutdown(2.0)
