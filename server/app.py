@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 import anyio
 from fastapi import APIRouter, Depends, FastAPI
@@ -23,7 +24,7 @@ from server.deps import AppState
 from server.executor import choice
 from server.executor.recorder import Recorder
 from server.executor.supervisor import Supervisor
-from server.limits import RequestSizeLimit
+from server.limits import BindLimits, Limits, RequestSizeLimit, bound
 from server.live import pages, relay
 from server.live import routes as live_routes
 from server.live.exports import Exporter
@@ -41,6 +42,7 @@ from server.routers import (
     transfers,
     web,
 )
+from server.schemas.common import UNAUTHORIZED
 from server.security import require_token
 from server.settings import Settings
 from server.timing import ServerTiming
@@ -111,6 +113,18 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
             lock.release()
 
 
+def document_limits(app: FastAPI, limits: Limits) -> None:
+    """The OpenAPI document is made with this server's limits bound, so its request schemas carry them (the
+    dashboard's form reads them there)."""
+    make = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        with bound(limits):
+            return make()
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
     app = FastAPI(
@@ -132,22 +146,23 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
+    limits = Limits.of(settings)
+    app.add_middleware(BindLimits, limits=limits)
     app.add_middleware(RequestSizeLimit, max_bytes=settings.max_request_bytes)
     app.add_middleware(ServerTiming)
-    # The guard only exists when there is a token, so the OpenAPI document says exactly what the server demands.
+    document_limits(app, limits)
+    # The guard only exists when there is a token, so the OpenAPI document says exactly what the server demands:
+    # the operations that change something, and their 401, only then.
     guard = [Depends(require_token)] if settings.token() else []
+    unauthorized = UNAUTHORIZED if guard else {}
     api = APIRouter(prefix="/api")
-    routers = (
-        health.router,
-        catalog.router,
-        experiments.build(guard, settings),
-        studies.build(guard, settings),
-        transfers.build(guard, settings),
-        curves.router,
-        networks.router,
-    )
-    for router in routers:
-        api.include_router(router)
+    api.include_router(health.router)
+    api.include_router(catalog.router)
+    for resource in (experiments, studies, transfers):
+        api.include_router(resource.router)
+        api.include_router(resource.changes, dependencies=guard, responses=unauthorized)
+    api.include_router(curves.router)
+    api.include_router(networks.router)
     api.include_router(compare.router)
     api.include_router(scenario_preview.router)
     api.include_router(live_routes.router)

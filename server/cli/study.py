@@ -25,13 +25,9 @@ from learners.study_runner import PlanLearner, PlanPoint, StudyPlan, run_study
 from server.cli.policies import PRESET_FLAG, add_scenario_arguments
 from server.cli.train import parse_learners
 from server.errors import InvalidInput
-from server.schemas.studies import limited
+from server.schemas.studies import StudyCreate
 from server.services.study_checks import Resolved, resolve
-from server.settings import Settings
 from sim.presets import get_preset
-
-# No server here: the limits are the schema's own, not a service's.
-LIMITS = {"max_episodes": 1_000_000, "max_runs": 10_000, "max_study_points": 100_000}
 
 
 def add_parser(sub) -> None:
@@ -135,11 +131,10 @@ def body_from(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def check(body: dict[str, Any]) -> Resolved:
-    """Check a study as the service would (without its server's limits); ValueError listing every problem."""
-    settings = Settings(**LIMITS)
+    """Check a study as the service would (with the most the settings allow, server/limits.py, for its limits);
+    ValueError listing every problem."""
     try:
-        request = limited(settings.max_episodes, settings.max_runs, settings.max_study_points).model_validate(body)
-        return resolve(settings, request)
+        return resolve(StudyCreate.model_validate(body))
     except ValidationError as e:
         problems = InvalidInput.from_pydantic(e, ("body",)).problems
     except InvalidInput as e:

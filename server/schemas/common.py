@@ -35,4 +35,11 @@ def error(description: str, model: type[BaseModel] = ErrorBody) -> dict:
 
 
 NOT_FOUND = {404: error("no such resource")}
+# What a request with a body may get before any field is read.
+WRITE_ERRORS: dict[int | str, dict] = {
+    400: error("the body is not readable JSON"),
+    413: error("the request body is larger than this server accepts"),
+}
+# Documented on the operations that change something only when the server has a token (server/app.py).
+UNAUTHORIZED: dict[int | str, dict] = {401: error("this server has a token: send 'Authorization: Bearer <token>'")}
 INVALID = {422: error("a field is invalid; each problem names its field and what is allowed", ValidationErrorBody)}

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from learners.finals import FINAL_PERFORMANCE
 from learners.registry import LEARNERS
 from learners.stages import DEFAULT_FITNESS_ON_TRANSFER, FitnessOnTransfer
+from server.limits import AtMost
 from server.status import Status
 from sim.presets import PRESETS
 
@@ -142,8 +143,9 @@ class ExperimentCreate(BaseModel):
     name: str = Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$", description="any text but NUL characters")
     scenario: ScenarioChoice | None = Field(None, description="the world of every episode (or give `stages`)")
     learners: list[LearnerChoice] = Field(min_length=1, max_length=8)
-    episodes: int | None = Field(
-        None, ge=1, le=1_000_000, description="episodes per run (the server may allow fewer); with `scenario`"
+    # This server's limits (server/limits.py): the schema says what is accepted.
+    episodes: Annotated[int, Field(ge=1), AtMost("episodes")] | None = Field(
+        None, description="episodes per run (with `scenario`)"
     )
     stages: list[StageChoice] | None = Field(
         None,
@@ -153,7 +155,9 @@ class ExperimentCreate(BaseModel):
         "trains `episodes` episodes in each stage's world and its learner carries over from stage to stage "
         "(episodes are numbered across stages: stage 2's first is stage 1's episode count)",
     )
-    runs: int = Field(ge=1, le=10_000, description="runs per learner; run r of every learner shares one seed")
+    runs: Annotated[int, AtMost("runs")] = Field(
+        ge=1, description="runs per learner; run r of every learner shares one seed"
+    )
     seed: int = Field(0, ge=0, lt=2**63, description="the experiment's seed; every run seed derives from it")
     eval_every: int = Field(50, ge=0, le=100_000, description="greedy evaluation every this many episodes (0: off)")
     eval_starts: int = Field(10, ge=1, le=200, description="evaluation starts per greedy evaluation")
@@ -181,16 +185,6 @@ class ExperimentCreate(BaseModel):
 
     def total_episodes(self) -> int:
         return sum(st.episodes for st in self.stage_list())
-
-
-def limited(max_episodes: int, max_runs: int) -> type[ExperimentCreate]:
-    """ExperimentCreate with this server's limits in its schema, so the OpenAPI document says what is allowed."""
-    return create_model(
-        "ExperimentCreate",
-        __base__=ExperimentCreate,
-        episodes=(int | None, Field(None, ge=1, le=max_episodes, description="episodes per run (with `scenario`)")),
-        runs=(int, Field(ge=1, le=max_runs, description="runs per learner; run r of every learner shares one seed")),
-    )
 
 
 class LearnerConfig(BaseModel):

@@ -5,9 +5,10 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, JsonValue, create_model
+from pydantic import BaseModel, ConfigDict, Field, JsonValue
 
 from learners.finals import FINAL_METRICS
+from server.limits import described
 from server.schemas.experiments import ExperimentCreate, Progress
 from server.status import Status
 
@@ -37,8 +38,8 @@ class AxisIn(BaseModel):
 
 
 class StudyBase(ExperimentCreate):
-    """The base experiment: the body of POST /api/experiments; its name may be left out (points are named from
-    the study's name and their values)."""
+    # The base experiment: the body of POST /api/experiments; its name may be left out (points are named from the
+    # study's name and their values).
 
     name: str | None = Field(None, min_length=1, max_length=200, pattern=r"^[^\x00]*$")  # type: ignore[assignment]
 
@@ -47,8 +48,11 @@ class StudyCreate(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={
-            "examples": [
+        json_schema_extra=described(
+            lambda limits: (
+                f"A study: at most {limits.study_points} points (the product of the axes' lengths) on this server."
+            ),
+            examples=[
                 {
                     "name": "figure 10: obstacle density",
                     "base": {
@@ -60,29 +64,13 @@ class StudyCreate(BaseModel):
                     },
                     "axes": [{"path": "scenario.parameters.obstacles", "values": [0, 5, 10, 15, 20]}],
                 }
-            ]
-        },
+            ],
+        ),
     )
 
     name: str = Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$", description="any text but NUL characters")
     base: StudyBase
     axes: list[AxisIn] = Field(min_length=1, max_length=MAX_AXES, description="the points are the axes' product")
-
-
-def limited(max_episodes: int, max_runs: int, max_points: int) -> type[StudyCreate]:
-    """StudyCreate with this server's limits in its schema (episodes, runs per learner, points)."""
-    base = create_model(
-        "StudyBase",
-        __base__=StudyBase,
-        episodes=(int | None, Field(None, ge=1, le=max_episodes, description="episodes per run (with `scenario`)")),
-        runs=(int, Field(ge=1, le=max_runs, description="runs per learner; run r of every learner shares one seed")),
-    )
-    return create_model(
-        "StudyCreate",
-        __base__=StudyCreate,
-        __doc__=f"A study: at most {max_points} points (the product of the axes' lengths) on this server.",
-        base=(base, ...),
-    )
 
 
 class Axis(BaseModel):

@@ -14,6 +14,7 @@ from sqlalchemy.orm import Session, selectinload
 from learners.experiment import run_seed
 from learners.network_file import Network
 from learners.registry import learner_class
+from server import limits
 from server.db import write_health
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -76,24 +77,18 @@ class Prepared:
         return len(self.learners) * self.request.runs
 
 
-def prepare(settings: Settings, request: ExperimentCreate) -> tuple[Prepared | None, list[dict[str, Any]]]:
-    """Check a request against the presets, the learners and this server's limits: what to store, or the
+def prepare(request: ExperimentCreate) -> tuple[Prepared | None, list[dict[str, Any]]]:
+    """Check a request against the presets, the learners and the episodes its stages have together (its fields,
+    runs and episodes among them, were held to this server's limits as it was read): what to store, or the
     problems (each located under `body`)."""
     problems: list[dict[str, Any]] = []
-    if request.stages is None and request.total_episodes() > settings.max_episodes:
-        problems += InvalidInput.at(
-            ("body", "episodes"), f"at most {settings.max_episodes} episodes per run on this server", "less_than_equal"
-        ).problems
-    elif request.total_episodes() > settings.max_episodes:
+    most = limits.current().episodes
+    if request.stages is not None and request.total_episodes() > most:
         problems += InvalidInput.at(
             ("body", "stages"),
-            f"the stages have {request.total_episodes()} episodes together; at most {settings.max_episodes} "
-            "episodes per run on this server",
+            f"the stages have {request.total_episodes()} episodes together; at most {most} episodes per run on "
+            "this server",
             "less_than_equal",
-        ).problems
-    if request.runs > settings.max_runs:
-        problems += InvalidInput.at(
-            ("body", "runs"), f"at most {settings.max_runs} runs per learner on this server", "less_than_equal"
         ).problems
     stages = None
     if request.stages is None:
@@ -179,7 +174,7 @@ def starts_of(s: Session, p: Prepared) -> dict[str, list[dict[str, Any]]]:
 
 def create(db: Database, settings: Settings, request: ExperimentCreate) -> int:
     """Validate against the presets, the learners and this server's limits; store the experiment and its runs."""
-    prepared, problems = prepare(settings, request)
+    prepared, problems = prepare(request)
     if prepared is None:
         raise InvalidInput(problems)
     with db.write.begin() as s:

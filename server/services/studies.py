@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from typing import Any
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -19,9 +18,8 @@ from server.db.models import ExperimentRecord, RunRecord, StudyRecord
 from server.errors import NotFound
 from server.executor.supervisor import Supervisor
 from server.schemas.experiments import Progress
-from server.schemas.studies import StudyCreate
+from server.schemas.studies import RateBasis, StudyCreate, StudyEstimate
 from server.services import experiments, study_checks
-from server.services.study_checks import Resolved
 from server.settings import Settings
 from server.status import TERMINAL, Status
 
@@ -34,7 +32,7 @@ RATE_RUNS = 50  # a learner kind's episode rate is measured over its last this m
 def create(db: Database, settings: Settings, request: StudyCreate, names: list[str] | None = None) -> int:
     """Check every point, then store the study and one experiment per point in one transaction (`names`: the
     points' names, instead of the study's name and each point's values)."""
-    resolved = study_checks.resolve(settings, request)
+    resolved = study_checks.resolve(request)
     with db.write.begin() as s:
         experiments.check_queue(s, settings, resolved.runs, f"this study ({len(resolved.points)} points)")
         now = utcnow()
@@ -154,8 +152,10 @@ def measured_rates(s: Session, kinds: list[str]) -> dict[str, tuple[float | None
     return out
 
 
-def estimate(s: Session, settings: Settings, resolved: Resolved) -> dict[str, Any]:
-    """Points, runs and episodes in all, and the time they would take from this server's measured rates."""
+def estimate(s: Session, settings: Settings, request: StudyCreate) -> StudyEstimate:
+    """Every check `create` makes, then the points, runs and episodes in all, and the time they would take from
+    this server's measured rates."""
+    resolved = study_checks.resolve(request)
     episodes_by_kind: dict[str, int] = defaultdict(int)
     runs = 0
     for point in resolved.points:
@@ -179,13 +179,13 @@ def estimate(s: Session, settings: Settings, resolved: Resolved) -> dict[str, An
         basis = f"measured episode rates; {missing} not measured yet, so counted at the other kinds' mean rate"
     else:
         basis = "no run has finished on this server yet, so there is no episode rate to estimate from"
-    return {
-        "points": len(resolved.points),
-        "runs": runs,
-        "episodes": sum(episodes_by_kind.values()),
-        "workers": settings.workers,
-        "rates": [{"kind": k, "episodes_per_s": r, "runs_measured": n} for k, (r, n) in rates.items()],
-        "estimate_s": None if math.isnan(seconds) else seconds / settings.workers,
-        "other_runs": other or 0,
-        "basis": basis,
-    }
+    return StudyEstimate(
+        points=len(resolved.points),
+        runs=runs,
+        episodes=sum(episodes_by_kind.values()),
+        workers=settings.workers,
+        rates=[RateBasis(kind=k, episodes_per_s=r, runs_measured=n) for k, (r, n) in rates.items()],
+        estimate_s=None if math.isnan(seconds) else seconds / settings.workers,
+        other_runs=other or 0,
+        basis=basis,
+    )

@@ -7,7 +7,7 @@ Checks run in this order, and nothing is stored unless all pass:
    no two axes may set the same thing;
 3. each value of each axis set into the base alone (problems at `body.axes.<i>.values.<j>`): every problem then
    is that value's doing, wherever in the experiment it shows (a platform too large for the preset's starts);
-4. the number of points against this server's limit;
+4. the number of points against this server's limit (server/limits.py);
 5. each point, when there are two or more axes: a combination of values that are each fine alone may not be
    (problems at `body.axes`, naming the point and its values).
 Experiment checks are memoised by body, so points that share a scenario are checked once.
@@ -25,12 +25,12 @@ from pydantic import BaseModel, ValidationError
 
 from learners import study as model
 from learners.registry import LEARNERS
+from server import limits
 from server.errors import InvalidInput
-from server.schemas.experiments import ExperimentCreate, limited
+from server.schemas.experiments import ExperimentCreate
 from server.schemas.studies import StudyCreate
 from server.services import experiments
 from server.services.experiments import Prepared
-from server.settings import Settings
 from sim.presets import PRESETS
 from sim.scenario import Scenario
 
@@ -61,10 +61,10 @@ class Resolved:
         return sum(p.prepared.runs for p in self.points)
 
 
-def resolve(settings: Settings, request: StudyCreate) -> Resolved:
+def resolve(request: StudyCreate) -> Resolved:
     """Check the whole study (see the module's docstring); raises InvalidInput with every problem found."""
     base = request.base.model_dump(mode="json", exclude_unset=True)
-    check = _Checker(settings)
+    check = _Checker()
     _, problems = check(base)
     if problems:
         raise InvalidInput([_moved(p, ("body", "base")) for p in problems])
@@ -98,12 +98,13 @@ def resolve(settings: Settings, request: StudyCreate) -> Resolved:
         raise InvalidInput(problems)
 
     count = model.point_count(axes)
-    if count > settings.max_study_points:
+    most = limits.current().study_points
+    if count > most:
         longest = max(range(len(axes)), key=lambda i: len(axes[i].values))
         sizes = " x ".join(str(len(a.values)) for a in axes)
         raise InvalidInput.at(
             ("body", "axes", longest, "values"),
-            f"the axes make {count} points ({sizes}); this server runs at most {settings.max_study_points} points "
+            f"the axes make {count} points ({sizes}); this server runs at most {most} points "
             f"per study: shorten this axis ({len(axes[longest].values)} values) or another",
             "too_long",
         )
@@ -126,9 +127,7 @@ def resolve(settings: Settings, request: StudyCreate) -> Resolved:
 class _Checker:
     """An experiment body -> (prepared, problems under `body`), memoised by the body's JSON."""
 
-    def __init__(self, settings: Settings) -> None:
-        self.settings = settings
-        self.model = limited(settings.max_episodes, settings.max_runs)
+    def __init__(self) -> None:
         self.seen: dict[str, tuple[Prepared | None, list[Problem]]] = {}
 
     def __call__(self, body: dict[str, Any]) -> tuple[Prepared | None, list[Problem]]:
@@ -140,10 +139,10 @@ class _Checker:
 
     def _check(self, body: dict[str, Any]) -> tuple[Prepared | None, list[Problem]]:
         try:
-            request = self.model.model_validate(body)
+            request = ExperimentCreate.model_validate(body)
         except ValidationError as e:
             return None, InvalidInput.from_pydantic(e, ("body",)).problems
-        return experiments.prepare(self.settings, request)
+        return experiments.prepare(request)
 
 
 def _value_problems(check: _Checker, base: dict[str, Any], path: str, value: Any, where: model.Loc) -> list[Problem]:

@@ -4,19 +4,18 @@ sides' stages. The report (learners/transfer.py) comes from the two experiments'
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.transfer import Side, compare
+from learners.transfer import DEFAULT_THRESHOLD, Side, compare
+from learners.transfer_presets import TRANSFERS
 from server.db import curve_store
 from server.db.engine import Database
 from server.db.models import RunRecord, StudyRecord
 from server.errors import Conflict, InvalidInput
 from server.schemas.experiments import TransferCreate
-from server.schemas.studies import StudyCreate
+from server.schemas.studies import StudyCreate, TransferPreset, TransferReportOut
 from server.services import experiments, studies
 from server.services.aggregate import matrix
 from server.settings import Settings
@@ -28,7 +27,7 @@ STAGED, SCRATCH = 0, 1
 def create(db: Database, settings: Settings, request: TransferCreate) -> int:
     """Check the staged experiment as POST /api/experiments does (problems where this body has them), then store
     the study of its two sides."""
-    prepared, problems = experiments.prepare(settings, request)
+    prepared, problems = experiments.prepare(request)
     if prepared is None:
         raise InvalidInput(problems)
     assert request.stages is not None
@@ -60,7 +59,17 @@ def is_transfer(study: StudyRecord) -> bool:
             and scratch[0]["episodes"] >= staged[-1]["episodes"])  # fmt: skip
 
 
-def report(s: Session, study: StudyRecord, threshold: float, points: int) -> dict[str, Any]:
+def presets() -> list[TransferPreset]:
+    """The follow-up's transfers: a source and a target world each."""
+    return [TransferPreset(name=k, description=v["description"], source=v["source"], target=v["target"])
+            for k, v in TRANSFERS.items()]  # fmt: skip
+
+
+def report(
+    s: Session, study: StudyRecord, threshold: float = DEFAULT_THRESHOLD, points: int = 100
+) -> TransferReportOut:
+    """Staged against from scratch per learner; 409 for a study that is not a transfer comparison. `threshold`:
+    the level to reach (learners/transfer.py), `points`: of each aligned curve."""
     if not is_transfer(study):
         raise Conflict(
             f"study {study.id} is not a transfer comparison (one axis, `stages`, with the staged stages and the "
@@ -75,13 +84,13 @@ def report(s: Session, study: StudyRecord, threshold: float, points: int) -> dic
         staged = _side(s, staged_exp.id, le["label"], staged_exp.episodes, source)
         scratch = _side(s, scratch_exp.id, le["label"], scratch_exp.episodes, 0)
         learners.append({"learner": le["label"], "kind": le["kind"], **compare(staged, scratch, threshold, points)})
-    return {
-        "study_id": study.id,
-        "staged_experiment_id": staged_exp.id,
-        "scratch_experiment_id": scratch_exp.id,
-        "status": study.status,
-        "learners": learners,
-    }
+    return TransferReportOut(
+        study_id=study.id,
+        staged_experiment_id=staged_exp.id,
+        scratch_experiment_id=scratch_exp.id,
+        status=study.status,
+        learners=learners,
+    )
 
 
 def _side(s: Session, experiment_id: int, label: str, episodes: int, source: int) -> Side:

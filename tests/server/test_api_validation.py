@@ -188,3 +188,14 @@ def test_listing_is_newest_first_filtered_and_paginated(server: LiveServer, tmp_
     r = server.post(f"/api/experiments/{ids[-1]}/cancel")  # an ended experiment is left as it is
     assert r.status_code == 200 and r.json()["status"] == "done"
     assert r.json()["finished_at"] == finished["finished_at"] and r.json()["progress"] == finished["progress"]
+
+
+def test_a_run_count_over_the_limit_is_the_same_422_for_experiments_studies_and_transfers(server: LiveServer) -> None:
+    # One rule (server/limits.py): the same field problem however the runs arrive.
+    stages = [{"episodes": 5, "scenario": {"preset": "no-obstacles"}}, {"episodes": 5, "scenario": {"preset": "dense"}}]
+    staged = {k: v for k, v in experiment_body(runs=6, stages=stages).items() if k not in ("scenario", "episodes")}
+    study = {"name": "s", "base": experiment_body(runs=6), "axes": [{"path": "seed", "values": [1]}]}
+    for path, body, field in (("/api/experiments", experiment_body(runs=6), "body.runs"),
+                              ("/api/transfers", staged, "body.runs"),
+                              ("/api/studies", study, "body.base.runs")):  # fmt: skip
+        assert problems(server.post(path, json=body)) == {field: "Input should be less than or equal to 5"}, path

@@ -1,0 +1,56 @@
+"""A study's results (a row per point and learner, with confidence intervals) and the comparison of two of its
+learners per point, as the API answers them; the statistics are learners/study_statistics.py's."""
+
+from __future__ import annotations
+
+from sqlalchemy.orm import Session
+
+from learners.finals import DESCRIPTIONS
+from learners.study_statistics import compare_rows, metric_descriptions, results_csv, results_rows, verdict_counts
+from server.db.models import StudyRecord
+from server.errors import InvalidInput
+from server.schemas.studies import CompareOut, FinalMetric, ResultsOut
+from server.services import study_results
+
+
+def results(s: Session, study: StudyRecord, metric: FinalMetric) -> ResultsOut:
+    return ResultsOut(
+        study_id=study.id,
+        metric=metric,
+        definition=study_results.DEFINITION,
+        metrics=metric_descriptions(),
+        axes=[a["path"] for a in study.axes],
+        rows=results_rows(study_results.point_runs(s, study), metric),
+    )
+
+
+def results_table(s: Session, study: StudyRecord, metric: FinalMetric) -> str:
+    """The results as CSV: a column per axis path, and `<metric>_<stat>` for every metric."""
+    rows = results_rows(study_results.point_runs(s, study), metric)
+    return results_csv(rows, [a["path"] for a in study.axes])
+
+
+def compare(s: Session, study: StudyRecord, a: str, b: str, metric: FinalMetric) -> CompareOut:
+    """Learner `a` against `b` per point; a 422 at the query parameter naming a learner the study does not have."""
+    points = study_results.point_runs(s, study)
+    known = study_results.all_labels(points)
+    problems = []
+    for name, label in (("a", a), ("b", b)):
+        if label not in known:
+            problems += InvalidInput.at(
+                ("query", name), f"no learner {label!r} in this study; allowed: {', '.join(known)}"
+            ).problems
+    if a == b and not problems:
+        problems += InvalidInput.at(("query", "b"), "compare two different learners").problems
+    if problems:
+        raise InvalidInput(problems)
+    rows = compare_rows(points, a, b, metric)
+    return CompareOut(
+        study_id=study.id,
+        metric=metric,
+        higher_is_better=DESCRIPTIONS[metric].higher_is_better,
+        a=a,
+        b=b,
+        counts=verdict_counts(rows),
+        rows=rows,
+    )
