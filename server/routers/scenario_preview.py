@@ -6,10 +6,9 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from server.errors import InvalidInput
 from server.schemas.common import INVALID, error
 from server.schemas.experiments import ScenarioChoice
-from server.services.scenarios import resolve_scenario
+from server.services import scenarios as service
 
 router = APIRouter(tags=["catalog"], responses=INVALID)
 
@@ -23,7 +22,4 @@ def scenario_preview(choice: ScenarioChoice) -> dict[str, Any]:
     """The scenario an experiment with this `scenario` would run (every field, defaults included), checked
     exactly as POST /api/experiments checks it: the same 422s, with `loc` under `body` instead of
     `body.scenario`. The launch form uses it to show a parameterised preset's world (density with 10 obstacles)."""
-    scenario, problems = resolve_scenario(choice, ("body",))
-    if problems:
-        raise InvalidInput(problems)
-    return scenario
+    return service.preview(choice)

@@ -47,3 +47,11 @@ def resolve_scenario(
             problems += InvalidInput.at(at, msg if name is None else f"{name}: {msg}").problems
         return {}, problems
     return scenario.model_dump(mode="json"), []
+
+
+def preview(choice: ScenarioChoice) -> dict[str, Any]:
+    """The full scenario `choice` makes, as a posted body by itself; InvalidInput with its problems under `body`."""
+    scenario, problems = resolve_scenario(choice, ("body",))
+    if problems:
+        raise InvalidInput(problems)
+    return scenario
