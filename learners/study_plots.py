@@ -15,30 +15,14 @@ from typing import Any
 
 import numpy as np
 
+from learners.figure_files import pyplot, save
 from learners.finals import DESCRIPTIONS
-from learners.plots import COLOURS
+from learners.palette import learner_colour
 from learners.statistics import moving_average
 from learners.study import format_value, short_path
 
 SMALL_MULTIPLES_MAX = 36  # points drawn as small multiples; a larger study's figure says how many it left out
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig: Any, stem: Path) -> list[Path]:
-    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
-    for path in paths:
-        fig.savefig(path)
-    _pyplot().close(fig)
-    return paths
 
 
 def json_key(value: Any) -> str:
@@ -49,13 +33,9 @@ def _numeric(values: Sequence[Any]) -> bool:
     return all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
 
 
-def _colour(label: str, i: int) -> str:
-    return COLOURS.get(label) or f"C{i % 10}"
-
-
 def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]], metric: str, stem: Path) -> list[Path]:
     """`metric` against the first axis, a line per learner (and value of the other axes), 95% CI error bars."""
-    plt = _pyplot()
+    plt = pyplot()
     first = axes[0]
     xs = list(first["values"])
     numeric = _numeric(xs)
@@ -82,7 +62,7 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
         if rest:
             label += " · " + ", ".join(f"{short_path(p)}={v}" for p, v in zip(others, rest, strict=True))
         j = combos.index(tuple(rest))
-        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=_colour(learner, learners.index(learner)),
+        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=learner_colour(learner, learners.index(learner)),
                     marker=MARKERS[j % len(MARKERS)], linestyle=("-", "--", ":", "-.")[j % 4], label=label)  # fmt: skip
     if not numeric:
         ax.set_xticks(range(len(xs)), [format_value(v) for v in xs])
@@ -93,12 +73,12 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, stem)
+    return save(fig, stem)
 
 
 def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Path) -> list[Path]:
     """Every point's learning curves (mean objective over finished runs per learner), one small chart each."""
-    plt = _pyplot()
+    plt = pyplot()
     points = plan.points[:SMALL_MULTIPLES_MAX]
     cols = min(6, max(1, math.ceil(math.sqrt(len(points)))))
     rows = max(1, math.ceil(len(points) / cols))
@@ -111,7 +91,7 @@ def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Pa
                 continue
             m = np.array([r[: min(map(len, runs))] for r in runs], dtype=float)
             mean = moving_average(m, max(1, m.shape[1] // 40)).mean(axis=0)
-            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=_colour(label, labels.index(label)),
+            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=learner_colour(label, labels.index(label)),
                     label=f"{label} ({len(runs)})")  # fmt: skip
         ax.set_title(", ".join(f"{short_path(k)}={format_value(v)}" for k, v in p.values.items()), fontsize=8)
         ax.tick_params(labelsize=7)
@@ -124,4 +104,4 @@ def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Pa
     title = "learning curves per point: mean objective over runs (moving average)"
     fig.suptitle(title + (f"; {left_out} more points not drawn" if left_out else ""), fontsize=9)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
-    return _save(fig, stem)
+    return save(fig, stem)

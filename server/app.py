@@ -35,6 +35,7 @@ from server.routers import (
     compare,
     curves,
     experiments,
+    figures,
     health,
     networks,
     scenario_preview,
@@ -162,6 +163,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         api.include_router(resource.router)
         api.include_router(resource.changes, dependencies=guard, responses=unauthorized)
     api.include_router(curves.router)
+    api.include_router(figures.router)
     api.include_router(networks.router)
     api.include_router(compare.router)
     api.include_router(scenario_preview.router)
