@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from learners.figure_files import pyplot
-from learners.palette import learner_colour
+from learners.palette import learner_colours
 from learners.statistics import default_smoothing, moving_average, per_episode
 
 
@@ -26,13 +26,14 @@ def plot_curves(
     plt = pyplot()
     learners = list(dict.fromkeys(o.learner for o in outcomes))
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
-    for i, label in enumerate(learners):
+    colours = learner_colours([(label, label) for label in learners])  # a label is its kind unless renamed
+    for label in learners:
         m = curve_matrix(outcomes, label)
         w = window or default_smoothing(m.shape[1])
         band = per_episode(moving_average(m, w))
         mean, std = band.mean, band.sd
         x = np.arange(1, m.shape[1] + 1)
-        colour = learner_colour(label, i)  # a learner's label is its kind unless the experiment named it
+        colour = colours[label]
         ax.plot(x, mean, color=colour, lw=1.6, label=f"{label} ({m.shape[0]} runs)")
         ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
     for first, name in boundaries:

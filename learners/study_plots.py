@@ -17,8 +17,8 @@ import numpy as np
 
 from learners.figure_files import pyplot, save
 from learners.finals import DESCRIPTIONS
-from learners.palette import learner_colour
-from learners.statistics import moving_average
+from learners.palette import learner_colours
+from learners.statistics import default_smoothing, moving_average
 from learners.study import format_value, short_path
 
 SMALL_MULTIPLES_MAX = 36  # points drawn as small multiples; a larger study's figure says how many it left out
@@ -48,6 +48,7 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
         key = (r["learner"], *(json_key(r["values"].get(p)) for p in others))
         lines.setdefault(key, []).append(r)
     combos = list(dict.fromkeys(k[1:] for k in lines))
+    colours = learner_colours([(label, label) for label in learners])  # a label is its kind unless renamed
     for (learner, *rest), group in lines.items():
         group = [r for r in group if r["mean"] is not None]
         if not group:
@@ -62,12 +63,12 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
         if rest:
             label += " · " + ", ".join(f"{short_path(p)}={v}" for p, v in zip(others, rest, strict=True))
         j = combos.index(tuple(rest))
-        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=learner_colour(learner, learners.index(learner)),
+        ax.errorbar(x, y, yerr=[low, high], capsize=3, lw=1.5, color=colours[learner],
                     marker=MARKERS[j % len(MARKERS)], linestyle=("-", "--", ":", "-.")[j % 4], label=label)  # fmt: skip
     if not numeric:
         ax.set_xticks(range(len(xs)), [format_value(v) for v in xs])
     d = DESCRIPTIONS[metric]
-    ax.set_xlabel(first["path"])
+    ax.set_xlabel(short_path(first["path"]))
     ax.set_ylabel(d.label + (f" ({d.unit})" if d.unit else ""))
     ax.set_title(f"{d.label}: mean over runs, 95% confidence interval", fontsize=10)
     ax.grid(alpha=0.3)
@@ -85,13 +86,14 @@ def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Pa
     fig, axs = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.0 * rows + 0.6), dpi=100, sharex=True, sharey=True,
                             squeeze=False)  # fmt: skip
     labels = list(dict.fromkeys(le.label for p in plan.points for le in p.learners))
+    colours = learner_colours([(label, label) for label in labels])
     for ax, p in zip(axs.flat, points, strict=False):
         for label, runs in curves.get(p.index, {}).items():
             if not runs:
                 continue
             m = np.array([r[: min(map(len, runs))] for r in runs], dtype=float)
-            mean = moving_average(m, max(1, m.shape[1] // 40)).mean(axis=0)
-            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=learner_colour(label, labels.index(label)),
+            mean = moving_average(m, default_smoothing(m.shape[1])).mean(axis=0)
+            ax.plot(np.arange(1, mean.size + 1), mean, lw=1, color=colours[label],
                     label=f"{label} ({len(runs)})")  # fmt: skip
         ax.set_title(", ".join(f"{short_path(k)}={format_value(v)}" for k, v in p.values.items()), fontsize=8)
         ax.tick_params(labelsize=7)

@@ -1,4 +1,5 @@
-"""What can be run: GET /api/presets, GET /api/learners, GET /api/scenario-schema, GET /api/reproduction."""
+"""What can be run: GET /api/presets, GET /api/learners, GET /api/scenario-schema, GET /api/reproduction; and how a
+learner is drawn: GET /api/palette."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from server.schemas.catalog import LearnerOut, PresetOut, ReproductionItemOut
+from server.schemas.catalog import LearnerOut, PaletteOut, PresetOut, ReproductionItemOut
 from server.services import catalog as service
 
 router = APIRouter(tags=["catalog"])
@@ -25,6 +26,14 @@ def presets() -> list[PresetOut]:
 def learners() -> list[LearnerOut]:
     """Every learner kind with its parameters as a JSON schema: defaults, allowed ranges, descriptions."""
     return service.learners()
+
+
+@router.get("/palette", summary="The learners' colours")
+def palette() -> PaletteOut:
+    """The colour each learner kind is drawn in, on the dashboard and in every figure the server and the
+    command line write, so a learner looks the same everywhere: a chart's first learner of a kind takes the
+    kind's colour, any other the next of `others`."""
+    return service.palette()
 
 
 @router.get("/scenario-schema", summary="The scenario's JSON schema")

@@ -6,19 +6,15 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path, Query, Response
 
-from learners.statistics import default_smoothing
 from server.deps import SessionDep
-from server.errors import InvalidInput
 from server.schemas.common import INVALID, NOT_FOUND
 from server.schemas.curves import Metric
-from server.services import curves, experiments, figures
+from server.services import figures
 
 router = APIRouter(prefix="/experiments", tags=["curves"], responses={**INVALID, **NOT_FOUND})
 
 ExperimentId = Annotated[int, Path(ge=1, le=2**62, description="the experiment's id")]
 FIGURE = {media: {"schema": {"type": "string", "format": "binary"}} for media in figures.MEDIA_TYPES.values()}
-# The dashboard's curves are drawn at this many buckets per learner (web/panels/curves.js POINTS)
-POINTS = 400
 
 
 @router.get(
@@ -44,22 +40,8 @@ def curves_figure(
 ) -> Response:
     """The chart of the experiment page, with the same query parameters as its URL, drawn by the server from the
     same data and palette: for a paper or a slide. The file's name says the experiment and the metric."""
-    exp = experiments.get(session, experiment_id)
-    labels = [learner["label"] for learner in exp.learners]
-    shown = None
-    if learners is not None:
-        shown = {label.strip() for label in learners.split(",") if label.strip()}
-        unknown = sorted(shown - set(labels))
-        if unknown or not shown:
-            raise InvalidInput.at(
-                ("query", "learners"),
-                f"{', '.join(unknown) or 'nothing'} is not a learner of experiment {exp.id}; allowed: "
-                f"{', '.join(labels)}",
-            )
-    window = smooth if smooth is not None else default_smoothing(exp.episodes)
-    data = curves.learning_curves(session, exp, metric, min(POINTS, exp.episodes), False, window)
-    body = figures.curves_figure(data, band=band, shown=shown, title=title, fmt=fmt)
-    name = f"experiment-{exp.id}-{metric}.{fmt}"
-    return Response(
-        body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": f'attachment; filename="{name}"'}
+    figure = figures.experiment_curves(
+        session, experiment_id, fmt, metric=metric, smooth=smooth, band=band, learners=learners, title=title
     )
+    disposition = f'attachment; filename="{figure.filename}"'
+    return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})

@@ -22,6 +22,13 @@ class LearnerOut(BaseModel):
     parameters: dict[str, Any] = Field(description="JSON schema of the parameters: defaults, ranges, descriptions")
 
 
+class PaletteOut(BaseModel):
+    kinds: dict[str, str] = Field(description="each learner kind's colour (#rrggbb)")
+    others: list[str] = Field(
+        description="for a second learner of one kind in a chart, or an unknown kind: the next of these, in order"
+    )
+
+
 class HealthOut(BaseModel):
     status: str = Field(description="'ok' when the database answers and writes and the supervisor runs, or 'degraded'")
     version: str

@@ -6,10 +6,11 @@ from __future__ import annotations
 from functools import cache
 from typing import Any
 
+from learners.palette import LEARNER_COLOURS, OTHER_COLOURS
 from learners.registry import describe_learners
 from learners.reproduction.findings import FINDINGS
 from learners.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS
-from server.schemas.catalog import LearnerOut, PresetOut, ReproductionItemOut
+from server.schemas.catalog import LearnerOut, PaletteOut, PresetOut, ReproductionItemOut
 from sim.platform import PLATFORMS
 from sim.presets import PRESETS, load_preset
 from sim.scenario import Scenario
@@ -32,6 +33,10 @@ def presets() -> list[PresetOut]:
 
 def learners() -> list[LearnerOut]:
     return [LearnerOut(**d) for d in describe_learners()]
+
+
+def palette() -> PaletteOut:
+    return PaletteOut(kinds=LEARNER_COLOURS, others=list(OTHER_COLOURS))
 
 
 def scenario_schema() -> dict[str, Any]:

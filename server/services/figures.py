@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import io
 import threading
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from sqlalchemy.orm import Session
 
-from learners.palette import learner_colour
+from learners.palette import learner_colours
+from learners.statistics import default_smoothing
+from server.errors import InvalidInput
+from server.services import curves, experiments
 
 Format = Literal["svg", "pdf", "png"]
 Band = Literal["sd", "ci95", "both", "none"]
@@ -38,6 +42,44 @@ RC = {
 METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None}, "png": {}}
 # matplotlib's rcParams are one global per process; the API's handlers run on a thread pool
 _DRAWING = threading.Lock()
+# The dashboard's curves are drawn at this many buckets per learner (web/panels/curves.js POINTS)
+POINTS = 400
+
+
+class Figure(NamedTuple):
+    body: bytes
+    filename: str
+
+
+def experiment_curves(
+    s: Session,
+    experiment_id: int,
+    fmt: Format,
+    *,
+    metric: str,
+    smooth: int | None,
+    band: Band,
+    learners: str | None,
+    title: str,
+) -> Figure:
+    """The experiment page's learning-curve chart as a file, for the same query as the page's URL: the learners
+    named (comma-separated labels; all when None), smoothed over `smooth` episodes (2% of the run when None)."""
+    exp = experiments.get(s, experiment_id)
+    labels = [learner["label"] for learner in exp.learners]
+    shown = None
+    if learners is not None:
+        shown = {label.strip() for label in learners.split(",") if label.strip()}
+        unknown = sorted(shown - set(labels))
+        if unknown or not shown:
+            raise InvalidInput.at(
+                ("query", "learners"),
+                f"{', '.join(unknown) or 'nothing'} is not a learner of experiment {exp.id}; allowed: "
+                f"{', '.join(labels)}",
+            )
+    window = smooth if smooth is not None else default_smoothing(exp.episodes)
+    data = curves.learning_curves(s, exp, metric, min(POINTS, exp.episodes), False, window)
+    body = curves_figure(data, band=band, shown=shown, title=title, fmt=fmt)
+    return Figure(body, f"experiment-{exp.id}-{metric}.{fmt}")
 
 
 def fitted_limits(means: list[np.ndarray]) -> tuple[float, float] | None:
@@ -61,10 +103,11 @@ def curves_figure(curves: dict[str, Any], *, band: Band, shown: set[str] | None,
         fig = Figure(figsize=(6.4, 3.6), layout="constrained")
         ax = fig.add_subplot()
         means = []
-        for i, c in enumerate(learners):
+        colours = learner_colours([(c["learner"], c["kind"]) for c in curves["learners"]])
+        for c in learners:
             x = (np.asarray(c["episode"], float) + np.asarray(c["episode_last"], float)) / 2 + 1
             mean = np.asarray(c["mean"], float)
-            colour = learner_colour(c["kind"], i)
+            colour = colours[c["learner"]]
             if band in ("sd", "both"):
                 sd = np.nan_to_num(np.asarray(c["std"], float))
                 ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.15, lw=0)

@@ -195,3 +195,21 @@ def test_the_bootstrap_by_hand() -> None:
         bootstrap([np.array([[0.0]])], lambda means: 0.0)
     with pytest.raises(ValueError, match="undefined"):
         bootstrap([np.array([[0.0], [1.0]])], lambda means: math.nan)
+
+
+def test_a_chart_gives_each_learner_its_kinds_colour_and_a_second_of_a_kind_another() -> None:
+    from learners.palette import LEARNER_COLOURS, OTHER_COLOURS, learner_colours
+
+    colours = learner_colours(
+        [("rule-based", "rule-based"), ("ne slow", "neuroevolution"), ("ne fast", "neuroevolution"), ("x", "?")]
+    )
+    assert colours["rule-based"] == LEARNER_COLOURS["rule-based"]
+    assert colours["ne slow"] == LEARNER_COLOURS["neuroevolution"]
+    assert [colours["ne fast"], colours["x"]] == list(OTHER_COLOURS[:2])
+    assert len(set(colours.values())) == 4
+
+
+def test_the_default_smoothing_is_two_percent_of_the_run_rounded_half_up_as_the_page_does() -> None:
+    from learners.statistics import default_smoothing
+
+    assert [default_smoothing(n) for n in (0, 10, 25, 100, 125, 2000, 8000)] == [1, 1, 1, 2, 3, 40, 160]

@@ -36,6 +36,16 @@ def test_a_curve_is_smoothed_fitted_and_its_settings_survive_a_reload(server: Li
     expect(page.locator(".chart-note")).to_contain_text("smoothed over 2 episodes")
     assert "smooth" not in query(page), "a default is not written into the link"
 
+    # One palette: each learner is drawn in its kind's colour, the one the server's figures use.
+    palette = server.get("/api/palette").json()["kinds"]
+    colours = page.evaluate(
+        "() => Object.fromEntries(document.getElementById('curves-chart').data"
+        ".filter(t => t.meta.role === 'mean').map(t => [t.meta.group, t.line.color]))"
+    )
+    assert colours == {"neuroevolution": palette["neuroevolution"], "rule-based": palette["rule-based"]}
+    svg = server.get(f"/api/experiments/{exp['id']}/figures/curves.svg").text
+    assert palette["neuroevolution"] in svg and palette["rule-based"] in svg
+
     # The 95% interval of 2 runs is wide: the axis fits the means, not the band, and the note says why it is wide.
     draws = page.evaluate(DRAWS, "curves-chart")
     page.get_by_label("band").select_option("ci95")

@@ -3,7 +3,6 @@
 // (a few hundred buckets), which keeps 4 learners x 40 runs x 2000 episodes fast; redraws go through
 // Plotly.react, which changes only what changed and keeps the user's zoom (uirevision).
 
-export const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
 export const DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"];
 export const PERFORMANCE = "performance (equation 1)";
 // The per-episode values a learning curve can show (GET /api/experiments/{id}/curves?metric=).

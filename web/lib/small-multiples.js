@@ -2,7 +2,6 @@
 // all on one scale so that the points compare at a glance. Plain SVG, not plotly: a study may have hundreds of
 // points, and a few hundred paths draw in milliseconds where as many plotly charts would take seconds.
 
-import { COLORS } from "./charts.js";
 import { clear, fmtNumber, h } from "./dom.js";
 import { valueText } from "./words.js";
 
@@ -25,8 +24,9 @@ export function smallMultiples() {
   const grid = h("div", { class: "multiples", id: "small-multiples" });
   const el = h("div", {}, legend, grid);
 
-  function update(data, study, learners) {
-    const colour = (label) => COLORS[Math.max(0, learners.indexOf(label)) % COLORS.length];
+  // colours: label -> colour (lib/palette.js), the study page's
+  function update(data, study, learners, colours) {
+    const colour = (label) => colours.get(label) ?? "#555555";
     clear(legend, learners.map((l) => h("span", { class: "key" }, h("span", { class: "swatch", style: `background:${colour(l)}` }), l)));
     let lo = Infinity;
     let hi = -Infinity;

@@ -3,7 +3,8 @@
 // runs, drawn like the dashboard's curves (web/lib/charts.js, plotly.js from the server).
 
 import { autoSmooth, readChartState, SMOOTH_MAX, writeChartState } from "/web/lib/chart-state.js";
-import { COLORS, draw, fittedRange, layout, PERFORMANCE, purge } from "/web/lib/charts.js";
+import { draw, fittedRange, layout, PERFORMANCE, purge } from "/web/lib/charts.js";
+import { learnerColours } from "/web/lib/palette.js";
 import { create } from "./live.js";
 
 const experiments = document.getElementById("live-experiment");
@@ -103,7 +104,7 @@ async function drawCurve(experimentId, runs, runId, signal) {
     curveNote.textContent = `Run ${picked.index} of ${picked.learner} has no episodes yet (${picked.status}).`;
     return;
   }
-  const color = COLORS[index % COLORS.length];
+  const color = (await learnerColours(data.learners.map((c) => ({ label: c.learner, kind: c.kind })))).get(mine.learner);
   const traces = [
     {
       type: "scatter",

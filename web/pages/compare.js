@@ -4,7 +4,6 @@
 import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
 import {
-  COLORS,
   DASHES,
   draw,
   fittedRange,
@@ -16,6 +15,7 @@ import {
 } from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
+import { learnerColours } from "../lib/palette.js";
 import { poll } from "../lib/poll.js";
 import { POINTS } from "../panels/curves.js";
 import { pathTitle } from "../lib/words.js";
@@ -111,7 +111,7 @@ export async function mount(root, { query, signal }) {
     );
     // Every (experiment, learner) pair its own line: a learner's colour, the experiment's dash, so two learners
     // of one experiment differ in colour and one learner in two experiments in dash.
-    const labels = [...new Set(comparison.experiments.flatMap((e) => e.final.map((f) => f.learner)))];
+    const colours = await coloursOf(comparison.experiments);
     const groups = [];
     const traces = comparison.experiments.flatMap((e, i) =>
       curves[i].learners.flatMap((cv) => {
@@ -120,7 +120,7 @@ export async function mount(root, { query, signal }) {
         return learnerTraces(cv, {
           name: `${e.name} · ${cv.learner}`,
           group,
-          color: COLORS[labels.indexOf(cv.learner) % COLORS.length],
+          color: colours.get(cv.learner),
           dash: DASHES[i % DASHES.length],
           band: c.band,
           hidden: c.learners !== null && !c.learners.has(group),
@@ -149,8 +149,9 @@ export async function mount(root, { query, signal }) {
     const numeric = comparison.numeric.includes(key);
     const ci = errorBars.value === "ci";
     const labels = [...new Set(exps.flatMap((e) => e.final.map((f) => f.learner)))];
+    const colours = await coloursOf(exps);
     const order = [...exps].sort((a, b) => (numeric ? Number(a.parameters[key]) - Number(b.parameters[key]) : 0));
-    const traces = labels.map((label, i) => {
+    const traces = labels.map((label) => {
       const rows = order.map((e) => ({ e, f: e.final.find((f) => f.learner === label) })).filter((r) => r.f && r.f.mean !== null);
       return {
         type: "scatter",
@@ -170,7 +171,7 @@ export async function mount(root, { query, signal }) {
           : { type: "data", array: rows.map((r) => r.f.std), visible: true },
         customdata: rows.map((r) => [r.e.name, r.f.n, r.f.runs]),
         hovertemplate: `${label}<br>%{customdata[0]}<br>${key} %{x}<br>%{y:.2f} (%{customdata[1]} of %{customdata[2]} runs)<extra></extra>`,
-        line: { color: COLORS[i % COLORS.length] },
+        line: { color: colours.get(label) },
       };
     });
     const chartLayout = layout({ xTitle: pathTitle(key), yTitle: `final ${PERFORMANCE}` });
@@ -221,4 +222,11 @@ export async function mount(root, { query, signal }) {
   }
 
   poll(refresh, EVERY_MS, signal, report);
+}
+
+// One colour per learner label over the compared experiments, by its kind (lib/palette.js).
+function coloursOf(experiments) {
+  const seen = new Map();
+  for (const e of experiments) for (const f of e.final) if (!seen.has(f.learner)) seen.set(f.learner, f.kind);
+  return learnerColours([...seen].map(([label, kind]) => ({ label, kind })));
 }

@@ -5,8 +5,9 @@
 import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
 import { autoSmooth, readChartState, SMOOTH_MAX, writeChartState } from "../lib/chart-state.js";
-import { COLORS, CURVE_METRICS, DASHES, draw, layout } from "../lib/charts.js";
+import { CURVE_METRICS, DASHES, draw, layout } from "../lib/charts.js";
 import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
+import { learnerColours } from "../lib/palette.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
 import { smallMultiples } from "../lib/small-multiples.js";
@@ -43,6 +44,8 @@ export async function mount(root, { params, signal }) {
   early.curves.catch(() => {});
   const paths = study.axes.map((a) => a.path);
   const learners = study.learners;
+  // base.learners: [{kind, label?}], in the order of study.learners' labels
+  const colours = await learnerColours((study.base.learners ?? []).map((l) => ({ label: l.label ?? l.kind, kind: l.kind })));
   document.title = `${study.name} · evonav`;
 
   // -- head and progress ----------------------------------------------------------------------------------------
@@ -204,7 +207,6 @@ export async function mount(root, { params, signal }) {
       const n = Math.max(0, ...g.rows.map((r) => r.n));
       const runs = Math.max(0, ...g.rows.map((r) => r.runs));
       const restText = others.map((p, i) => `${shortPath(p)}=${show(g.rest[i])}`).join(", ");
-      const li = learners.indexOf(g.learner);
       return {
         type: "scatter",
         mode: "lines+markers",
@@ -220,7 +222,7 @@ export async function mount(root, { params, signal }) {
         },
         customdata: rows.map((r) => [r.ci95_low, r.ci95_high, r.n]),
         hovertemplate: `${g.learner}<br>${x} %{x}<br>%{y:.3f} [%{customdata[0]:.3f}, %{customdata[1]:.3f}] n=%{customdata[2]}<extra></extra>`,
-        line: { color: COLORS[(li < 0 ? 0 : li) % COLORS.length], dash: DASHES[combos.indexOf(key(g.rest)) % DASHES.length] },
+        line: { color: colours.get(g.learner), dash: DASHES[combos.indexOf(key(g.rest)) % DASHES.length] },
         meta: { learner: g.learner, n },
       };
     });
@@ -315,7 +317,7 @@ export async function mount(root, { params, signal }) {
     curvesKey = stamp;
     early.curves = null;
     const data = await (first ?? api.studyCurves(id, { points: 60, metric: curveState.metric, smooth: curveState.smooth }, { signal }));
-    multiples.update(data, study, learners);
+    multiples.update(data, study, learners, colours);
   }
 
   let finalRound = true;

@@ -4,7 +4,6 @@
 
 import { api } from "../lib/api.js";
 import {
-  COLORS,
   draw,
   fittedRange,
   layout,
@@ -16,6 +15,7 @@ import {
 } from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
 import { ACTIVE, h } from "../lib/dom.js";
+import { learnerColours } from "../lib/palette.js";
 
 // Buckets per learner: a 2000-episode curve as 400 points keeps the page light while every dip stays visible
 // in the band; shorter experiments are drawn episode by episode.
@@ -108,7 +108,8 @@ export function create({ id, signal }) {
     busy = true;
     try {
       const learners = experiment.config.learners.map((l) => l.label);
-      const colour = (label) => COLORS[learners.indexOf(label) % COLORS.length];
+      const colours = await learnerColours(experiment.config.learners.map((l) => ({ label: l.label, kind: l.kind })));
+      const colour = (label) => colours.get(label);
       const hidden = (label) => c.learners !== null && !c.learners.has(label);
       const traced = (curve) =>
         learnerTraces(curve, {

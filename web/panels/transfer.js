@@ -3,7 +3,8 @@
 // learning curves aligned at the start of the target stage. The threshold is a parameter of the report.
 
 import { api } from "../lib/api.js";
-import { COLORS, draw, layout, PERFORMANCE } from "../lib/charts.js";
+import { draw, layout, PERFORMANCE } from "../lib/charts.js";
+import { learnerColours } from "../lib/palette.js";
 import { fmtNumber, h } from "../lib/dom.js";
 
 // A study of two points over `stages` (server/services/transfers.py): the staged stages, then the target alone.
@@ -87,10 +88,12 @@ export function create({ id, signal }) {
         h("tbody", {}, rows.map((r) => h("tr", {}, r.map((x, i) => h(i ? "td" : "th", { class: i ? "num" : "" }, x))))),
       ),
     );
-    const traces = report.learners.flatMap((r, i) =>
-      ["staged", "scratch"].flatMap((side, j) => {
+    // A learner's colour (lib/palette.js); staged solid, from scratch dashed.
+    const colours = await learnerColours(report.learners.map((r) => ({ label: r.learner, kind: r.kind ?? r.learner })));
+    const traces = report.learners.flatMap((r) =>
+      ["staged", "scratch"].flatMap((side) => {
         const curve = r.curves[side];
-        const color = COLORS[(2 * i + j) % COLORS.length];
+        const color = colours.get(r.learner);
         const keep = curve.mean.map((m) => m !== null);
         const x = curve.episode.filter((_, k) => keep[k]);
         const y = curve.mean.filter((_, k) => keep[k]);
