@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from learners.curve_arrays import POINT_FIELDS
+from learners.running.curve_arrays import POINT_FIELDS
 from server.db import curve_store, migrate, replay_store
 from server.db.engine import Database
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, REPLAY_BLOCK

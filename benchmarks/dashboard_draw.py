@@ -29,8 +29,8 @@ import numpy as np
 from service_common import LEARNERS, Server, populate
 from sqlalchemy import update
 
-from learners.events import EpisodePoint
-from learners.experiment import run_seed
+from learners.analysis.experiment import run_seed
+from learners.running.events import EpisodePoint
 from server.db import curve_store
 from server.db.base import utcnow
 from server.db.engine import Database

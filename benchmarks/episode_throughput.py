@@ -40,10 +40,10 @@ from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from learners.mlp import MLPArchitecture, MLPPolicy, init_params  # noqa: E402
-from learners.policy_gradient import StochasticPathPolicy  # noqa: E402
-from learners.random_driver import RandomPolicy  # noqa: E402
-from learners.rule_based import RuleBasedPolicy  # noqa: E402
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy, init_params  # noqa: E402
+from learners.algorithms.policy_gradient import StochasticPathPolicy  # noqa: E402
+from learners.algorithms.random_driver import RandomPolicy  # noqa: E402
+from learners.algorithms.rule_based import RuleBasedPolicy  # noqa: E402
 from sim import native  # noqa: E402
 from sim.episode import Simulator  # noqa: E402
 from sim.native import testing  # noqa: E402

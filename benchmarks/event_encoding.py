@@ -6,7 +6,7 @@ dumps + loads of every one of them, typed and as the dicts of before (the same c
 and replay), per episode of training; and sets that against the time an episode takes to train. Targets, set
 before measuring: the encoding stays under 1% of the training time, and the typed events cost no more than the
 dicts did (ratio <= 1.1). Medians of --repeats. Prints, never asserts. (CurvePoints pickles its points as
-tuples, learners/events.py: as slotted dataclasses they cost 8x the dicts.)
+tuples, learners/running/events.py: as slotted dataclasses they cost 8x the dicts.)
 
     .venv/bin/python benchmarks/event_encoding.py [--learner neuroevolution] [--episodes 300] [--repeats 7]
 """
@@ -19,13 +19,13 @@ import statistics
 import time
 from dataclasses import asdict
 
-from learners.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
-from learners.training import RunSpec, execute
+from learners.running.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
+from learners.running.training import RunSpec, execute
 from sim.presets import load_preset
 
 
 def as_dict(event: TrainingEvent) -> dict:
-    """The dict an event was before it had a type (learners/training.py before the typed events)."""
+    """The dict an event was before it had a type (learners/running/training.py before the typed events)."""
     if isinstance(event, CurvePoints):
         replays = [{"episode": r.episode, "network": r.network, "rng": r.rng} for r in event.replays]
         return {"type": "curve", "points": [asdict(p) for p in event.points], "replays": replays}

@@ -13,7 +13,7 @@ import json
 import statistics
 import time
 
-from learners.training import Run, RunSpec
+from learners.running.training import Run, RunSpec
 from server.live.episodes import Caption, Recording
 from server.live.exports import Exporter
 from sim.presets import load_preset

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from learners.mlp import MLPArchitecture, MLPPolicy, init_params
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy, init_params
 from sim.policy import N_PATHS, PathQualityPolicy, PathState
 
 

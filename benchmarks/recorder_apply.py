@@ -24,8 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from learners.events import CurvePoints
-from learners.training import RunSpec, execute
+from learners.running.events import CurvePoints
+from learners.running.training import RunSpec, execute
 from server.db import migrate
 from server.db.engine import Database
 from server.db.models import RunRecord

@@ -19,8 +19,8 @@ from typing import Any
 import httpx
 import numpy as np
 
-from learners.events import EpisodePoint
-from learners.experiment import run_seed
+from learners.analysis.experiment import run_seed
+from learners.running.events import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.base import utcnow
 from server.db.engine import Database

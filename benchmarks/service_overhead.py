@@ -51,7 +51,7 @@ from pathlib import Path
 import httpx
 from service_common import Server
 
-from learners.statistics import over_runs
+from learners.analysis.statistics import over_runs
 
 
 def become_subreaper() -> None:

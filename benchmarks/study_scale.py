@@ -29,10 +29,10 @@ import httpx
 import numpy as np
 from service_common import Server, stats_ms
 
-from learners.events import EpisodePoint
-from learners.experiment import run_seed
-from learners.finals import final_metrics
-from learners.study import Axis, point_name, point_values
+from learners.analysis.experiment import run_seed
+from learners.analysis.finals import final_metrics
+from learners.analysis.study import Axis, point_name, point_values
+from learners.running.events import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.base import utcnow
 from server.db.engine import Database

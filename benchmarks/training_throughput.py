@@ -20,7 +20,7 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from learners.training import Run, RunSpec  # noqa: E402
+from learners.running.training import Run, RunSpec  # noqa: E402
 from sim.presets import load_preset  # noqa: E402
 
 LEARNERS = ["random", "rule-based", "neuroevolution", "policy-gradient"]

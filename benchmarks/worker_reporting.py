@@ -31,7 +31,7 @@ def drain(conn: Connection) -> None:
 
 
 def train(way: str, episodes: int, conn: Connection, stop, inbox_conn: Connection, frames: Connection, out) -> None:
-    from learners.training import RunSpec, execute
+    from learners.running.training import RunSpec, execute
     from server.executor.inbox import Inbox
     from server.executor.outbox import Outbox, StopCheck
     from server.executor.watching import FrameSender, RunWatcher
@@ -59,7 +59,9 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=2000)
     args = ap.parse_args()
     ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(["learners.training", "learners.events", "server.executor.watching", "numpy.random"])
+    ctx.set_forkserver_preload(
+        ["learners.running.training", "learners.running.events", "server.executor.watching", "numpy.random"]
+    )
     cpu: dict[str, list[float]] = {"train": [], "service": []}
     for _ in range(args.repeats):
         for way in cpu:

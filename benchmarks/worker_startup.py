@@ -1,6 +1,6 @@
 """A worker's start-up: from starting a process to the end of its first episode, and its memory.
 
-The service and `evonav train` start their workers from a forkserver by default (learners/worker_start.py): one
+The service and `evonav train` start their workers from a forkserver by default (learners/running/worker_start.py): one
 fresh interpreter that imports the simulator and the learners once, forked for each worker; or, with
 EVONAV_WORKER_START=spawn (and before the forkserver), as "spawn" processes, fresh interpreters that import
 everything themselves. This times both, as the issue's target asks ("worker start-up (imports, compiled-code
@@ -24,7 +24,7 @@ import multiprocessing as mp
 import statistics
 import time
 
-from learners import worker_start
+from learners.running import worker_start
 from server.executor import worker as service_worker
 
 MODULES = (*worker_start.TRAINING_MODULES, *service_worker.MODULES)  # what the service's forkserver preloads
@@ -38,7 +38,7 @@ def pss_mb() -> float:
 def worker(engine: str, started: float, out) -> None:
     import resource
 
-    import learners.training as training
+    import learners.running.training as training
     from sim.episode import Simulator
     from sim.presets import load_preset
 

@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-from learners.rule_based import RuleBasedParams, RuleBasedPolicy
+from learners.algorithms.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim import Simulator, load_preset
 
 DISTRIBUTIONS = list(itertools.product([1.0, 2.0, 4.0], [0.2, 0.3, 0.45, 0.6], [0.8, 1.2, 1.8, 2.5]))

@@ -15,7 +15,7 @@ from typing import Any
 import anyio
 from fastapi import APIRouter, Depends, FastAPI
 
-from learners.version import evonav_version
+from learners.algorithms.version import evonav_version
 from server import api_docs, errors
 from server.db import migrate
 from server.db.engine import Database

@@ -8,7 +8,7 @@ from typing import Literal
 from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from learners.worker_start import default_start_method, start_method
+from learners.running.worker_start import default_start_method, start_method
 
 SUPPORTED_DATABASES = (
     "use sqlite:///path/to/evonav.db (the default) or postgresql+psycopg://user:password@host:5432/database"

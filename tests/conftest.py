@@ -61,7 +61,7 @@ def open_scenario(
 
 def _recorded_run(kind: str, episodes: int = 10) -> tuple[Any, dict[int, Any], dict[int, Any]]:
     """A run of `kind` trained on dense-noise with every episode recorded: (spec, results, replays) by episode."""
-    from learners.training import Run, RunSpec
+    from learners.running.training import Run, RunSpec
     from sim.presets import load_preset
 
     spec = RunSpec(learner=kind, scenario=load_preset("dense-noise"), episodes=episodes, seed=5, eval_every=0)

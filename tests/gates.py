@@ -1,4 +1,4 @@
-"""The tests' side of learners/gate.py: hold runs before an episode, see them held, release them.
+"""The tests' side of learners/running/gate.py: hold runs before an episode, see them held, release them.
 
 A test that needs a run in flight holds it instead of hoping it is long enough:
 
@@ -23,7 +23,7 @@ import time
 from collections.abc import Collection, Iterator
 from pathlib import Path
 
-from learners.gate import ENV
+from learners.running.gate import ENV
 
 
 def pid_alive(pid: int) -> bool:

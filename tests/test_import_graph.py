@@ -100,7 +100,7 @@ def loops(graph: dict[str, set[str]]) -> list[frozenset[str]]:
 def test_no_module_imports_itself_through_another() -> None:
     known = modules()
     graph = {name: imports(name, path, known) for name, path in known.items()}
-    assert len(graph) > 150 and "learners.training" in graph["server.executor.worker"]  # the graph was read
+    assert len(graph) > 150 and "learners.running.training" in graph["server.executor.worker"]  # the graph was read
     found = set(loops(graph))
     new = [sorted(loop) for loop in found - KNOWN_LOOPS]
     ended = [sorted(loop) for loop in KNOWN_LOOPS - found]
@@ -112,3 +112,28 @@ def test_the_loop_finder_finds_loops() -> None:
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": {"e"}, "f": set()}
     assert loops(graph) == [frozenset({"a", "b", "c"})]
     assert loops({"x": {"y"}, "y": {"x"}, "z": {"x"}}) == [frozenset({"x", "y"})]
+
+
+# The floors, lowest first: a module imports only modules of its own floor or a lower one. Inside learners/ the
+# algorithms are the ground, one run of a learner stands on them, and the analysis of runs on both.
+FLOORS = ["sim", "learners.algorithms", "learners.running", "learners.analysis", "server"]
+
+
+def floor(module: str) -> int | None:
+    matches = [i for i, f in enumerate(FLOORS) if module == f or module.startswith(f"{f}.")]
+    return max(matches) if matches else None
+
+
+def test_imports_go_down_the_floors_only() -> None:
+    known = modules()
+    upward = []
+    for name, path in known.items():
+        mine = floor(name)
+        if mine is None:
+            continue
+        for target in imports(name, path, known):
+            theirs = floor(target)
+            if theirs is not None and theirs > mine:
+                upward.append(f"{name} ({FLOORS[mine]}) imports {target} ({FLOORS[theirs]})")
+    assert not upward, "imports up a floor:\n" + "\n".join(sorted(upward))
+    assert {floor(name) for name in known} >= set(range(len(FLOORS))), "every floor has modules"

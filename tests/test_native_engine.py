@@ -12,11 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from learners.mlp import MLPArchitecture, MLPPolicy, init_params
-from learners.policy_gradient import StochasticPathPolicy
-from learners.random_driver import RandomPolicy
-from learners.rule_based import RuleBasedParams, RuleBasedPolicy
-from learners.training import RunSpec, execute
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy, init_params
+from learners.algorithms.policy_gradient import StochasticPathPolicy
+from learners.algorithms.random_driver import RandomPolicy
+from learners.algorithms.rule_based import RuleBasedParams, RuleBasedPolicy
+from learners.running.training import RunSpec, execute
 from sim import native
 from sim.episode import Simulator
 from sim.goal_seeking import GoalSeekingPolicy
@@ -193,7 +193,7 @@ def test_training_gives_the_same_curves_checkpoints_and_network_on_both_engines(
     )
 
     def events(engine: str) -> list[dict]:
-        import learners.training as training
+        import learners.running.training as training
 
         monkeypatch.setattr(training, "Simulator", lambda scenario: Simulator(scenario, engine=engine))
         out: list[dict] = []

@@ -23,10 +23,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from learners.mlp import MLPArchitecture, init_params
-from learners.policy_gradient import StochasticPathPolicy
-from learners.random_driver import RandomPolicy
-from learners.rule_based import RuleBasedParams, RuleBasedPolicy
+from learners.algorithms.mlp import MLPArchitecture, init_params
+from learners.algorithms.policy_gradient import StochasticPathPolicy
+from learners.algorithms.random_driver import RandomPolicy
+from learners.algorithms.rule_based import RuleBasedParams, RuleBasedPolicy
 from sim import native
 from sim.episode import Simulator
 from sim.native import testing

@@ -29,7 +29,7 @@ ADAPTERS = {
         "_live_connections",
     },
     # multiprocessing has no public way to stop this process's forkserver (stop_forkserver says how it is used)
-    "learners/worker_start.py": {
+    "learners/running/worker_start.py": {
         "_forkserver",
         "_lock",
         "_forkserver_pid",

@@ -6,9 +6,9 @@ import argparse
 
 import numpy as np
 
-from learners.network_file import load
-from learners.random_driver import RandomPolicy
-from learners.rule_based import RuleBasedPolicy
+from learners.algorithms.network_file import load
+from learners.algorithms.random_driver import RandomPolicy
+from learners.algorithms.rule_based import RuleBasedPolicy
 from sim import PLATFORMS, PRESETS, GoalSeekingPolicy, PathQualityPolicy, Scenario, load_preset
 from sim.presets import preset_parameters
 

@@ -4,10 +4,10 @@
     evonav reproduce --list
     evonav reproduce --only fig10 --runs 2 --episodes 30 --out DIR
 
-Each trained item is a study (learners/reproduction/items.py), checked as POST /api/studies checks it and run
-into DIR/<item>/ by learners/study_runner.py; killed and run again with the same DIR, it resumes. Then
+Each trained item is a study (learners/analysis/reproduction/items.py), checked as POST /api/studies checks it and run
+into DIR/<item>/ by learners/analysis/study_runner.py; killed and run again with the same DIR, it resumes. Then
 DIR/results.md, DIR/results.json and DIR/figures/ are written from every item that has runs
-(learners/reproduction/report.py).
+(learners/analysis/reproduction/report.py).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from learners.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS, item_names, trained_items
-from learners.reproduction.sensitivity import SENSITIVITIES
-from learners.study_runner import progress_of
+from learners.analysis.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS, item_names, trained_items
+from learners.analysis.reproduction.sensitivity import SENSITIVITIES
+from learners.analysis.study_runner import progress_of
 from server.cli.study import check, plan_of, run_study_body
 
 
@@ -147,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     if sensitivity_runs:
         bodies |= sensitivity_bodies(sensitivity_runs, args.episodes, args.seed)
     elapsed = train(bodies, args.out, workers=args.workers, quiet=args.quiet)
-    from learners.reproduction.report import write_report  # matplotlib and the statistics: after training
+    from learners.analysis.reproduction.report import write_report  # matplotlib and the statistics: after training
 
     meta = {
         "runs": args.runs,

@@ -16,7 +16,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from learners.stages import RunStage
+from learners.running.stages import RunStage
 from server.schemas.experiments import StageChoice
 from sim.presets import PRESETS
 from sim.scenario import Scenario

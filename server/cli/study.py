@@ -4,8 +4,8 @@
         --axis scenario.parameters.obstacles=0,5,10,15,20 --runs 40 --episodes 2000 --workers 2 --seed 0 --out DIR
 
 The study is checked exactly as POST /api/studies checks it (server/services/study_checks.py), then run by
-learners/study_runner.py. `run_study_body` is the same for a study given as the REST body (the reproduction runs the
-paper's figures as named studies through it).
+learners/analysis/study_runner.py. `run_study_body` is the same for a study given as the REST body (the reproduction
+runs the paper's figures as named studies through it).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from learners import study as model
-from learners.registry import LEARNERS
-from learners.study_runner import PlanLearner, PlanPoint, StudyPlan, run_study
+from learners.algorithms.registry import LEARNERS
+from learners.analysis import study as model
+from learners.analysis.study_runner import PlanLearner, PlanPoint, StudyPlan, run_study
 from server.cli.policies import PRESET_FLAG, add_scenario_arguments
 from server.cli.train import parse_learners
 from server.errors import InvalidInput

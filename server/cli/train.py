@@ -8,8 +8,8 @@ import os
 import time
 from pathlib import Path
 
-from learners.experiment import ExperimentSpec, LearnerEntry, run_experiment, write_outputs
-from learners.registry import LEARNERS, learner_params
+from learners.algorithms.registry import LEARNERS, learner_params
+from learners.analysis.experiment import ExperimentSpec, LearnerEntry, run_experiment, write_outputs
 from server.cli.policies import add_scenario_arguments, scenario_from
 from server.cli.stages import check_stages, load_stages_file, parse_stage
 

@@ -1,8 +1,8 @@
 """`evonav transfer`: a staged learner against the same learner from scratch in the target world, headless.
 
-Two experiments with the same learners, runs and seed: the stages (a preset of learners/transfer_presets.py,
+Two experiments with the same learners, runs and seed: the stages (a preset of learners/analysis/transfer_presets.py,
 or --stage ... --stage ..., the last the target) and the target world alone for --scratch-episodes. Writes
-`report.json` (learners/transfer.py's report per learner), `report.txt` (the same as text) and each side's
+`report.json` (learners/analysis/transfer.py's report per learner), `report.txt` (the same as text) and each side's
 experiment outputs (curves.csv, summary.json, networks) under `staged/` and `scratch/`.
 """
 
@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from learners.experiment import ExperimentSpec, RunOutcome, run_experiment, write_outputs
-from learners.stages import FITNESS_ON_TRANSFER
-from learners.transfer import DEFAULT_THRESHOLD, Side, compare, describe
-from learners.transfer_presets import TRANSFERS, transfer_stages
+from learners.analysis.experiment import ExperimentSpec, RunOutcome, run_experiment, write_outputs
+from learners.analysis.transfer import DEFAULT_THRESHOLD, Side, compare, describe
+from learners.analysis.transfer_presets import TRANSFERS, transfer_stages
+from learners.running.stages import FITNESS_ON_TRANSFER
 from server.cli.stages import check_stages, parse_stage
 from server.cli.train import parse_learners
 

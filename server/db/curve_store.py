@@ -21,8 +21,8 @@ import numpy as np
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
-from learners.curve_arrays import POINT_FIELDS, latest_rows
-from learners.events import EpisodePoint
+from learners.running.curve_arrays import POINT_FIELDS, latest_rows
+from learners.running.events import EpisodePoint
 from server.db.blocks import Merge, write_blocks
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord, RunRecord
 
@@ -52,7 +52,7 @@ def write_values(session: Session, run_id: int, values: np.ndarray) -> int:
 
 def write_runs(session: Session, runs: Mapping[int, np.ndarray]) -> dict[int, int]:
     """Store curve points of several runs, each given as rows of POINT_FIELDS
-    (learners.curve_arrays.CurveArrays.values); a later row of the same episode wins. Returns each run's highest
+    (learners.running.curve_arrays.CurveArrays.values); a later row of the same episode wins. Returns each run's highest
     episode written + 1.
 
     Each block touched is rewritten (server/db/blocks.py), a metric at a time with numpy: the recorder writes a

@@ -143,7 +143,9 @@ class RunRecord(Base):
     worker_pid: Mapped[int | None]
     final_performance: Mapped[float | None] = mapped_column(Float)
     final_metrics: Mapped[dict[str, Any] | None] = mapped_column(
-        JSON, doc="the run's final value of each per-episode metric and of the greedy evaluation (learners/finals.py)"
+        JSON,
+        doc="the run's final value of each per-episode metric and of the greedy evaluation "
+        "(learners/analysis/finals.py)",
     )
     error: Mapped[str | None] = mapped_column(Text)
     initial_network: Mapped[dict[str, Any] | None] = mapped_column(
@@ -210,8 +212,8 @@ class NetworkRecord(Base):
     experiment_id: Mapped[int] = mapped_column(ID, ForeignKey("experiments.id", ondelete="CASCADE"), index=True)
     learner: Mapped[str] = mapped_column(String(40))
     kind: Mapped[str] = mapped_column(String(40))
-    architecture: Mapped[dict[str, Any]] = mapped_column(JSON, doc="learners.mlp.MLPArchitecture fields")
-    params: Mapped[list[float]] = mapped_column(JSON, doc="the flat parameter vector of learners.mlp")
+    architecture: Mapped[dict[str, Any]] = mapped_column(JSON, doc="learners.algorithms.mlp.MLPArchitecture fields")
+    params: Mapped[list[float]] = mapped_column(JSON, doc="the flat parameter vector of learners.algorithms.mlp")
     provenance: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
@@ -219,7 +221,7 @@ class NetworkRecord(Base):
 class ReplayBlock(Base):
     """What drove episodes [block * REPLAY_BLOCK, block * REPLAY_BLOCK + count) of one run, beyond its spec and seed.
 
-    Per episode (learners.events.EpisodeReplay): the network that drove it and, when the policy drew from the
+    Per episode (learners.running.events.EpisodeReplay): the network that drove it and, when the policy drew from the
     learner's generator while driving, the generator's state at the episode's start. With the run's seed (start
     and noise: episode_rng(seed, episode)) that is enough to drive the episode again exactly. The format is
     server/db/replay_store.py's.
@@ -233,7 +235,7 @@ class ReplayBlock(Base):
     flags: Mapped[bytes] = mapped_column(LargeBinary, doc="a byte per slot: stored, has a network, has a generator")
     network_size: Mapped[int | None] = mapped_column(doc="parameters per network; NULL: no slot has one")
     networks: Mapped[bytes | None] = mapped_column(
-        LargeBinary, doc="count x network_size little-endian float64 (learners.mlp's flat parameters)"
+        LargeBinary, doc="count x network_size little-endian float64 (learners.algorithms.mlp's flat parameters)"
     )
     rngs: Mapped[bytes | None] = mapped_column(
         LargeBinary, doc="count x 40 bytes: a PCG64 state each (replay_store.RNG_DTYPE); NULL: no slot has one"

@@ -1,10 +1,10 @@
 """Episode replays, stored compactly: blocks of REPLAY_BLOCK episodes per run, an array per field.
 
-An episode's replay (learners.events.EpisodeReplay) is the network that drove it (41 float64 for the paper's
+An episode's replay (learners.running.events.EpisodeReplay) is the network that drove it (41 float64 for the paper's
 2-10-1) and, when the policy drew from the learner's generator while driving, the generator's state at the
 episode's start. Episode e of a run lives in block e // REPLAY_BLOCK at slot e % REPLAY_BLOCK, so each
 (run, episode) has one place, as in server/db/curve_store.py: a replay sent again overwrites its slot, and a slot
-never written is not there (its flag byte is 0). The arrays are learners/curve_arrays.py's: a flag byte, a
+never written is not there (its flag byte is 0). The arrays are learners/running/curve_arrays.py's: a flag byte, a
 network row and a 40-byte generator state per slot.
 
 Why blocks and not a row per episode: a row cost SQLite about 10 us to insert and SQLAlchemy as much again, so
@@ -22,8 +22,8 @@ import numpy as np
 from sqlalchemy import Row, delete, select, update
 from sqlalchemy.orm import Session
 
-from learners.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
-from learners.events import EpisodeReplay
+from learners.running.curve_arrays import RNG_DTYPE, STORED, latest_rows, replay_arrays, replay_at
+from learners.running.events import EpisodeReplay
 from server.db.blocks import Merge, write_blocks
 from server.db.models import REPLAY_BLOCK, ReplayBlock
 
@@ -34,7 +34,7 @@ _COLUMNS = (TABLE.c.block, TABLE.c.count, TABLE.c.flags, TABLE.c.network_size, T
 
 @dataclass
 class Block:
-    """One block's arrays, a row per slot (learners.curve_arrays.CurveArrays' replay fields)."""
+    """One block's arrays, a row per slot (learners.running.curve_arrays.CurveArrays' replay fields)."""
 
     flags: np.ndarray  # uint8
     networks: np.ndarray | None  # (slots, parameters) float64; None: no slot has a network
@@ -114,7 +114,7 @@ def write(
 
 @dataclass(frozen=True)
 class Rows:
-    """Replays of one run, a row each: learners.curve_arrays.CurveArrays' fields."""
+    """Replays of one run, a row each: learners.running.curve_arrays.CurveArrays' fields."""
 
     episodes: np.ndarray
     flags: np.ndarray

@@ -14,8 +14,8 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from learners.registry import learner_params, make_learner
-from learners.training import RunSpec, learner_rng
+from learners.algorithms.registry import learner_params, make_learner
+from learners.running.training import RunSpec, learner_rng
 
 
 def check(spec: RunSpec, raw: str | None) -> tuple[dict[str, Any] | None, str | None]:

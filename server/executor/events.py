@@ -3,8 +3,9 @@
 A run's events, in the order its attempt sends them:
 
     Started            the worker (a process here, a Ray worker there) took the run
-    CurvePoints, EvaluationPoint, Checkpoint      what training reports (learners/events.py); the workers send
-                                                 curve points as arrays, `CurveArrays` (learners/curve_arrays.py)
+    CurvePoints, EvaluationPoint, Checkpoint      what training reports (learners/running/events.py); the workers send
+                                                 curve points as arrays, `CurveArrays`
+                                                 (learners/running/curve_arrays.py)
     Done | Stopped | Failed                       its last word: the run ended, was asked to stop, or raised
     Exited             the attempt is over (after every event it sent); `finished` is False when it ended
                        without a last word (kill -9, out of memory, a lost node): the supervisor resumes the run
@@ -23,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint
+from learners.running.curve_arrays import CurveArrays
+from learners.running.events import Checkpoint, ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint
 from sim.episode import EpisodeResult
 from sim.trajectory import Trajectory
 

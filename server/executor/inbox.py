@@ -15,8 +15,8 @@ from typing import Any
 
 @dataclass(frozen=True, slots=True)
 class Assign:
-    """A run for the worker: its spec (learners.training.RunSpec as JSON: the worker validates what it is sent to
-    train), where to resume, how to batch."""
+    """A run for the worker: its spec (learners.running.training.RunSpec as JSON: the worker validates what it is sent
+    to train), where to resume, how to batch."""
 
     run_id: int
     spec_json: str

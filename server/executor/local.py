@@ -15,7 +15,7 @@ view. A run that starts while watched is told at once (the supervisor calls `wat
 Why pipes and not one shared multiprocessing.Queue: a worker killed while it holds the queue's write lock
 would block every other worker forever. A pipe belongs to one worker; its death is an end-of-file.
 
-How a worker starts (learners/worker_start.py): by default, forked from a forkserver that imported the
+How a worker starts (learners/running/worker_start.py): by default, forked from a forkserver that imported the
 simulator, the learners and worker.py's modules once, so a new worker costs milliseconds; with `start="spawn"`
 (EVONAV_WORKER_START=spawn) a fresh interpreter that imports them itself, about 0.4-0.6 s of CPU, which on a
 machine whose cores all train is wall time too. Either way a worker whose run ended with `Done` is kept warm and
@@ -39,8 +39,8 @@ from multiprocessing.process import BaseProcess
 from multiprocessing.synchronize import Event
 from typing import Any
 
-from learners import worker_start
-from learners.training import RunSpec
+from learners.running import worker_start
+from learners.running.training import RunSpec
 from server.executor import worker
 from server.executor.events import Done, ExecutorEvent, Exited, Frame, RunEvent, ends_run
 from server.executor.inbox import Assign, SetWatched

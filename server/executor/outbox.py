@@ -25,8 +25,8 @@ from multiprocessing.process import BaseProcess
 from multiprocessing.synchronize import Event
 from typing import Any
 
-from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, CurvePoints, Done
+from learners.running.curve_arrays import CurveArrays
+from learners.running.events import Checkpoint, CurvePoints, Done
 
 SEND_EVERY_S = 0.2  # well under the supervisor's 0.5 s, so progress still shows about every half second
 ALIVE_EVERY_S = 0.2
@@ -58,7 +58,7 @@ def as_arrays(events: list[Any]) -> list[Any]:
     """`events` with each run of consecutive `CurvePoints` as one `CurveArrays`, in the same order.
 
     The server stores curve points and replays as arrays; sent as objects, rebuilding an object per episode when
-    they were unpickled was a tenth of the server's CPU (learners/curve_arrays.py).
+    they were unpickled was a tenth of the server's CPU (learners/running/curve_arrays.py).
     """
     out: list[Any] = []
     curve: list[CurvePoints] = []

@@ -23,8 +23,8 @@ from typing import Any
 from sqlalchemy import ColumnElement, delete, insert
 from sqlalchemy.orm import Session
 
-from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, CurvePoints, EvaluationPoint
+from learners.running.curve_arrays import CurveArrays
+from learners.running.events import Checkpoint, CurvePoints, EvaluationPoint
 from server.db import curve_store, replay_store
 from server.db.models import CheckpointRecord, EvaluationRecord, RunRecord
 from server.db.run_keys import run_keys
@@ -44,7 +44,7 @@ class RunProgress:
         match event:
             case CurveArrays():  # as the service's workers send them (server/executor/outbox.py)
                 self.curves.append(event)
-            case CurvePoints():  # as learners.training.execute reports them (a Ray task sends them so)
+            case CurvePoints():  # as learners.running.training.execute reports them (a Ray task sends them so)
                 self.curves.append(CurveArrays.of([event]))
             case EvaluationPoint(episode=episode):
                 self.evaluations[episode] = event

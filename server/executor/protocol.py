@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, Protocol
 
-from learners.training import RunSpec
+from learners.running.training import RunSpec
 from server.executor.events import ExecutorEvent
 
 

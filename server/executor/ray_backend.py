@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 from typing import Any
 
-from learners import gate
-from learners.training import RunSpec
+from learners.running import gate
+from learners.running.training import RunSpec
 from server.executor import ray_run
 from server.executor.events import ExecutorEvent, Exited, RunEvent, ends_run
 
@@ -71,8 +71,8 @@ class RayExecutor:
             kwargs: dict[str, Any] = {"namespace": "evonav", "log_to_driver": False, "logging_level": logging.WARNING}
             runtime_env: dict[str, Any] = {}
             if os.environ.get(gate.ENV):
-                # The test harness's gate (learners/gate.py) reaches the tasks as it reaches local workers: Ray's
-                # worker processes are the cluster's, started without the server's environment.
+                # The test harness's gate (learners/running/gate.py) reaches the tasks as it reaches local workers:
+                # Ray's worker processes are the cluster's, started without the server's environment.
                 runtime_env["env_vars"] = {gate.ENV: os.environ[gate.ENV]}
             if address and (ship_code is None or ship_code):
                 # A cluster's nodes have evonav's dependencies; its own code goes with the job, so every node runs

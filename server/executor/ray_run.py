@@ -104,8 +104,8 @@ class _Link:
 
 
 class _Watcher:
-    """learners.training.EpisodeWatcher for a Ray task: while the run is watched (its relay flag), one episode at
-    most every FRAME_EVERY_S is recorded and sent as a frame; the relay keeps only the newest, so training never
+    """learners.running.training.EpisodeWatcher for a Ray task: while the run is watched (its relay flag), one episode
+    at most every FRAME_EVERY_S is recorded and sent as a frame; the relay keeps only the newest, so training never
     waits for a viewer."""
 
     def __init__(self, link: _Link, run_id: int) -> None:
@@ -126,7 +126,7 @@ _niced = False
 def train(
     relay: Any, token: int, run_id: int, spec_json: str, checkpoint: dict[str, Any] | None, batch: int, nice: int
 ) -> bool:
-    """Train one run (a Ray task), sending what learners.training.execute reports; True when it finished.
+    """Train one run (a Ray task), sending what learners.running.training.execute reports; True when it finished.
 
     The events are those of the local worker (server/executor/worker.py): `Started` (with the pid of the Ray
     worker process and its node), execute's own, frames while the run is watched, then `Stopped` or `Failed`
@@ -142,7 +142,7 @@ def train(
     link = _Link(ray, relay, token)
     finished = False
     try:
-        from learners.training import RunSpec, execute
+        from learners.running.training import RunSpec, execute
         from server.executor.outbox import as_arrays
 
         spec = RunSpec.model_validate_json(spec_json)

@@ -22,10 +22,10 @@ import numpy as np
 from sqlalchemy import Text, case, cast, delete, func, select, update
 from sqlalchemy.orm import Session
 
-from learners.curve_arrays import CurveArrays
-from learners.finals import EPISODE_FINALS, final_metrics
-from learners.provenance import run_provenance
-from learners.training import RunSpec
+from learners.analysis.finals import EPISODE_FINALS, final_metrics
+from learners.running.curve_arrays import CurveArrays
+from learners.running.provenance import run_provenance
+from learners.running.training import RunSpec
 from server.db import curve_store, replay_store
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -291,7 +291,7 @@ class Recorder:
             .order_by(EvaluationRecord.episode.desc())
             .limit(1)
         ).first()
-        # Every final metric by the final-performance rule (learners/finals.py), kept for the studies' results.
+        # Every final metric by the final-performance rule (learners/analysis/finals.py), kept for the studies' results.
         run.final_metrics = final_metrics(curves, None if last is None else (last[0], last[1]))
         run.final_performance = run.final_metrics["final_performance"]
         if done.network is not None:

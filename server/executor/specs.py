@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from learners.stages import RunStage
-from learners.training import RunSpec
+from learners.running.stages import RunStage
+from learners.running.training import RunSpec
 from server.db.models import ExperimentRecord, RunRecord
 
 

@@ -16,7 +16,7 @@ import threading
 import time
 from multiprocessing.connection import Connection
 
-from learners.events import EpisodePoint
+from learners.running.events import EpisodePoint
 from server.executor.events import Frame
 from server.executor.inbox import Inbox
 from sim.episode import EpisodeResult
@@ -75,7 +75,7 @@ class Pacer:
 
 
 class RunWatcher:
-    """learners.training.EpisodeWatcher for one run of a local worker."""
+    """learners.running.training.EpisodeWatcher for one run of a local worker."""
 
     def __init__(self, run_id: int, inbox: Inbox, sender: FrameSender, every_s: float = FRAME_EVERY_S) -> None:
         self.run_id = run_id

@@ -1,4 +1,4 @@
-"""The worker process: trains the runs it is given with learners.training.execute, sends every event back.
+"""The worker process: trains the runs it is given with learners.running.training.execute, sends every event back.
 
 A worker never opens the database. It talks to the server over its own pipe: first it imports the simulator
 and learners (so a spare worker can be started before there is a run for it), then waits for an `Assign`
@@ -18,7 +18,7 @@ episode now and then and sends it as a `Frame` on a second pipe of its own, from
 It stops cooperatively when its stop flag is set, and by itself when the server has gone away: an orphaned worker
 must not keep burning a core. "Gone" is multiprocessing's parent sentinel, a pipe whose other end only the server
 holds, so it reaches end-of-file when the server dies however it dies (looked at every 0.2 s: outbox.py). Not the
-parent pid: a worker forked by the forkserver (learners/worker_start.py) has the forkserver as its parent, and a
+parent pid: a worker forked by the forkserver (learners/running/worker_start.py) has the forkserver as its parent, and a
 forkserver outlives the server for as long as any worker it forked runs. (A pipe that breaks while sending or
 receiving says the same.)
 """
@@ -46,7 +46,7 @@ def main(conn: Connection, stop: Event, nice: int, frames: Connection | None = N
     # not wait for a time slice behind the workers.
     os.nice(nice)
     try:
-        from learners.training import RunSpec, execute
+        from learners.running.training import RunSpec, execute
         from server.executor.events import Started, Stopped
         from server.executor.outbox import Outbox, StopCheck
         from server.executor.watching import FrameSender, RunWatcher

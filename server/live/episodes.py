@@ -16,9 +16,9 @@ from pydantic import ValidationError
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.events import EpisodeReplay
-from learners.mlp import MLPArchitecture, MLPPolicy
-from learners.training import Run, RunSpec, episode_rng
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy
+from learners.running.events import EpisodeReplay
+from learners.running.training import Run, RunSpec, episode_rng
 from server.db import replay_store
 from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound

@@ -62,7 +62,7 @@ def download(
     session: SessionDep,
     fmt: Annotated[Literal["json", "npz", "onnx"], Query(alias="format", description="the file's encoding")] = "json",
 ) -> Response:
-    """The self-describing network file (learners.network_file): JSON (exact, readable), NPZ (exact float64
+    """The self-describing network file (learners.algorithms.network_file): JSON (exact, readable), NPZ (exact float64
     arrays) or ONNX (float32; takes the raw 360 x 2 state and scales it itself, ready for onnxruntime on a robot).
     """
     content, media_type, filename = service.download(session, service.get(session, network_id), fmt)

@@ -7,9 +7,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from learners.finals import FINAL_PERFORMANCE
-from learners.registry import LEARNERS
-from learners.stages import DEFAULT_FITNESS_ON_TRANSFER, FitnessOnTransfer
+from learners.algorithms.registry import LEARNERS
+from learners.analysis.finals import FINAL_PERFORMANCE
+from learners.running.stages import DEFAULT_FITNESS_ON_TRANSFER, FitnessOnTransfer
 from server.limits import AtMost
 from server.status import Status
 from sim.presets import PRESETS

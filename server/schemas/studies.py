@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, JsonValue
 
-from learners.finals import FINAL_METRICS
+from learners.analysis.finals import FINAL_METRICS
 from server.limits import described
 from server.schemas.experiments import ExperimentCreate, Progress
 from server.status import Status
@@ -227,7 +227,7 @@ class TransferPreset(BaseModel):
 
 
 class TransferReportOut(BaseModel):
-    """Staged against from scratch in the target world, per learner (learners/transfer.py says exactly how)."""
+    """Staged against from scratch in the target world, per learner (learners/analysis/transfer.py says exactly how)."""
 
     study_id: int
     staged_experiment_id: int = Field(description="point 0: the staged experiment")

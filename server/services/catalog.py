@@ -6,10 +6,10 @@ from __future__ import annotations
 from functools import cache
 from typing import Any
 
-from learners.palette import LEARNER_COLOURS, OTHER_COLOURS
-from learners.registry import describe_learners
-from learners.reproduction.findings import FINDINGS
-from learners.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS
+from learners.algorithms.registry import describe_learners
+from learners.analysis.palette import LEARNER_COLOURS, OTHER_COLOURS
+from learners.analysis.reproduction.findings import FINDINGS
+from learners.analysis.reproduction.items import ITEMS, PAPER_EPISODES, PAPER_RUNS
 from server.schemas.catalog import LearnerOut, PaletteOut, PresetOut, ReproductionItemOut
 from sim.platform import PLATFORMS
 from sim.presets import PRESETS, load_preset

@@ -1,5 +1,5 @@
 """Compare experiments: flatten each one's settings, find those that differ, and each learner's final performance
-over runs (learners/statistics.py: the sample sd and the t interval of the mean).
+over runs (learners/analysis/statistics.py: the sample sd and the t interval of the mean).
 
 This is what the paper's figures 10 and 14 plot: the final performance of each learner against a parameter
 (obstacle count, noise level) that changes from one experiment to the next.
@@ -13,8 +13,8 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.finals import FINAL_PERFORMANCE
-from learners.statistics import over_runs
+from learners.analysis.finals import FINAL_PERFORMANCE
+from learners.analysis.statistics import over_runs
 from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments
 

@@ -10,7 +10,7 @@ import orjson
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners import statistics
+from learners.analysis import statistics
 from server.db import curve_store
 from server.db.models import EvaluationRecord, ExperimentRecord, RunRecord
 from server.services import aggregate

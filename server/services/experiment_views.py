@@ -7,7 +7,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from learners.study import Axis, point_at
+from learners.analysis.study import Axis, point_at
 from server.db.models import ExperimentRecord
 from server.schemas.experiments import (
     ExperimentConfig,

@@ -11,9 +11,9 @@ from pydantic import ValidationError
 from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session, selectinload
 
-from learners.experiment import run_seed
-from learners.network_file import Network
-from learners.registry import learner_class
+from learners.algorithms.network_file import Network
+from learners.algorithms.registry import learner_class
+from learners.analysis.experiment import run_seed
 from server import limits
 from server.db import write_health
 from server.db.base import utcnow

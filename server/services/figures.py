@@ -14,8 +14,8 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from sqlalchemy.orm import Session
 
-from learners.palette import learner_colours
-from learners.statistics import default_smoothing
+from learners.analysis.palette import learner_colours
+from learners.analysis.statistics import default_smoothing
 from server.errors import InvalidInput
 from server.services import curves, experiments
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from sqlalchemy import func, select
 from sqlalchemy.exc import DBAPIError
 
-from learners.version import evonav_version
+from learners.algorithms.version import evonav_version
 from server.db import write_health
 from server.db.engine import Database
 from server.db.models import RunRecord

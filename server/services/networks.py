@@ -1,4 +1,4 @@
-"""Converged networks: listing, metadata, and the self-describing files of learners.network_file."""
+"""Converged networks: listing, metadata, and the self-describing files of learners.algorithms.network_file."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 from sqlalchemy import func, or_, select
 from sqlalchemy.orm import Session
 
-from learners.mlp import MLPArchitecture
-from learners.network_file import MEDIA_TYPES, Network, Provenance, dumps
+from learners.algorithms.mlp import MLPArchitecture
+from learners.algorithms.network_file import MEDIA_TYPES, Network, Provenance, dumps
 from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import NotFound
 

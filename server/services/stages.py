@@ -1,5 +1,5 @@
 """Staged experiments on the service's side: each stage's world checked and resolved as one experiment's scenario
-is, and the stored networks a first stage starts from found and copied (learners/stages.py is the training)."""
+is, and the stored networks a first stage starts from found and copied (learners/running/stages.py is the training)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.registry import learner_class
+from learners.algorithms.registry import learner_class
 from server.db.models import ExperimentRecord, NetworkRecord, RunRecord
 from server.errors import InvalidInput, NotFound
 from server.schemas.experiments import ExperimentCreate

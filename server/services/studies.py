@@ -1,5 +1,5 @@
 """Studies: storing a checked study's points as experiments (server/services/study_checks.py checks them),
-reading, cancelling, deleting and estimating them. The study model itself is learners/study.py.
+reading, cancelling, deleting and estimating them. The study model itself is learners/analysis/study.py.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from collections import defaultdict
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from learners import study as model
+from learners.analysis import study as model
 from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.lifecycle import refresh_study_status

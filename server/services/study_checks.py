@@ -1,5 +1,6 @@
 """Checking a study before anything is made: every point of it, as POST /api/experiments checks one experiment
-(the service and `evonav study` both check with this). The study model (paths, points, names) is learners/study.py.
+(the service and `evonav study` both check with this). The study model (paths, points, names) is
+learners/analysis/study.py.
 
 Checks run in this order, and nothing is stored unless all pass:
 1. the base experiment alone, as POST /api/experiments would check it (problems under `body.base`);
@@ -23,8 +24,8 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from learners import study as model
-from learners.registry import LEARNERS
+from learners.algorithms.registry import LEARNERS
+from learners.analysis import study as model
 from server import limits
 from server.errors import InvalidInput
 from server.schemas.experiments import ExperimentCreate

@@ -1,12 +1,18 @@
 """A study's results (a row per point and learner, with confidence intervals) and the comparison of two of its
-learners per point, as the API answers them; the statistics are learners/study_statistics.py's."""
+learners per point, as the API answers them; the statistics are learners/analysis/study_statistics.py's."""
 
 from __future__ import annotations
 
 from sqlalchemy.orm import Session
 
-from learners.finals import DESCRIPTIONS
-from learners.study_statistics import compare_rows, metric_descriptions, results_csv, results_rows, verdict_counts
+from learners.analysis.finals import DESCRIPTIONS
+from learners.analysis.study_statistics import (
+    compare_rows,
+    metric_descriptions,
+    results_csv,
+    results_rows,
+    verdict_counts,
+)
 from server.db.models import StudyRecord
 from server.errors import InvalidInput
 from server.schemas.studies import CompareOut, FinalMetric, ResultsOut

@@ -1,5 +1,5 @@
 """A study's results and comparisons from the database: each point's runs and their stored final metrics
-(runs.final_metrics, written when a run finishes), through learners/study_statistics.py.
+(runs.final_metrics, written when a run finishes), through learners/analysis/study_statistics.py.
 
 Two queries whatever the study's size (its experiments, then all their runs' finals), so the results of a
 600-run study answer in milliseconds while it trains: nothing is read from the curves.
@@ -10,8 +10,8 @@ from __future__ import annotations
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners import study as model
-from learners.study_statistics import LearnerRuns, PointRuns
+from learners.analysis import study as model
+from learners.analysis.study_statistics import LearnerRuns, PointRuns
 from server.db.models import ExperimentRecord, RunRecord, StudyRecord
 from server.services.studies import axes_of, point_experiments
 from server.status import Status

@@ -7,7 +7,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from learners import study as model
+from learners.analysis import study as model
 from server.db.models import StudyRecord
 from server.schemas.experiments import Progress
 from server.schemas.studies import StudyDetail, StudySummary

@@ -1,6 +1,6 @@
 """Transfer comparisons on the service: stored as a study of two points, the staged experiment (point 0) and the
 same learners from scratch in the target world (point 1); the study's axis is `stages`, its two values the two
-sides' stages. The report (learners/transfer.py) comes from the two experiments' stored curves."""
+sides' stages. The report (learners/analysis/transfer.py) comes from the two experiments' stored curves."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from learners.transfer import DEFAULT_THRESHOLD, Side, compare
-from learners.transfer_presets import TRANSFERS
+from learners.analysis.transfer import DEFAULT_THRESHOLD, Side, compare
+from learners.analysis.transfer_presets import TRANSFERS
 from server.db import curve_store
 from server.db.engine import Database
 from server.db.models import RunRecord, StudyRecord
@@ -69,7 +69,7 @@ def report(
     s: Session, study: StudyRecord, threshold: float = DEFAULT_THRESHOLD, points: int = 100
 ) -> TransferReportOut:
     """Staged against from scratch per learner; 409 for a study that is not a transfer comparison. `threshold`:
-    the level to reach (learners/transfer.py), `points`: of each aligned curve."""
+    the level to reach (learners/analysis/transfer.py), `points`: of each aligned curve."""
     if not is_transfer(study):
         raise Conflict(
             f"study {study.id} is not a transfer comparison (one axis, `stages`, with the staged stages and the "

@@ -185,17 +185,17 @@ typedef struct {
                       * the reference does (the tests and benchmarks compare the two) */
     int n_sectors;   /* Geometry's sectors, for the bounds */
     const int16_t *sector_lo, *sector_hi;
-    /* POLICY_MLP: learners.mlp.MLPPolicy's packed float32 parameters and work buffer */
+    /* POLICY_MLP: learners.algorithms.mlp.MLPPolicy's packed float32 parameters and work buffer */
     int hidden;
     const float *packed; /* 4H + 2: the flat layout, then 1 / distance_scale_m */
     float *work;         /* (H + 3, 360) */
-    /* POLICY_RULE_BASED: learners.rule_based.RuleBasedParams */
+    /* POLICY_RULE_BASED: learners.algorithms.rule_based.RuleBasedParams */
     double direct_exponent, safe_min_m, safe_full_m;
     int sector_loops_ok; /* numpy's cos and power loops (this exponent) are elementwise: sectors.c may shortcut */
     /* POLICY_UNIFORM, POLICY_SOFTMAX_MLP: the generator the policy draws from */
     bitgen_t *rng;
     int rng_inline; /* POLICY_UNIFORM: rng is numpy's PCG64 as pcg64_probe found it, drawn inline (pcg64.c) */
-    /* POLICY_SOFTMAX_MLP: learners.policy_gradient.StochasticPathPolicy */
+    /* POLICY_SOFTMAX_MLP: learners.algorithms.policy_gradient.StochasticPathPolicy */
     const double *params; /* 4H + 1, float64 */
     double *hidden_buf;   /* (360, H) */
     double *q;            /* (360,) */

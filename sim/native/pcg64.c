@@ -1,6 +1,6 @@
 /* The random driver's 360 draws a step without 360 calls through the bit generator: numpy's PCG64 inline.
  *
- * learners.random_driver.RandomPolicy fills its qualities with Generator.random(out=q), which calls the bit
+ * learners.algorithms.random_driver.RandomPolicy fills its qualities with Generator.random(out=q), which calls the bit
  * generator's next_double once per element: for PCG64, one step of its 128-bit LCG (state = state * M + inc),
  * the XSL-RR output of the new state, and (out >> 11) * 2^-53. An indirect call per draw is most of the random
  * driver's policy; here the same arithmetic runs in a loop, on two interleaved streams (the LCG jumped ahead

@@ -1,12 +1,12 @@
 /* The path-quality policies the native engine drives: each the transcription of its Python policy.
  *
- * - POLICY_MLP: learners.mlp.MLPPolicy.choose_path (its two numba kernels around numpy's float32 exp);
- * - POLICY_RULE_BASED: learners.rule_based.RuleBasedPolicy (figure 2), argmax as PathQualityPolicy does (from a
+ * - POLICY_MLP: learners.algorithms.mlp.MLPPolicy.choose_path (its two numba kernels around numpy's float32 exp);
+ * - POLICY_RULE_BASED: learners.algorithms.rule_based.RuleBasedPolicy (figure 2), argmax as PathQualityPolicy does (from a
  *   few paths a sonar sector when that is shown to give the same: sectors.c);
- * - POLICY_UNIFORM: learners.random_driver.RandomPolicy (Generator.random(out=...); numpy's PCG64 drawn inline,
+ * - POLICY_UNIFORM: learners.algorithms.random_driver.RandomPolicy (Generator.random(out=...); numpy's PCG64 drawn inline,
  *   the same draws: pcg64.c);
  * - POLICY_GOAL_SEEKING: sim.goal_seeking.GoalSeekingPolicy;
- * - POLICY_SOFTMAX_MLP: learners.policy_gradient.StochasticPathPolicy (learners.policy_gradient._sample_and_trace).
+ * - POLICY_SOFTMAX_MLP: learners.algorithms.policy_gradient.StochasticPathPolicy (learners.algorithms.policy_gradient._sample_and_trace).
  * Transcendental functions on whole arrays go through numpy's own ufunc loops (NumpyLoops).
  */
 #include "engine.h"
@@ -42,7 +42,7 @@ static int argmax_f64(const double *q) {
     return best;
 }
 
-/* ---- the network (learners.mlp) ----------------------------------------------------------------------
+/* ---- the network (learners.algorithms.mlp) ----------------------------------------------------------------------
  * numba compiles _hidden_kernel with fastmath "contract" and "reassoc" for the host CPU. On a CPU with FMA
  * it computes a = -(w0 x0 + w1 x1 + b) as -fma(w1, x1, fma(w0, x0, b)) (read off its machine code; the
  * tests compare the two kernels bit for bit). Without FMA nothing is fused. */
@@ -66,7 +66,7 @@ int cpu_has_avx2(void) {
 #endif
 }
 
-/* learners.mlp_kernels.hidden_kernel's two inputs of path i (numba's min(a, b) is `b < a ? b : a`, its
+/* learners.algorithms.mlp_kernels.hidden_kernel's two inputs of path i (numba's min(a, b) is `b < a ? b : a`, its
  * max(a, b) `b > a ? b : a`). */
 static inline float input_x0(const PathState *s, float inv_scale, int i) {
     float a = (float)(s->distance[i] * (double)inv_scale);
@@ -140,7 +140,7 @@ static int mlp_output(const float *p, int h, float *work) {
     return best;
 }
 
-/* learners.mlp._sigmoid_scalar (Python floats and math.exp) */
+/* learners.algorithms.mlp._sigmoid_scalar (Python floats and math.exp) */
 static double sigmoid_scalar(double s) {
     if (s >= 0.0) return 1.0 / (1.0 + exp(-s));
     double e = exp(s);
@@ -377,7 +377,7 @@ static int choose_mlp(Policy *p, const PathState *s, double *quality, double *qu
     int i = mlp_output(p->packed, h, p->work);
     const float *pre = p->work + (Py_ssize_t)h * N_PATHS;
     if (qualities) {
-        /* learners.mlp.sigmoid(work[h].astype(np.float64)): e = np.exp(-np.abs(a)), then np.where */
+        /* learners.algorithms.mlp.sigmoid(work[h].astype(np.float64)): e = np.exp(-np.abs(a)), then np.where */
         double *a = p->scratch_a, *neg = p->scratch_b, *e = p->scratch_q;
         for (int k = 0; k < N_PATHS; k++) {
             a[k] = (double)pre[k];
@@ -392,7 +392,7 @@ static int choose_mlp(Policy *p, const PathState *s, double *quality, double *qu
 
 /* ---- fixed navigators ---------------------------------------------------------------------------- */
 
-/* learners.rule_based.RuleBasedPolicy.p_direct and sim.goal_seeking: ((1 + cos(radians(hd))) / 2) ** e */
+/* learners.algorithms.rule_based.RuleBasedPolicy.p_direct and sim.goal_seeking: ((1 + cos(radians(hd))) / 2) ** e */
 static void p_direct(Policy *p, const PathState *s, double exponent, double *out) {
     double *rad = p->scratch_a;
     for (int i = 0; i < N_PATHS; i++) rad[i] = np_radians(s->heading_diff[i]);
@@ -439,7 +439,7 @@ static int choose_uniform(Policy *p, double *quality, double *qualities) {
     return i;
 }
 
-/* ---- the policy gradient's stochastic policy: learners.policy_gradient._sample_and_trace ------------ */
+/* ---- the policy gradient's stochastic policy: learners.algorithms.policy_gradient._sample_and_trace ------------ */
 
 static inline double nmin(double a, double b) { return b < a ? b : a; }
 static inline double nmax(double a, double b) { return b > a ? b : a; }

@@ -19,7 +19,8 @@ NETWORK, RULE_BASED, UNIFORM, GOAL_SEEKING, SOFTMAX_NETWORK = range(5)  # engine
 
 @dataclass(frozen=True, slots=True)
 class Network:
-    """learners.mlp.MLPPolicy: packed float32 parameters (4H + 2) and its (H + 3, 360) float32 work buffer."""
+    """learners.algorithms.mlp.MLPPolicy: packed float32 parameters (4H + 2) and its (H + 3, 360) float32 work
+    buffer."""
 
     kind: ClassVar[int] = NETWORK
     hidden: int
@@ -29,7 +30,7 @@ class Network:
 
 @dataclass(frozen=True, slots=True)
 class RuleBased:
-    """learners.rule_based.RuleBasedPolicy (figure 2)."""
+    """learners.algorithms.rule_based.RuleBasedPolicy (figure 2)."""
 
     kind: ClassVar[int] = RULE_BASED
     direct_exponent: float
@@ -39,7 +40,8 @@ class RuleBased:
 
 @dataclass(frozen=True, slots=True)
 class Uniform:
-    """learners.random_driver.RandomPolicy: every path a uniform draw from `rng` (a bit generator's capsule)."""
+    """learners.algorithms.random_driver.RandomPolicy: every path a uniform draw from `rng` (a bit generator's
+    capsule)."""
 
     kind: ClassVar[int] = UNIFORM
     rng: Any
@@ -54,7 +56,7 @@ class GoalSeeking:
 
 @dataclass(frozen=True, slots=True)
 class SoftmaxNetwork:
-    """learners.policy_gradient.StochasticPathPolicy: float64 parameters (4H + 1), its (360, H) hidden and
+    """learners.algorithms.policy_gradient.StochasticPathPolicy: float64 parameters (4H + 1), its (360, H) hidden and
     (360,) quality buffers, its eligibility trace (4H + 1, updated in place) and the capsule of the generator
     it samples paths with."""
 

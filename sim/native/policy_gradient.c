@@ -1,4 +1,4 @@
-/* The policy gradient's step (learners.policy_gradient._sample_and_trace) laid out for SIMD: the numbers of
+/* The policy gradient's step (learners.algorithms.policy_gradient._sample_and_trace) laid out for SIMD: the numbers of
  * policies.c's choose_softmax, each computed by the same operations in the same order, only in another order
  * of elements.
  *

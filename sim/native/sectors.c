@@ -1,6 +1,6 @@
 /* The rule-based navigator's argmax without computing all 360 qualities: exact, by bounds.
  *
- * The reference (learners.rule_based, through numpy) computes q_i = P_direct(hd_i) * P_safe(d_i) on every path:
+ * The reference (learners.algorithms.rule_based, through numpy) computes q_i = P_direct(hd_i) * P_safe(d_i) on every path:
  * 360 cosines a step (and 360 powers when direct_exponent != 1), then np.argmax. But P_safe takes one value a
  * sonar sector (the paths a sonar covers share its reading), and P_direct = ((1 + cos hd) / 2) ** e falls as
  * |hd| grows. So in a sector, the paths of least |hd| are the only ones that can win; the rest are bounded by

@@ -1,6 +1,6 @@
 """What a preset is: a name, a summary, a parameter model, and the world those parameters make.
 
-The parameter model is a pydantic model, as a learner's parameters are (learners/base.py): its fields' types,
+The parameter model is a pydantic model, as a learner's parameters are (learners/algorithms/base.py): its fields' types,
 defaults, bounds and descriptions are the single source of what a preset takes. From it come the JSON schema
 of GET /api/presets (which the launch form draws), the command line's flags, the live view's paths and the
 REST replay's query, and the one error message every one of them gives for a bad value.

@@ -1,8 +1,8 @@
 """The float64 numpy references the fast kernels are checked against: test oracles, not evonav's code.
 
-`preactivation_and_grad` and `output_and_grad` (the network's output and its gradient, learners/mlp.py's flat
+`preactivation_and_grad` and `output_and_grad` (the network's output and its gradient, learners/algorithms/mlp.py's flat
 layout) with `softmax` and `log_softmax_grad` are, together, what the policy gradient's numba kernel
-(`learners.policy_gradient._sample_and_trace`) computes in one pass; the tests compare the two, and these
+(`learners.algorithms.policy_gradient._sample_and_trace`) computes in one pass; the tests compare the two, and these
 against finite differences.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.mlp import MLPArchitecture, forward_pass, sigmoid, unpack
+from learners.algorithms.mlp import MLPArchitecture, forward_pass, sigmoid, unpack
 
 
 def preactivation_and_grad(arch: MLPArchitecture, params: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

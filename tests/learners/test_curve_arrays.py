@@ -1,4 +1,4 @@
-"""Curve points as arrays (learners/curve_arrays.py): exactly what execute reported, for every learner."""
+"""Curve points as arrays (learners/running/curve_arrays.py): exactly what execute reported, for every learner."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pickle
 import numpy as np
 import pytest
 
-from learners.curve_arrays import RNG_DTYPE, CurveArrays, pack_rng, unpack_rng
-from learners.events import CurvePoints, EpisodePoint, EpisodeReplay
-from learners.training import RunSpec, execute
+from learners.running.curve_arrays import RNG_DTYPE, CurveArrays, pack_rng, unpack_rng
+from learners.running.events import CurvePoints, EpisodePoint, EpisodeReplay
+from learners.running.training import RunSpec, execute
 from sim.presets import load_preset
 
 

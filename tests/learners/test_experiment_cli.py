@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from learners.network_file import load
+from learners.algorithms.network_file import load
 
 
 def _evonav(*args: str, timeout: float = 240, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:

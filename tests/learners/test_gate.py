@@ -1,5 +1,5 @@
-"""The test harness's gate (learners/gate.py) in learners.training.execute: a held run has reported everything
-before the hold, waits until released or asked to stop, and trains the episodes an unheld run trains."""
+"""The test harness's gate (learners/running/gate.py) in learners.running.training.execute: a held run has reported
+everything before the hold, waits until released or asked to stop, and trains the episodes an unheld run trains."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import time
 import pytest
 from gates import Gate
 
-from learners.events import Checkpoint, CurvePoints, Done
-from learners.training import RunSpec, execute
+from learners.running.events import Checkpoint, CurvePoints, Done
+from learners.running.training import RunSpec, execute
 from sim.presets import load_preset
 
 SPEC = RunSpec(learner="neuroevolution", scenario=load_preset("no-obstacles"), episodes=30, seed=4, eval_every=0,

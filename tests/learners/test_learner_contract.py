@@ -1,6 +1,6 @@
 """What every learner of the registry must do, whatever it learns: a new learner cannot escape these.
 
-Each test runs for every kind in learners.registry.LEARNERS: resuming from a checkpoint (through JSON, as the
+Each test runs for every kind in learners.algorithms.registry.LEARNERS: resuming from a checkpoint (through JSON, as the
 service stores it) is exactly not stopping, also when a run is asked to stop mid-way; a greedy evaluation never
 changes the training; any trained episode replays step for step from what training kept of it; and a learner
 keeps a network per episode exactly when it says it uses one.
@@ -13,9 +13,9 @@ import json
 import numpy as np
 import pytest
 
-from learners.events import Checkpoint, CurvePoints, TrainingEvent
-from learners.registry import LEARNERS, learner_class
-from learners.training import Run, RunSpec, execute
+from learners.algorithms.registry import LEARNERS, learner_class
+from learners.running.events import Checkpoint, CurvePoints, TrainingEvent
+from learners.running.training import Run, RunSpec, execute
 from sim.presets import load_preset
 
 KINDS = list(LEARNERS)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from oracles import log_softmax_grad, output_and_grad, softmax
 
-from learners.mlp import MLPArchitecture, init_params, scale_inputs
-from learners.registry import LEARNERS, describe_learners, learner_params, make_learner
-from learners.rule_based import RuleBasedPolicy
-from learners.training import Run, RunSpec
+from learners.algorithms.mlp import MLPArchitecture, init_params, scale_inputs
+from learners.algorithms.registry import LEARNERS, describe_learners, learner_params, make_learner
+from learners.algorithms.rule_based import RuleBasedPolicy
+from learners.running.training import Run, RunSpec
 from sim import Simulator, load_preset
 
 
@@ -55,7 +55,7 @@ def test_olpomdp_log_softmax_gradient_matches_finite_differences():
 
 
 def test_warm_start_starts_from_the_given_network():
-    from learners.network_file import Network, dumps_json
+    from learners.algorithms.network_file import Network, dumps_json
 
     arch = MLPArchitecture(hidden=6, distance_scale_m=3.0)
     params = init_params(arch, np.random.default_rng(5))
@@ -86,7 +86,7 @@ def test_every_learner_is_described_with_defaults_and_ranges():
 
 
 def test_the_fast_olpomdp_step_equals_the_numpy_reference():
-    from learners.policy_gradient import StochasticPathPolicy
+    from learners.algorithms.policy_gradient import StochasticPathPolicy
     from sim.policy import PathState
 
     rng = np.random.default_rng(3)

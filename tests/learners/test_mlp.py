@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import output_and_grad, preactivation_and_grad
 
-from learners import mlp, mlp_kernels
-from learners.mlp import (
+from learners.algorithms import mlp, mlp_kernels
+from learners.algorithms.mlp import (
     MLPArchitecture,
     MLPPolicy,
     forward,

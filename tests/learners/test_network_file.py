@@ -10,9 +10,9 @@ import numpy as np
 import onnx
 import pytest
 
-from learners import network_file as nf
-from learners.mlp import MLPArchitecture, MLPPolicy, forward_pass, init_params, scale_inputs
-from learners.network_file import Network, NetworkFileError, Provenance
+from learners.algorithms import network_file as nf
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy, forward_pass, init_params, scale_inputs
+from learners.algorithms.network_file import Network, NetworkFileError, Provenance
 from sim.policy import N_PATHS, PathState
 
 

@@ -9,8 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from learners.reproduction.findings import FINDINGS
-from learners.reproduction.items import ITEMS
+from learners.analysis.reproduction.findings import FINDINGS
+from learners.analysis.reproduction.items import ITEMS
 
 
 def _evonav(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from learners.reproduction import measures as m
-from learners.reproduction.findings import FINDINGS, Evidence, judge_all
-from learners.reproduction.items import ITEMS, item_names, trained_items
-from learners.reproduction.runs import METRICS, Curves, Point, StudyRuns
-from learners.reproduction.sensitivity import NOISE_VARIANTS, SENSITIVITIES
+from learners.analysis.reproduction import measures as m
+from learners.analysis.reproduction.findings import FINDINGS, Evidence, judge_all
+from learners.analysis.reproduction.items import ITEMS, item_names, trained_items
+from learners.analysis.reproduction.runs import METRICS, Curves, Point, StudyRuns
+from learners.analysis.reproduction.sensitivity import NOISE_VARIANTS, SENSITIVITIES
 from server.cli.study import check, plan_of
 from sim.noise import NoiseSchedule
 from sim.scenario import Scenario

@@ -1,4 +1,4 @@
-"""Staged runs (learners/stages.py): the world changes at a boundary, the learner carries on, a resume at any
+"""Staged runs (learners/running/stages.py): the world changes at a boundary, the learner carries on, a resume at any
 episode (the boundary itself included) continues exactly, and every episode replays in its own stage's world."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from learners.stages import RunStage
-from learners.training import Run, RunSpec
+from learners.running.stages import RunStage
+from learners.running.training import Run, RunSpec
 from sim.presets import load_preset
 
 SOURCE = load_preset("density", obstacles=3)

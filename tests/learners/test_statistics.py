@@ -1,5 +1,5 @@
-"""The statistics module's rules (learners/statistics.py): the final and first windows (ceil, NaN left out), the
-summary over runs (the sample sd), Student's t quantiles and intervals, Welch's interval and its verdict, the
+"""The statistics module's rules (learners/analysis/statistics.py): the final and first windows (ceil, NaN left out),
+the summary over runs (the sample sd), Student's t quantiles and intervals, Welch's interval and its verdict, the
 paired interval, the per-episode band, the bootstrap, and the NaN-aware moving average of curves. Intervals are
 checked against values computed by hand from a t table."""
 
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from learners.statistics import (
+from learners.analysis.statistics import (
     Summary,
     bootstrap,
     final_mean,
@@ -198,7 +198,7 @@ def test_the_bootstrap_by_hand() -> None:
 
 
 def test_a_chart_gives_each_learner_its_kinds_colour_and_a_second_of_a_kind_another() -> None:
-    from learners.palette import LEARNER_COLOURS, OTHER_COLOURS, learner_colours
+    from learners.analysis.palette import LEARNER_COLOURS, OTHER_COLOURS, learner_colours
 
     colours = learner_colours(
         [("rule-based", "rule-based"), ("ne slow", "neuroevolution"), ("ne fast", "neuroevolution"), ("x", "?")]
@@ -210,6 +210,6 @@ def test_a_chart_gives_each_learner_its_kinds_colour_and_a_second_of_a_kind_anot
 
 
 def test_the_default_smoothing_is_two_percent_of_the_run_rounded_half_up_as_the_page_does() -> None:
-    from learners.statistics import default_smoothing
+    from learners.analysis.statistics import default_smoothing
 
     assert [default_smoothing(n) for n in (0, 10, 25, 100, 125, 2000, 8000)] == [1, 1, 1, 2, 3, 40, 160]

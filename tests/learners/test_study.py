@@ -1,13 +1,23 @@
-"""The study model (learners/study.py): paths into an experiment's body, the points as the axes' product, their
-names; and a run's final metrics (learners/finals.py)."""
+"""The study model (learners/analysis/study.py): paths into an experiment's body, the points as the axes' product, their
+names; and a run's final metrics (learners/analysis/finals.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from learners.finals import final_metrics, final_metrics_of_points
-from learners.study import Axis, PathError, apply, locate, point_at, point_body, point_count, point_name, point_values
+from learners.analysis.finals import final_metrics, final_metrics_of_points
+from learners.analysis.study import (
+    Axis,
+    PathError,
+    apply,
+    locate,
+    point_at,
+    point_body,
+    point_count,
+    point_name,
+    point_values,
+)
 from sim.spl import spl
 
 BASE = {

@@ -11,7 +11,7 @@ import time
 
 from gates import Gate
 
-from learners.training import RunSpec
+from learners.running.training import RunSpec
 from server.executor.events import CurveArrays, Done, ExecutorEvent, Frame, RunEvent, Started
 from server.executor.local import LocalExecutor
 from sim.presets import load_preset

@@ -1,4 +1,4 @@
-"""Any trained episode can be driven again exactly from what training kept of it (learners.training)."""
+"""Any trained episode can be driven again exactly from what training kept of it (learners.running.training)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from dataclasses import asdict
 
 import pytest
 
-from learners.events import CurvePoints, EpisodePoint, TrainingEvent
-from learners.training import Run, RunSpec, execute
+from learners.running.events import CurvePoints, EpisodePoint, TrainingEvent
+from learners.running.training import Run, RunSpec, execute
 from sim.episode import EpisodeResult
 from sim.presets import load_preset
 

@@ -93,7 +93,8 @@ def clean_env(**extra: str) -> dict[str, str]:
 
 
 def test_the_installed_evonav_is_the_wheel_and_not_the_checkout(installed: Path, tmp_path: Path) -> None:
-    probe = ("import server, sim, learners, server.assets as a; from learners.version import evonav_version; "
+    probe = ("import server, sim, learners, server.assets as a; "
+             "from learners.algorithms.version import evonav_version; "
              "print(server.__file__, sim.__file__, learners.__file__, a.web_dir(), a.migrations_dir(), "
              "evonav_version())")  # fmt: skip
     out = subprocess.run([str(installed / "python"), "-c", probe], cwd=tmp_path, env=clean_env(),

@@ -188,7 +188,7 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(
 ) -> None:
     """The executor's watch/frame contract (server/executor/local.py) through Ray: frames of a watched run, about
     one a second, the newest only; none once it is no longer watched; curve points never held back by them."""
-    from learners.training import RunSpec
+    from learners.running.training import RunSpec
     from server.executor.events import CurveArrays, Frame
     from server.executor.ray_backend import RayExecutor
     from sim.presets import load_preset

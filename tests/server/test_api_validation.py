@@ -10,7 +10,7 @@ import pytest
 from gates import Gate
 from server_harness import LiveServer, experiment_body
 
-from learners.registry import LEARNERS
+from learners.algorithms.registry import LEARNERS
 from sim.presets import PRESETS
 
 
@@ -105,8 +105,8 @@ def test_a_body_over_the_size_limit_is_413(server: LiveServer) -> None:
 def test_a_warm_start_network_from_a_download_is_accepted(server: LiveServer) -> None:
     import numpy as np
 
-    from learners.mlp import MLPArchitecture
-    from learners.network_file import Network
+    from learners.algorithms.mlp import MLPArchitecture
+    from learners.algorithms.network_file import Network
 
     doc = Network.from_params(MLPArchitecture(hidden=3), np.zeros(13)).model_dump(mode="json")
     body = experiment_body(learners=[{"kind": "neuroevolution", "params": {"initial_network": doc}}], episodes=1,

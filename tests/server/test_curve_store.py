@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
-from learners.events import EpisodePoint
+from learners.running.events import EpisodePoint
 from server.db import curve_store
 from server.db.engine import Database
 from server.db.models import CURVE_BLOCK, CURVE_METRICS, CurveBlock, ExperimentRecord

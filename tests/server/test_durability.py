@@ -1,6 +1,6 @@
 """Workers and servers that die: runs resume from their checkpoints, and every episode has exactly one point.
 
-The resumed curves are compared with a direct, uninterrupted run of learners.training.execute: a resumed
+The resumed curves are compared with a direct, uninterrupted run of learners.running.training.execute: a resumed
 run must not only be complete, it must be the same run.
 """
 
@@ -16,9 +16,9 @@ from databases import KINDS
 from gates import Gate
 from server_harness import LiveServer, experiment_body, pid_alive, wait_until
 
-from learners.events import CurvePoints, TrainingEvent
-from learners.experiment import run_seed
-from learners.training import RunSpec, execute
+from learners.analysis.experiment import run_seed
+from learners.running.events import CurvePoints, TrainingEvent
+from learners.running.training import RunSpec, execute
 from sim.scenario import Scenario
 
 # Neuro-evolution on the dense world: a learner with real state to checkpoint (population, fitnesses, generator).

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pickle
 
-from learners.events import Checkpoint, CurvePoints, Done, TrainingEvent
-from learners.training import RunSpec, execute
+from learners.running.events import Checkpoint, CurvePoints, Done, TrainingEvent
+from learners.running.training import RunSpec, execute
 from server.executor.events import Exited, Failed, Frame, Started, Stopped
 from sim.presets import load_preset
 

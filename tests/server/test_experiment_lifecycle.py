@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from server_harness import LiveServer, experiment_body
 
-from learners.events import CurvePoints, TrainingEvent
-from learners.experiment import run_seed
-from learners.network_file import FORMATS, loads
-from learners.training import RunSpec, execute
+from learners.algorithms.network_file import FORMATS, loads
+from learners.analysis.experiment import run_seed
+from learners.running.events import CurvePoints, TrainingEvent
+from learners.running.training import RunSpec, execute
 from sim.scenario import Scenario
 
 EPISODES = 20

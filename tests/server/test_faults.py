@@ -2,8 +2,8 @@
 server, a PostgreSQL server stopped and started again, a checkpoint that cannot be used.
 
 Each test asserts what must hold after the fault: the experiment (and the study) finished, every run has every
-episode once, the curves are those of an undisturbed run (learners.training.execute, run directly), and while the
-fault lasted the server said what was wrong (/api/health, the experiment's progress, its log, once).
+episode once, the curves are those of an undisturbed run (learners.running.training.execute, run directly), and while
+the fault lasted the server said what was wrong (/api/health, the experiment's progress, its log, once).
 
 The full disk is a tmpfs mounted by the test, filled and then grown; mounting needs root (CI runs as root), so
 as any other user those tests skip and say why. The PostgreSQL test starts a PostgreSQL server of its own (the

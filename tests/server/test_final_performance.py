@@ -1,4 +1,4 @@
-"""One rule for a run's final performance (learners.finals), and `evonav train` and the service agree on it.
+"""One rule for a run's final performance (learners.analysis.finals), and `evonav train` and the service agree on it.
 
 The same experiment (scenario, learners, episodes, runs, seed) trained by the command line and by the service
 gives the same runs, episode for episode (run seeds and episode generators are the same), so each run's final
@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 from server_harness import LiveServer
 
-from learners.finals import FINAL_PERFORMANCE, final_performance
-from learners.statistics import final_mean, final_window
+from learners.analysis.finals import FINAL_PERFORMANCE, final_performance
+from learners.analysis.statistics import final_mean, final_window
 
 
 @pytest.mark.parametrize(("episodes", "window"), [(0, 1), (1, 1), (9, 1), (10, 1), (11, 2), (15, 2), (25, 3),

@@ -10,7 +10,7 @@ import pytest
 from gates import Gate
 from server_harness import pid_alive
 
-from learners.training import RunSpec
+from learners.running.training import RunSpec
 from server.executor.events import Done, ExecutorEvent, Exited, RunEvent, Started, Stopped
 from server.executor.local import LocalExecutor
 from sim.presets import load_preset

@@ -12,9 +12,9 @@ import time
 
 from test_local_executor import make_executor, run_spec, until  # noqa: F401 (a fixture)
 
-from learners.curve_arrays import CurveArrays
-from learners.events import Checkpoint, CurvePoints, Done, EpisodePoint, EpisodeReplay, EvaluationPoint
-from learners.training import RunSpec, execute
+from learners.running.curve_arrays import CurveArrays
+from learners.running.events import Checkpoint, CurvePoints, Done, EpisodePoint, EpisodeReplay, EvaluationPoint
+from learners.running.training import RunSpec, execute
 from server.executor.events import Exited, Started
 from server.executor.outbox import Outbox, StopCheck
 from sim.presets import load_preset

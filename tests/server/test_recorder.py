@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from sqlalchemy import select, text, update
 
-from learners.events import EpisodePoint
+from learners.running.events import EpisodePoint
 from server.db import curve_store, migrate
 from server.db.engine import Database
 from server.db.models import CheckpointRecord, EvaluationRecord, ExperimentRecord, NetworkRecord, RunRecord
@@ -64,8 +64,8 @@ def points(first: int, last: int, value: float = 1.0) -> CurvePoints:
 
 def checkpoint_state(episode: int) -> dict:
     """A real checkpoint of new_experiment's learner (the recorder checks that it fits the run's learner)."""
-    from learners.registry import learner_params, make_learner
-    from learners.training import learner_rng
+    from learners.algorithms.registry import learner_params, make_learner
+    from learners.running.training import learner_rng
 
     learner = make_learner("neuroevolution", learner_params("neuroevolution"), learner_rng(episode))
     return {"episode": episode, "learner": learner.state_dict()}
@@ -271,7 +271,7 @@ def test_a_run_whose_end_is_not_written_yet_does_not_count_as_running_for_the_fa
 
 def trained(episodes: int) -> list:
     """A real run's events as a service worker sends them (curve points as arrays, with their replays)."""
-    from learners.training import RunSpec, execute
+    from learners.running.training import RunSpec, execute
     from server.executor.outbox import as_arrays
 
     spec = RunSpec(learner="neuroevolution", scenario=load_preset("no-obstacles"), episodes=episodes, seed=3,

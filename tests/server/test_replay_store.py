@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
-from learners.curve_arrays import CurveArrays
-from learners.events import CurvePoints, EpisodePoint, EpisodeReplay
+from learners.running.curve_arrays import CurveArrays
+from learners.running.events import CurvePoints, EpisodePoint, EpisodeReplay
 from server.db import replay_store
 from server.db.engine import Database
 from server.db.models import REPLAY_BLOCK, ReplayBlock

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from server_harness import LiveServer, experiment_body
 
-from learners.events import CurvePoints
-from learners.experiment import run_seed
-from learners.stages import RunStage
-from learners.statistics import final_window
-from learners.training import RunSpec, execute
+from learners.analysis.experiment import run_seed
+from learners.analysis.statistics import final_window
+from learners.running.events import CurvePoints
+from learners.running.stages import RunStage
+from learners.running.training import RunSpec, execute
 
 STAGES = [
     {"episodes": 12, "scenario": {"preset": "density", "parameters": {"obstacles": 3}}},

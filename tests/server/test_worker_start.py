@@ -21,7 +21,7 @@ import pytest
 from gates import Gate
 from server_harness import pid_alive, wait_until
 
-from learners.training import RunSpec
+from learners.running.training import RunSpec
 from server.executor.events import Done, Exited, Started
 from server.executor.local import LocalExecutor
 from server.settings import Settings
@@ -46,7 +46,7 @@ SERVER = textwrap.dedent(
     """
     import json, sys, time
     from server.executor.events import Done, Started
-    from learners.training import RunSpec
+    from learners.running.training import RunSpec
     from server.executor.local import LocalExecutor
     method, long_spec, short_spec = (sys.argv[1], *map(RunSpec.model_validate_json, sys.argv[2:]))
     executor = LocalExecutor(batch=5, start=method, reuse_runs=5, idle_s=3600)

@@ -9,7 +9,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from learners.random_driver import RandomPolicy
+from learners.algorithms.random_driver import RandomPolicy
 from sim import EpisodeResult, GoalSeekingPolicy, PathQualityPolicy, Scenario, Simulator, Trajectory, load_preset
 from sim.platform import Platform
 from sim.scenario import Square

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from learners.random_driver import RandomPolicy
+from learners.algorithms.random_driver import RandomPolicy
 from sim import GoalSeekingPolicy, Simulator, load_preset
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from learners.rule_based import RuleBasedPolicy
+from learners.algorithms.rule_based import RuleBasedPolicy
 from sim import native
 from sim.episode import Simulator
 from sim.platform import PIONEER_3DX, SpeedMap

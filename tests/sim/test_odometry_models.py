@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from learners.mlp import MLPArchitecture, MLPPolicy
-from learners.rule_based import RuleBasedPolicy
+from learners.algorithms.mlp import MLPArchitecture, MLPPolicy
+from learners.algorithms.rule_based import RuleBasedPolicy
 from sim import NoiseSchedule, Simulator, load_preset, native
 
 ENGINES = ["reference"] + (["native"] if native.available() else [])

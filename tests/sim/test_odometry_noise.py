@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from learners.random_driver import RandomPolicy
+from learners.algorithms.random_driver import RandomPolicy
 from sim import GoalSeekingPolicy, NoiseSchedule, Simulator, load_preset
 
 # -- schedules -------------------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import numpy as np
 from gates import Gate
 from server_harness import LiveServer
 
-from learners import network_file
+from learners.algorithms import network_file
 
 # The chart draws at most POINTS buckets a learner (web/panels/curves.js): fewer episodes than that, every one.
 # The runs are held in flight halfway (the module's gate) until the page has shown them there: the harness's 2

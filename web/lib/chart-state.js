@@ -10,7 +10,7 @@ const KEYS = ["smooth", "band", "metric", "runs", "learners"];
 
 // The paper's figures are moving averages; a window of 2% of the run (40 episodes of 2000, 160 of 8000) turns
 // the band of per-episode noise into a curve whose trend reads at first sight and keeps its steps visible. The
-// same rule as learners/statistics.py default_smoothing, which the server's figures and the command line use.
+// same rule as learners/analysis/statistics.py default_smoothing, which the server's figures and the command line use.
 export function autoSmooth(episodes) {
   return Math.max(1, Math.min(SMOOTH_MAX, Math.round((episodes || 0) / 50)));
 }

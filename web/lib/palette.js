@@ -1,4 +1,4 @@
-// One colour per learner, everywhere: the server's palette (GET /api/palette, learners/palette.py), which its
+// One colour per learner, everywhere: the server's palette (GET /api/palette, learners/analysis/palette.py), which its
 // figures and the command line's use too. A chart's first learner of a kind takes the kind's colour, any other
 // (a second learner of one kind) the next of the others, so no two lines of a chart share one.
 
