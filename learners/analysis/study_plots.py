@@ -35,6 +35,11 @@ def _numeric(values: Sequence[Any]) -> bool:
 
 def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]], metric: str, stem: Path) -> list[Path]:
     """`metric` against the first axis, a line per learner (and value of the other axes), 95% CI error bars."""
+    return save(results_figure(rows, axes, metric), stem)
+
+
+def results_figure(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]], metric: str) -> Any:
+    """plot_results' figure (matplotlib), for a caller that writes it itself (the server's figures)."""
     plt = pyplot()
     first = axes[0]
     xs = list(first["values"])
@@ -74,7 +79,7 @@ def plot_results(rows: Sequence[dict[str, Any]], axes: Sequence[dict[str, Any]],
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    return save(fig, stem)
+    return fig
 
 
 def plot_small_multiples(plan: Any, curves: dict[int, dict[str, list]], stem: Path) -> list[Path]:

@@ -1,4 +1,5 @@
-"""/api/experiments/{id}/figures/curves.{svg,pdf,png}: an experiment's learning curves as a figure for a paper."""
+"""Figures for a paper: /api/experiments/{id}/figures/curves.{svg,pdf,png}, an experiment's learning curves, and
+/api/studies/{id}/figures/results.{svg,pdf,png}, a study's result against its axis with 95% CI bars."""
 
 from __future__ import annotations
 
@@ -9,23 +10,26 @@ from fastapi import APIRouter, Path, Query, Response
 from server.deps import SessionDep
 from server.schemas.common import INVALID, NOT_FOUND
 from server.schemas.curves import Metric
+from server.schemas.studies import FinalMetric
 from server.services import figures
 
-router = APIRouter(prefix="/experiments", tags=["curves"], responses={**INVALID, **NOT_FOUND})
+router = APIRouter(tags=["figures"], responses={**INVALID, **NOT_FOUND})
 
 ExperimentId = Annotated[int, Path(ge=1, le=2**62, description="the experiment's id")]
+StudyId = Annotated[int, Path(ge=1, le=2**62, description="the study's id")]
+FigureFormat = Annotated[figures.Format, Path(description="svg (text as paths), pdf (fonts embedded) or png (200 dpi)")]
 FIGURE = {media: {"schema": {"type": "string", "format": "binary"}} for media in figures.MEDIA_TYPES.values()}
 
 
 @router.get(
-    "/{experiment_id}/figures/curves.{fmt}",
+    "/experiments/{experiment_id}/figures/curves.{fmt}",
     summary="Learning curves as a figure (SVG, PDF or PNG)",
     responses={200: {"content": FIGURE, "description": "the figure file"}},
     response_class=Response,
 )
 def curves_figure(
     experiment_id: ExperimentId,
-    fmt: Annotated[figures.Format, Path(description="svg (text as paths), pdf (fonts embedded) or png (200 dpi)")],
+    fmt: FigureFormat,
     session: SessionDep,
     metric: Annotated[Metric, Query(description="which per-episode value")] = "objective",
     smooth: Annotated[
@@ -40,8 +44,29 @@ def curves_figure(
 ) -> Response:
     """The chart of the experiment page, with the same query parameters as its URL, drawn by the server from the
     same data and palette: for a paper or a slide. The file's name says the experiment and the metric."""
-    figure = figures.experiment_curves(
+    figure = figures.experiment_curves_figure(
         session, experiment_id, fmt, metric=metric, smooth=smooth, band=band, learners=learners, title=title
     )
+    disposition = f'attachment; filename="{figure.filename}"'
+    return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})
+
+
+@router.get(
+    "/studies/{study_id}/figures/results.{fmt}",
+    summary="A study's results as a figure (SVG, PDF or PNG)",
+    responses={200: {"content": FIGURE, "description": "the figure file"}},
+    response_class=Response,
+)
+def results_figure(
+    study_id: StudyId,
+    fmt: FigureFormat,
+    session: SessionDep,
+    metric: Annotated[FinalMetric, Query(description="which final metric (default: the final performance)")] = (
+        "final_performance"
+    ),
+) -> Response:
+    """The study page's results chart drawn by the server: `metric`'s mean over runs against the study's first
+    axis, a line per learner (and per value of any other axis), with 95% confidence intervals (Student's t)."""
+    figure = figures.study_results_figure(session, study_id, fmt, metric=metric)
     disposition = f'attachment; filename="{figure.filename}"'
     return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})

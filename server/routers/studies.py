@@ -33,6 +33,7 @@ from server.status import Status
 StudyId = Annotated[int, Path(ge=1, le=2**62, description="the study's id")]
 Metric = Annotated[FinalMetric, Query(description="the final metric whose statistics the rows' n, mean, sd, ci95 are")]
 CSV = {"text/csv": {"schema": {"type": "string"}}}
+LATEX = {"application/x-tex": {"schema": {"type": "string"}}}
 
 # No prefix: the estimate is a resource of its own (/study-estimate), so that no path under /studies/{id} can be
 # mistaken for it.
@@ -119,23 +120,31 @@ def delete(study_id: StudyId, db: DatabaseDep, supervisor: SupervisorDep) -> Res
     "/studies/{study_id}/results",
     summary="A study's results with confidence intervals",
     response_model=ResultsOut,
-    responses={**NOT_FOUND, 200: {"content": CSV, "description": "a row per point and learner"}},
+    responses={**NOT_FOUND, 200: {"content": {**CSV, **LATEX}, "description": "a row per point and learner"}},
 )
 def results(
     study_id: StudyId,
     session: SessionDep,
-    fmt: Annotated[Literal["json", "csv"], Query(alias="format", description="JSON rows or CSV")] = "json",
+    fmt: Annotated[
+        Literal["json", "csv", "latex"],
+        Query(alias="format", description="JSON rows, CSV, or a booktabs LaTeX table (mean [95% CI] and n)"),
+    ] = "json",
     metric: Metric = "final_performance",
 ) -> Response:
     """A row per point and learner: the axis values, `learner`, and over the finished runs `n`, `mean`, `sd`
     (sample), `ci95_low` and `ci95_high` (Student's t over runs) of `metric` (default: the final performance,
     a run's mean objective over its last 10% of episodes); under `metrics`, the same for the success rate,
     collision time, episode time, path length, SPL and the final greedy evaluation. Served while it trains:
-    `n` counts the runs finished so far. CSV has the same numbers, a column per axis and `<metric>_<stat>`."""
+    `n` counts the runs finished so far. CSV has the same numbers, a column per axis and `<metric>_<stat>`;
+    `format=latex`, a booktabs table for a paper: a row per point and learner, `metric`'s mean [95% CI] and n."""
     study = service.get(session, study_id)
     if fmt == "csv":
         headers = {"Content-Disposition": f'inline; filename="study-{study.id}-results.csv"'}
         return Response(reports.results_table(session, study, metric), media_type="text/csv", headers=headers)
+    if fmt == "latex":
+        headers = {"Content-Disposition": f'inline; filename="study-{study.id}-{metric}.tex"'}
+        table = reports.results_latex_table(session, study, metric)
+        return Response(table, media_type="application/x-tex", headers=headers)
     return Response(reports.results(session, study, metric).model_dump_json(), media_type="application/json")
 
 

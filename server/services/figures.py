@@ -16,8 +16,10 @@ from sqlalchemy.orm import Session
 
 from learners.analysis.palette import learner_colours
 from learners.analysis.statistics import default_smoothing
+from learners.analysis.study_plots import results_figure
+from learners.analysis.study_statistics import results_rows
 from server.errors import InvalidInput
-from server.services import curves, experiments
+from server.services import curves, experiments, studies, study_results
 
 Format = Literal["svg", "pdf", "png"]
 Band = Literal["sd", "ci95", "both", "none"]
@@ -51,7 +53,7 @@ class Figure(NamedTuple):
     filename: str
 
 
-def experiment_curves(
+def experiment_curves_figure(
     s: Session,
     experiment_id: int,
     fmt: Format,
@@ -136,3 +138,21 @@ def _encode(fig: Any, fmt: Format) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format=fmt, dpi=200 if fmt == "png" else None, metadata=METADATA[fmt])
     return buffer.getvalue()
+
+
+def study_results_figure(s: Session, study_id: int, fmt: Format, *, metric: str) -> Figure:
+    """The study page's results chart as a file: `metric` against the study's first axis, a line per learner
+    (and value of any other axis), 95% confidence intervals as error bars."""
+    from matplotlib import rc_context
+
+    from learners.analysis.figure_files import pyplot
+
+    study = studies.get(s, study_id)
+    rows = results_rows(study_results.point_runs(s, study), metric)
+    with _DRAWING, rc_context(RC):
+        fig = results_figure(rows, study.axes, metric)
+        try:
+            body = _encode(fig, fmt)
+        finally:
+            pyplot().close(fig)
+    return Figure(body, f"study-{study.id}-{metric}.{fmt}")

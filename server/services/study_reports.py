@@ -6,6 +6,7 @@ from __future__ import annotations
 from sqlalchemy.orm import Session
 
 from learners.analysis.finals import DESCRIPTIONS
+from learners.analysis.latex_table import results_latex
 from learners.analysis.study_statistics import (
     compare_rows,
     metric_descriptions,
@@ -34,6 +35,13 @@ def results_table(s: Session, study: StudyRecord, metric: FinalMetric) -> str:
     """The results as CSV: a column per axis path, and `<metric>_<stat>` for every metric."""
     rows = results_rows(study_results.point_runs(s, study), metric)
     return results_csv(rows, [a["path"] for a in study.axes])
+
+
+def results_latex_table(s: Session, study: StudyRecord, metric: FinalMetric) -> str:
+    """The results as a booktabs LaTeX table: a row per point and learner, `metric`'s mean [95% CI] and n."""
+    rows = results_rows(study_results.point_runs(s, study), metric)
+    caption = f"{study.name}: {DESCRIPTIONS[metric].label}, mean over runs with its 95% confidence interval"
+    return results_latex(rows, [a["path"] for a in study.axes], metric, caption)
 
 
 def compare(s: Session, study: StudyRecord, a: str, b: str, metric: FinalMetric) -> CompareOut:

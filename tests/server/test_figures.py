@@ -1,5 +1,6 @@
-"""An experiment's learning curves as a figure for a paper: SVG that parses with its text as paths, PDF that
-pdftoppm renders, PNG; the chart's own query parameters; 422s that say what is allowed and 404s."""
+"""Figures and tables for a paper: an experiment's learning curves and a study's results as SVG that parses with
+its text as paths, PDF that pdftoppm renders, PNG; a study's results as a booktabs LaTeX table; the chart's own
+query parameters; 422s that say what is allowed and 404s."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from server_harness import LiveServer, experiment_body
+from server_harness import LiveServer, experiment_body, wait_until
+
+from learners.analysis.latex_table import cell
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -79,3 +82,53 @@ def test_bad_queries_say_what_is_allowed_and_missing_experiments_are_404(trained
     assert figure(server, exp_id, "svg", band="wide").status_code == 422
     assert figure(server, exp_id, "svg", smooth="0").status_code == 422
     assert figure(server, 10**9, "svg").status_code == 404
+
+
+@pytest.fixture(scope="module")
+def study(shared_server: LiveServer) -> tuple[LiveServer, int]:
+    body = {
+        "name": "figure sweep",
+        "base": {"scenario": {"preset": "density"}, "episodes": 20, "runs": 2, "seed": 3, "eval_every": 10,
+                 "eval_starts": 1, "learners": [{"kind": "rule-based"}, {"kind": "random", "label": "r_fast"}]},
+        "axes": [{"path": "scenario.parameters.obstacles", "values": [0, 5]}],
+    }  # fmt: skip
+    r = shared_server.post("/api/studies", json=body)
+    assert r.status_code == 201, r.text
+    study_id = r.json()["id"]
+    wait_until(lambda: shared_server.get(f"/api/studies/{study_id}").json()["status"] == "done", 180, "the study")
+    return shared_server, study_id
+
+
+def test_a_studys_results_figure_parses_and_its_latex_table_sets_every_row(study) -> None:  # noqa: ANN001
+    server, study_id = study
+    svg = server.get(f"/api/studies/{study_id}/figures/results.svg")
+    assert svg.status_code == 200 and svg.headers["content-type"].startswith("image/svg+xml")
+    root = ET.fromstring(svg.content)
+    assert root.tag == f"{SVG}svg" and not list(root.iter(f"{SVG}text"))
+    assert "#1f77b4" in svg.text, "rule-based in its colour"
+    pdf = server.get(f"/api/studies/{study_id}/figures/results.pdf", params={"metric": "success_rate"})
+    assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
+
+    tex = server.get(f"/api/studies/{study_id}/results", params={"format": "latex"})
+    assert tex.status_code == 200 and tex.headers["content-type"].startswith("application/x-tex")
+    text = tex.text
+    assert r"\toprule" in text and r"\midrule" in text and r"\bottomrule" in text and "booktabs" in text
+    rows = [line for line in text.splitlines() if line.endswith(r"\\") and "learner" not in line]
+    results = server.get(f"/api/studies/{study_id}/results").json()["rows"]
+    assert len(rows) == len(results) == 4  # a row per point and learner
+    assert r"r\_fast" in text, "a label's _ is escaped"
+    # Each row is the API's numbers: mean [95% CI] rounded to the interval's precision, and n.
+    for line, row in zip(rows, results, strict=True):
+        assert line.endswith(f"& {row['n']} & {cell(row)} " + "\\\\"), (line, row)
+        assert "[" in cell(row)
+
+
+def test_a_studys_figure_and_table_refuse_what_is_not_allowed(study) -> None:  # noqa: ANN001
+    server, study_id = study
+    assert server.get(f"/api/studies/{study_id}/figures/results.jpg").status_code == 422
+    r = server.get(f"/api/studies/{study_id}/figures/results.svg", params={"metric": "nonsense"})
+    assert r.status_code == 422 and "final_performance" in r.text
+    r = server.get(f"/api/studies/{study_id}/results", params={"format": "docx"})
+    assert r.status_code == 422 and "latex" in r.text
+    assert server.get("/api/studies/999999/figures/results.svg").status_code == 404
+    assert server.get("/api/studies/999999/results", params={"format": "latex"}).status_code == 404

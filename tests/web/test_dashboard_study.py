@@ -5,6 +5,8 @@ multiples, links both ways), the studies list; and the curve viewer's smoothing,
 from __future__ import annotations
 
 import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 from playwright.sync_api import expect
 from server_harness import LiveServer, experiment_body
@@ -78,6 +80,15 @@ def test_a_study_from_the_form_to_its_page(server: LiveServer, page) -> None:  #
         assert t["e"]["array"] == [r["ci95_high"] - r["mean"] for r in mine]
     # The axis is titled in words, not by the setting's path.
     assert page.evaluate("() => document.getElementById('study-chart').layout.xaxis.title.text") == "obstacles"
+    # Beside the chart, the figure for a paper (drawn by the server) and the table as LaTeX.
+    with page.expect_download() as download:
+        page.locator(".figure-download", has_text="SVG").click()
+    assert download.value.suggested_filename == f"study-{study_id}-final_performance.svg"
+    assert ET.parse(download.value.path()).getroot().tag == "{http://www.w3.org/2000/svg}svg"
+    with page.expect_download() as download:
+        page.locator(".latex-download").click()
+    tex = Path(download.value.path()).read_text()
+    assert "\\toprule" in tex and "\\bottomrule" in tex and tex.count("\\\\") == 1 + len(results)
 
     # A second metric: the same chart, the API's success rates.
     page.get_by_label("metric").select_option("success_rate")

@@ -69,7 +69,7 @@ export async function mount(root, { params, signal }) {
     h(
       "p",
       { class: "muted" },
-      `${study.point_count} points: ${study.axes.map((a) => `${a.path} = ${a.values.map(show).join(", ")}`).join("; ")}. `,
+      `${study.point_count} points: ${study.axes.map((a) => `${pathTitle(a.path)} = ${a.values.map(show).join(", ")}`).join("; ")}. `,
       `Learners: ${learners.join(", ")}; preset ${study.preset}.`,
     ),
     h("section", { class: "panel", "aria-labelledby": "study-progress-h" }, h("h2", { id: "study-progress-h" }, "Progress"), progress.el),
@@ -85,12 +85,30 @@ export async function mount(root, { params, signal }) {
   const chart = h("div", { class: "chart", id: "study-chart", role: "img", "aria-label": "Result against the axis per learner with 95% confidence intervals" });
   const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
   const table = h("div", { class: "table-wrap", id: "study-table" });
+  // The chart as a figure and the table as LaTeX, for a paper: drawn by the server from the same numbers.
+  const figureLinks = ["svg", "pdf", "png"].map((fmt) => h("a", { class: "figure-download", "data-format": fmt }, fmt.toUpperCase()));
+  const latexLink = h("a", { class: "latex-download" }, "LaTeX table");
+  const downloadsFor = (m) => {
+    for (const a of figureLinks) {
+      a.href = `/api/studies/${id}/figures/results.${a.dataset.format}?metric=${m}`;
+      a.download = `study-${id}-${m}.${a.dataset.format}`;
+    }
+    latexLink.href = `/api/studies/${id}/results?format=latex&metric=${m}`;
+    latexLink.download = `study-${id}-${m}.tex`;
+  };
+  downloadsFor(metric.el.value);
   root.append(
     h(
       "section",
       { class: "panel", "aria-labelledby": "study-results-h" },
       h("h2", { id: "study-results-h" }, "Results"),
-      h("div", { class: "chart-controls" }, metric.field, paths.length > 1 ? xAxis.field : null),
+      h(
+        "div",
+        { class: "chart-controls" },
+        metric.field,
+        paths.length > 1 ? xAxis.field : null,
+        h("span", { class: "downloads" }, "Download figure: ", figureLinks[0], " · ", figureLinks[1], " · ", figureLinks[2], " · ", latexLink),
+      ),
       chart,
       note,
       table,
@@ -144,7 +162,7 @@ export async function mount(root, { params, signal }) {
   let results = null;
   let curvesAt = 0;
   let curvesKey = "";
-  metric.el.addEventListener("change", () => refreshResults().catch(report));
+  metric.el.addEventListener("change", () => (downloadsFor(metric.el.value), refreshResults().catch(report)));
   xAxis.el.addEventListener("change", () => drawResults().catch(report));
   for (const s of [a.el, b.el]) s.addEventListener("change", () => refreshVerdicts().catch(report));
   const chartChanged = () => {
