@@ -178,6 +178,23 @@ def final_means(curves: np.ndarray, episodes: int | None = None) -> list[float |
     return [final_mean(row) for row in (m if episodes is None else m[:, :episodes])]
 
 
+# Below this many runs an interval is reported with a warning: with 2 runs Student's t is 12.71 and the interval
+# rests on one degree of freedom, so it says little about where the mean is.
+FEW_RUNS = 3
+
+
+def small_sample_warning(what: str, n: int) -> str | None:
+    """A sentence saying why an interval over `n` runs says little, or None when n is enough (or 0: no number)."""
+    if n <= 0 or n >= FEW_RUNS:
+        return None
+    if n == 1:
+        return f"{what}: 1 run, so no interval; one run says nothing about another seed's"
+    return (
+        f"{what}: {n} runs, so its 95% interval rests on {n - 1} degree{'s' * (n > 2)} of freedom "
+        f"(Student's t {t_critical(n - 1):.2f}, against 1.96 for many runs) and says little; more runs narrow it"
+    )
+
+
 def default_smoothing(episodes: int) -> int:
     """The moving average's window a curve of `episodes` is drawn with unless asked otherwise: 2% of the run
     (40 episodes of 2000), so per-episode noise reads as a trend whose steps still show. The dashboard's

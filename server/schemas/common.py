@@ -43,3 +43,6 @@ WRITE_ERRORS: dict[int | str, dict] = {
 # Documented on the operations that change something only when the server has a token (server/app.py).
 UNAUTHORIZED: dict[int | str, dict] = {401: error("this server has a token: send 'Authorization: Bearer <token>'")}
 INVALID = {422: error("a field is invalid; each problem names its field and what is allowed", ValidationErrorBody)}
+
+# The `warnings` of an answer whose intervals may rest on few runs (learners/analysis/statistics.py FEW_RUNS).
+SMALL_SAMPLES = "each interval here that rests on fewer than 3 runs, and why it says little, in words"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, Field
 
+from server.schemas.common import SMALL_SAMPLES
+
 Value = float | int | str | bool | None
 
 
@@ -37,3 +39,4 @@ class ComparisonOut(BaseModel):
     numeric: list[str] = Field(description="the differing parameters that are numbers in every experiment")
     final_performance: str = Field(description="how a run's final performance is defined")
     experiments: list[ComparedExperiment]
+    warnings: list[str] = Field(default_factory=list, description=SMALL_SAMPLES)

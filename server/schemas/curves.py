@@ -9,6 +9,8 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
+from server.schemas.common import SMALL_SAMPLES
+
 Metric = Literal["objective", "reached", "time_s", "path_length_m", "collision_time_s", "noise_level", "spl"]
 CI95 = "half-width of the 95% confidence interval of the mean over runs (Student's t, n - 1; null below 2 runs)"
 
@@ -54,6 +56,7 @@ class CurvesOut(BaseModel):
     smooth: int = Field(description="the moving-average window each run's curve was smoothed with (1: none)")
     stages: list[StageMark] | None = Field(None, description=STAGES)
     learners: list[LearnerCurve]
+    warnings: list[str] = Field(default_factory=list, description=SMALL_SAMPLES)
 
 
 class LearnerEvaluation(BaseModel):

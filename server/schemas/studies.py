@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, JsonValue
 
 from learners.analysis.finals import FINAL_METRICS
 from server.limits import described
+from server.schemas.common import SMALL_SAMPLES
 from server.schemas.experiments import ExperimentCreate, Progress
 from server.status import Status
 
@@ -162,6 +163,7 @@ class ResultsOut(BaseModel):
     metrics: list[MetricOut]
     axes: list[str] = Field(description="the axis paths, in order")
     rows: list[ResultRow]
+    warnings: list[str] = Field(default_factory=list, description=SMALL_SAMPLES)
 
 
 class CompareRow(BaseModel):
@@ -191,6 +193,7 @@ class CompareOut(BaseModel):
     b: str
     counts: dict[str, int] = Field(description="points per verdict (undecided: too few runs)")
     rows: list[CompareRow]
+    warnings: list[str] = Field(default_factory=list, description=SMALL_SAMPLES)
 
 
 class PointCurve(BaseModel):

@@ -14,7 +14,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from learners.analysis.finals import FINAL_PERFORMANCE
-from learners.analysis.statistics import over_runs
+from learners.analysis.statistics import over_runs, small_sample_warning
 from server.db.models import ExperimentRecord, RunRecord
 from server.services import experiments
 
@@ -72,13 +72,19 @@ def compare(s: Session, experiment_ids: list[int]) -> dict[str, Any]:
     keys = list(dict.fromkeys(k for f in flat for k in f))
     differing = [k for k in keys if len({repr(f.get(k)) for f in flat}) > 1]
     numeric = [k for k in differing if all(_is_number(f.get(k)) for f in flat)]
+    finals = [_final(s, e) for e in exps]
     return {
         "differing": differing,
         "numeric": numeric,
         "final_performance": FINAL_PERFORMANCE,
         "experiments": [
-            {"id": e.id, "name": e.name, "status": e.status, "episodes": e.episodes, "parameters": f}
-            | {"final": _final(s, e)}
-            for e, f in zip(exps, flat, strict=True)
+            {"id": e.id, "name": e.name, "status": e.status, "episodes": e.episodes, "parameters": f} | {"final": final}
+            for e, f, final in zip(exps, flat, finals, strict=True)
+        ],
+        "warnings": [
+            w
+            for e, final in zip(exps, finals, strict=True)
+            for row in final
+            if (w := small_sample_warning(f"{e.name} (#{e.id}), {row['learner']}", row["n"]))
         ],
     }

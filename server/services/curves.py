@@ -67,7 +67,12 @@ def learning_curves(
         "points": points,
         "smooth": smooth,
         "stages": stage_marks(exp),
-        "learners": _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth),
+        "learners": (learners := _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth)),
+        "warnings": [
+            w
+            for c in learners
+            if (w := statistics.small_sample_warning(f"{c['learner']}'s band", int(np.max(c["n"], initial=0))))
+        ],
     }
 
 

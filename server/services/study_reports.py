@@ -7,6 +7,7 @@ from sqlalchemy.orm import Session
 
 from learners.analysis.finals import DESCRIPTIONS
 from learners.analysis.latex_table import results_latex
+from learners.analysis.statistics import small_sample_warning
 from learners.analysis.study_statistics import (
     compare_rows,
     metric_descriptions,
@@ -21,13 +22,15 @@ from server.services import study_results
 
 
 def results(s: Session, study: StudyRecord, metric: FinalMetric) -> ResultsOut:
+    rows = results_rows(study_results.point_runs(s, study), metric)
     return ResultsOut(
         study_id=study.id,
         metric=metric,
         definition=study_results.DEFINITION,
         metrics=metric_descriptions(),
         axes=[a["path"] for a in study.axes],
-        rows=results_rows(study_results.point_runs(s, study), metric),
+        rows=rows,
+        warnings=[w for r in rows if (w := small_sample_warning(f"point {r['point']}, {r['learner']}", r["n"]))],
     )
 
 
@@ -67,4 +70,10 @@ def compare(s: Session, study: StudyRecord, a: str, b: str, metric: FinalMetric)
         b=b,
         counts=verdict_counts(rows),
         rows=rows,
+        warnings=[
+            w
+            for r in rows
+            for label, n in ((a, r["n_a"]), (b, r["n_b"]))
+            if (w := small_sample_warning(f"point {r['point']}, {label}", n))
+        ],
     )

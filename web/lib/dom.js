@@ -52,3 +52,21 @@ export const ACTIVE = new Set(["queued", "running"]);
 export function statusBadge(status) {
   return h("span", { class: `badge status-${status}` }, status);
 }
+
+// An answer's `warnings` (intervals over fewer than 3 runs: "who: why") as a note beside the numbers, one
+// sentence per reason with whom it concerns, so a study of many points does not bury its chart under them.
+export function fewRunsNote(warnings, shown = 4) {
+  if (!warnings?.length) return h("p", { class: "small-sample", hidden: true });
+  const byReason = new Map();
+  for (const w of warnings) {
+    const at = w.indexOf(": ");
+    const [who, why] = at < 0 ? ["", w] : [w.slice(0, at), w.slice(at + 2)];
+    if (!byReason.has(why)) byReason.set(why, []);
+    byReason.get(why).push(who);
+  }
+  const sentences = [...byReason].map(([why, whom]) => {
+    const named = whom.slice(0, shown).join("; ") + (whom.length > shown ? ` and ${whom.length - shown} more` : "");
+    return `${why.charAt(0).toUpperCase()}${why.slice(1)} (${named}).`;
+  });
+  return h("div", { class: "small-sample", role: "note" }, h("strong", {}, "Few runs: "), sentences.join(" "));
+}

@@ -14,7 +14,7 @@ import {
   smallSampleNote,
 } from "../lib/charts.js";
 import { curveControls } from "../lib/curve-controls.js";
-import { ACTIVE, clear, fmtNumber, h } from "../lib/dom.js";
+import { ACTIVE, clear, fewRunsNote, fmtNumber, h } from "../lib/dom.js";
 import { learnerColours } from "../lib/palette.js";
 import { poll } from "../lib/poll.js";
 import { POINTS } from "../panels/curves.js";
@@ -72,6 +72,7 @@ export async function mount(root, { query, signal }) {
   const controls = curveControls(() => drawCurves().catch(report));
   const curvesNote = h("p", { class: "muted chart-note", "aria-live": "polite" });
   const finalNote = h("p", { class: "muted", "aria-live": "polite" });
+  const fewRuns = h("div", { "aria-live": "polite" });
   const table = h("div", { class: "table-wrap" });
   root.append(
     h(
@@ -94,6 +95,7 @@ export async function mount(root, { query, signal }) {
       ),
       finalChart,
       finalNote,
+      fewRuns,
       table,
     ),
   );
@@ -181,6 +183,7 @@ export async function mount(root, { query, signal }) {
     finalNote.textContent = finished
       ? `Mean over runs with ${ci ? "its 95% confidence interval (Student's t)" : "± 1 standard deviation"}; ${comparison.final_performance}. Runs not finished yet are left out.`
       : "No run of these experiments has finished yet: a run's final performance appears when it finishes.";
+    clear(fewRuns, fewRunsNote(comparison.warnings));
     clear(
       table,
       h(

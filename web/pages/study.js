@@ -6,7 +6,7 @@ import { navigate, report } from "../app.js";
 import { api } from "../lib/api.js";
 import { autoSmooth, readChartState, SMOOTH_MAX, writeChartState } from "../lib/chart-state.js";
 import { CURVE_METRICS, DASHES, draw, layout } from "../lib/charts.js";
-import { ACTIVE, clear, fmtNumber, h, statusBadge } from "../lib/dom.js";
+import { ACTIVE, clear, fewRunsNote, fmtNumber, h, statusBadge } from "../lib/dom.js";
 import { learnerColours } from "../lib/palette.js";
 import { poll } from "../lib/poll.js";
 import { progressView } from "../lib/progress.js";
@@ -84,6 +84,7 @@ export async function mount(root, { params, signal }) {
   const xAxis = select("study-x", "against", paths.map((p) => [p, pathTitle(p)]), paths[0]);
   const chart = h("div", { class: "chart", id: "study-chart", role: "img", "aria-label": "Result against the axis per learner with 95% confidence intervals" });
   const note = h("p", { class: "muted chart-note", "aria-live": "polite" });
+  const fewRuns = h("div", { "aria-live": "polite" });
   const table = h("div", { class: "table-wrap", id: "study-table" });
   // The chart as a figure and the table as LaTeX, for a paper: drawn by the server from the same numbers.
   const figureLinks = ["svg", "pdf", "png"].map((fmt) => h("a", { class: "figure-download", "data-format": fmt }, fmt.toUpperCase()));
@@ -111,6 +112,7 @@ export async function mount(root, { params, signal }) {
       ),
       chart,
       note,
+      fewRuns,
       table,
     ),
   );
@@ -253,6 +255,7 @@ export async function mount(root, { params, signal }) {
     note.textContent = finished
       ? `Mean over finished runs with its 95% confidence interval (Student's t over runs); n = runs finished. ${results.definition}`
       : "No run has finished yet: a point's result appears as its runs finish.";
+    clear(fewRuns, fewRunsNote(results.warnings));
   }
 
   function drawTable() {
