@@ -111,6 +111,10 @@ def _saving(scratch: list[float | None], staged: list[float | None]) -> dict[str
     a, b = statistics.over_runs(scratch), statistics.over_runs(staged)
     d = statistics.welch(a, b).as_dict()
     d["fraction"] = None if not a.mean or b.mean is None else 1.0 - b.mean / a.mean
+    # A saving whose interval is wider on each side than the saving itself does not even say its sign: it is
+    # reported as no saving shown, not as a number (nor as a percentage).
+    low, high, diff = d.get("ci95_low"), d.get("ci95_high"), d.get("difference")
+    d["meaningful"] = low is not None and high is not None and diff is not None and (high - low) / 2 <= abs(diff)
     return d
 
 
@@ -168,10 +172,33 @@ def compare(staged: Side, scratch: Side, threshold: float = DEFAULT_THRESHOLD, p
             "scratch": _curve(scratch.objective, final_window(t), points),
         },
     }
+    report["warnings"] = [
+        w
+        for what, n in (("staged", a.n), ("from scratch", b.n))
+        if (w := statistics.small_sample_warning(f"{what} in the target world", n))
+    ]
+    if t_scratch > t and b.mean is not None and final["scratch_at_its_end"]["mean"] is not None:
+        report["warnings"].append(
+            f"from scratch: its final performance here ({b.mean:.2f}) is at episode {t} of the target world, "
+            f"level with the staged side; the study's results give it at its own end, episode {t_scratch} "
+            f"({final['scratch_at_its_end']['mean']:.2f})"
+        )
     if start is None or end is None:
         return report  # nothing stored yet on one side: no level to reach
     level = start + threshold * (end - start)
     report["threshold"]["level"] = level
+    # The threshold is a level between where learning from scratch starts and where it ends: if learning is not
+    # shown (its final not above its start, by Welch's interval), that level marks no progress and the episodes
+    # to it measure nothing (a learner that does not learn crosses it by noise).
+    learning = statistics.welch(b, i1).as_dict()
+    report["threshold"]["learning"] = learning
+    report["threshold"]["meaningful"] = learning.get("ci95_low") is not None and learning["ci95_low"] > 0
+    if not report["threshold"]["meaningful"]:
+        report["warnings"].append(
+            "episodes to the threshold: learning from scratch is not shown in the target world (final - initial "
+            f"{_ci(learning)}), so a level between its start and its end marks no progress and the episodes to "
+            "it mean nothing"
+        )
     staged_k, staged_hit = episodes_to(staged.objective, level, t)
     scratch_k, scratch_hit = episodes_to(scratch.objective, level, t)
     with_source = [k + staged.before_episodes for k in staged_k]
@@ -223,7 +250,13 @@ def describe(report: dict[str, Any]) -> list[str]:
         return [*lines, "episodes to threshold: not known (a side has no stored episodes)"]
     n = f["staged"]["n"]
 
+    if not th.get("meaningful", True):
+        return [*lines, f"episodes to threshold: not meaningful: learning from scratch is not shown in the target "
+                        f"world (final - initial {_ci(th['learning'])})"]  # fmt: skip
+
     def pct(d: dict[str, Any]) -> str:
+        if not d.get("meaningful", True):
+            return " (no saving shown: its interval is wider than the saving on each side)"
         if d["fraction"] is None:
             return ""
         return f" ({100 * d['fraction']:.0f}% less)" if d["fraction"] >= 0 else f" ({-100 * d['fraction']:.0f}% more)"

@@ -75,6 +75,10 @@ def test_transfer_reports_staged_against_from_scratch(tmp_path):
     staged = list(csv.DictReader((tmp_path / "staged" / "curves.csv").open()))
     finals = [float(r["objective"]) for r in staged if int(r["episode"]) >= 28]  # the last 10% of the target 20
     assert report["final_performance"]["staged"]["mean"] == pytest.approx(sum(finals) / len(finals))
-    assert "episodes to threshold, staged" in p.stdout
+    # At 2 runs of 20 episodes learning from scratch may or may not be shown; the report says which it is.
+    if report["threshold"]["meaningful"]:
+        assert "episodes to threshold, staged" in p.stdout
+    else:
+        assert "episodes to threshold: not meaningful: learning from scratch is not shown" in p.stdout
     both = ["--preset", "noise", "--stage", "episodes=3,preset=dense"]
     assert main(["transfer", *both, "--out", str(tmp_path / "y")]) == 2

@@ -42,7 +42,7 @@ def test_compare_draws_two_experiments(server: LiveServer, page) -> None:  # noq
     assert all(len(b) == 2 for b in bars)
     xaxis = page.evaluate("() => document.getElementById('compare-final').layout.xaxis.title.text")
     assert xaxis == "obstacles"  # in words, not the setting's path
-    expect(page.locator(".small-sample")).to_contain_text("Few runs:")  # 2 runs each
+    expect(page.locator(".small-sample")).to_contain_text("Read with care: 2 runs")  # 2 runs each
     # the curves show any per-episode metric, smoothed, with the run count in the legend
     page.get_by_label("show", exact=True).select_option("reached")
     page.wait_for_function(

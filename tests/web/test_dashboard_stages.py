@@ -56,6 +56,11 @@ def test_a_staged_experiment_from_the_form_to_its_transfer_report(server: LiveSe
     report = page.locator("#transfer-table")
     expect(report).to_contain_text("final performance in the target world", timeout=20_000)
     expect(report).to_contain_text("episodes to the threshold")
+    # What the numbers rest on is said beside them; a threshold that means nothing is shown as such.
+    expect(page.locator("#transfer-h ~ div .small-sample")).to_contain_text("2 runs, so its 95% interval")
+    api = server.get(f"/api/studies/{study_id}/transfer").json()["learners"]
+    if any(r["threshold"].get("meaningful") is False for r in api):
+        expect(report).to_contain_text("not meaningful: learning from scratch is not shown")
 
 
 def test_a_transfer_preset_fills_both_stages_and_launches_as_a_comparison(server: LiveServer, page) -> None:  # noqa: ANN001

@@ -82,7 +82,7 @@ def test_a_study_from_the_form_to_its_page(server: LiveServer, page) -> None:  #
     assert page.evaluate("() => document.getElementById('study-chart').layout.xaxis.title.text") == "obstacles"
     # 2 runs a learner: the page says beside the numbers that their intervals say little.
     few = page.locator("#study-results-h ~ div .small-sample")
-    expect(few).to_contain_text("Few runs: 2 runs, so its 95% interval rests on 1 degree of freedom")
+    expect(few).to_contain_text("Read with care: 2 runs, so its 95% interval rests on 1 degree of freedom")
     expect(few).to_contain_text("point 0, rule-based")
     # Beside the chart, the figure for a paper (drawn by the server) and the table as LaTeX.
     with page.expect_download() as download:

@@ -53,8 +53,9 @@ export function statusBadge(status) {
   return h("span", { class: `badge status-${status}` }, status);
 }
 
-// An answer's `warnings` (intervals over fewer than 3 runs: "who: why") as a note beside the numbers, one
-// sentence per reason with whom it concerns, so a study of many points does not bury its chart under them.
+// An answer's `warnings` ("who: why": intervals over fewer than 3 runs, a number that means nothing) as a note
+// beside the numbers, one sentence per reason with whom it concerns, so a study of many points does not bury its
+// chart under them.
 export function fewRunsNote(warnings, shown = 4) {
   if (!warnings?.length) return h("p", { class: "small-sample", hidden: true });
   const byReason = new Map();
@@ -68,5 +69,5 @@ export function fewRunsNote(warnings, shown = 4) {
     const named = whom.slice(0, shown).join("; ") + (whom.length > shown ? ` and ${whom.length - shown} more` : "");
     return `${why.charAt(0).toUpperCase()}${why.slice(1)} (${named}).`;
   });
-  return h("div", { class: "small-sample", role: "note" }, h("strong", {}, "Few runs: "), sentences.join(" "));
+  return h("div", { class: "small-sample", role: "note" }, h("strong", {}, "Read with care: "), sentences.join(" "));
 }

@@ -5,7 +5,7 @@
 import { api } from "../lib/api.js";
 import { draw, layout, PERFORMANCE } from "../lib/charts.js";
 import { learnerColours } from "../lib/palette.js";
-import { fmtNumber, h } from "../lib/dom.js";
+import { fewRunsNote, fmtNumber, h } from "../lib/dom.js";
 
 // A study of two points over `stages` (server/services/transfers.py): the staged stages, then the target alone.
 export function isTransfer(study) {
@@ -34,12 +34,17 @@ const diff = (d, digits = 2) =>
       ? fmtNumber(d.difference, digits)
       : `${fmtNumber(d.difference, digits)} [${fmtNumber(d.ci95_low, digits)}, ${fmtNumber(d.ci95_high, digits)}]`;
 const pct = (x) => (x === null || x === undefined ? "" : ` (${fmtNumber(Math.abs(100 * x), 0)}% ${x >= 0 ? "less" : "more"})`);
+// A saving is a number only when its interval is narrower than the saving on each side (the API's `meaningful`).
+const saving = (d, digits = 2) => (d.meaningful === false ? `no saving shown (${diff(d, digits)})` : `${diff(d, digits)}${pct(d.fraction)}`);
+// Episodes to a threshold mean nothing when learning from scratch is not shown: said so, not given as numbers.
+const NOT_MEANINGFUL = "not meaningful: learning from scratch is not shown";
 
 export function create({ id, signal }) {
   const threshold = h("input", { type: "number", id: "transfer-threshold", min: 0.05, max: 1, step: 0.05, value: 0.9, class: "short" });
   const table = h("div", { class: "table-wrap", id: "transfer-table" });
   const chart = h("div", { class: "chart", id: "transfer-chart", role: "img", "aria-label": "Staged and from-scratch curves aligned at the target stage" });
   const note = h("p", { class: "muted chart-note" });
+  const fewRuns = h("div", { "aria-live": "polite" });
   const el = h(
     "section",
     { class: "panel", "aria-labelledby": "transfer-h" },
@@ -49,6 +54,7 @@ export function create({ id, signal }) {
       { class: "chart-controls" },
       h("div", { class: "field inline-field" }, h("label", { for: "transfer-threshold" }, "threshold (fraction of the way to from-scratch's final)"), threshold),
     ),
+    fewRuns,
     table,
     chart,
     note,
@@ -64,22 +70,26 @@ export function create({ id, signal }) {
     const report = await api.get(`/api/studies/${id}/transfer?threshold=${t}&points=150`, { signal, plain: true });
     const rows = report.learners.flatMap((r) => {
       const f = r.final_performance;
-      const e = r.episodes_to_threshold;
-      const c = r.compute_to_threshold;
+      const meaningful = r.threshold.meaningful !== false;
+      const e = meaningful ? r.episodes_to_threshold : null;
+      const c = meaningful ? r.compute_to_threshold : null;
+      const none = meaningful ? "–" : NOT_MEANINGFUL;
       return [
         [`${r.learner}: final performance in the target world (last ${r.final_window} of ${r.target_episodes} target episodes)`,
           ci(f.staged), ci(f.scratch), `${diff(f.difference)}${f.difference.relative === null ? "" : ` (${f.difference.relative >= 0 ? "+" : ""}${fmtNumber(100 * f.difference.relative, 1)}%)`}`],
         [`${r.learner}: initial performance in the target world (its first ${r.final_window} episodes there)`,
           ci(r.initial_performance.staged), ci(r.initial_performance.scratch), diff(r.initial_performance.difference)],
         [`${r.learner}: episodes to the threshold (${fmtNumber(r.threshold.level)})`,
-          e ? `${ci(e.staged, 0)}, reached ${e.staged.reached}` : "–", e ? `${ci(e.scratch, 0)}, reached ${e.scratch.reached}` : "–",
-          e ? `${diff(e.saving, 0)}${pct(e.saving.fraction)}; with the ${r.source_episodes} source episodes ${diff(e.saving_with_source, 0)}${pct(e.saving_with_source.fraction)}` : "–"],
+          e ? `${ci(e.staged, 0)}, reached ${e.staged.reached}` : none, e ? `${ci(e.scratch, 0)}, reached ${e.scratch.reached}` : none,
+          e ? `${saving(e.saving, 0)}; with the ${r.source_episodes} source episodes ${saving(e.saving_with_source, 0)}` : none],
         [`${r.learner}: simulated robot time to the threshold, s (source included)`,
-          c ? ci(c.simulated_s.staged, 0) : "–", c ? ci(c.simulated_s.scratch, 0) : "–", c ? `${diff(c.simulated_s.saving, 0)}${pct(c.simulated_s.saving.fraction)}` : "–"],
+          c ? ci(c.simulated_s.staged, 0) : none, c ? ci(c.simulated_s.scratch, 0) : none, c ? saving(c.simulated_s.saving, 0) : none],
         [`${r.learner}: wall-clock to the threshold, s`,
-          c ? ci(c.wall_s.staged) : "–", c ? ci(c.wall_s.scratch) : "–", c ? `${diff(c.wall_s.saving)}${pct(c.wall_s.saving.fraction)}` : "–"],
+          c ? ci(c.wall_s.staged) : none, c ? ci(c.wall_s.scratch) : none, c ? saving(c.wall_s.saving) : none],
       ];
     });
+    // Each learner's warnings (few runs, two final performances of one point, a threshold that means nothing).
+    fewRuns.replaceChildren(fewRunsNote(report.learners.flatMap((r) => (r.warnings ?? []).map((w) => `${r.learner}, ${w}`))));
     table.replaceChildren(
       h(
         "table",
