@@ -202,6 +202,29 @@ def default_smoothing(episodes: int) -> int:
     return max(1, int(episodes / 50 + 0.5))  # rounds half up, as JavaScript's Math.round
 
 
+def exponential_average(values: np.ndarray, weight: float) -> np.ndarray:
+    """TensorBoard's smoothing along the last axis: an exponential moving average with weight `weight` on the
+    past (0: none; 0.9: about the last 10 values), debiased so the first points are not pulled towards 0.
+    NaN-aware as moving_average: a NaN is skipped (the average carries over it) and stays NaN."""
+    values = np.asarray(values, dtype=np.float64)
+    if weight <= 0:
+        return values
+    if not weight < 1:
+        raise ValueError(f"an exponential average's weight is from 0 up to (not including) 1, not {weight}")
+    out = np.full(values.shape, np.nan)
+    flat, result = values.reshape(-1, values.shape[-1]), out.reshape(-1, values.shape[-1])
+    last = np.zeros(flat.shape[0])
+    seen = np.zeros(flat.shape[0])
+    for i in range(flat.shape[1]):
+        v = flat[:, i]
+        valid = ~np.isnan(v)
+        last = np.where(valid, last * weight + (1.0 - weight) * np.where(valid, v, 0.0), last)
+        seen += valid
+        with np.errstate(invalid="ignore", divide="ignore"):
+            result[:, i] = np.where(valid, last / (1.0 - weight**seen), np.nan)
+    return out
+
+
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average along the last axis over `window` values, NaN-aware: each point averages the
     values it has among itself and the window - 1 before it (the first points average what exists so far), and

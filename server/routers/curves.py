@@ -47,6 +47,10 @@ def curves(
     smooth: Annotated[
         int, Query(ge=1, le=100_000, description="a trailing moving average of each run over this many episodes")
     ] = 1,
+    ema: Annotated[
+        float | None,
+        Query(ge=0, lt=1, description="instead of smooth: TensorBoard's exponential average with this weight"),
+    ] = None,
 ) -> Response:
     """Per learner and episode: the mean, standard deviation, min and max over runs and the number of runs
     (the paper's curves are the mean objective over runs). Served while the experiment trains, too: a run's
@@ -56,14 +60,16 @@ def curves(
     its extremes: min and max over every run's values, and mean_min and mean_max of the per-episode mean.
     `ci95` is the half-width of the 95% confidence interval of the mean over runs (Student's t). With
     `smooth=W`, each run's curve is a trailing moving average over W episodes before any of this (the paper's
-    figures are smoothed), so the bands are those of the smoothed curves.
+    figures are smoothed), so the bands are those of the smoothed curves; with `ema=W` instead, each run's curve
+    is TensorBoard's debiased exponential moving average with weight W on the past (0.9: about the last ten
+    episodes). Asking for both is a 422.
 
     Metrics: `objective` (equation 1), `reached` (1: the episode reached the destination), `time_s`,
     `path_length_m`, `collision_time_s`, `noise_level`, `spl` (success weighted by path length, with the straight
     line from the start to the goal circle as the shortest path).
     """
     exp = experiments.get(session, experiment_id)
-    result = service.learning_curves(session, exp, metric, points, runs, smooth)
+    result = service.learning_curves(session, exp, metric, points, runs, smooth, service.one_smoothing(smooth, ema))
     return _respond(result, fmt, service.CURVE_COLUMNS, f"experiment-{exp.id}-{metric}")
 
 

@@ -36,6 +36,10 @@ def curves_figure(
         int | None,
         Query(ge=1, le=100_000, description="moving-average window in episodes (default: 2% of the run, as the page)"),
     ] = None,
+    ema: Annotated[
+        float | None,
+        Query(ge=0, lt=1, description="instead of smooth: TensorBoard's exponential average with this weight"),
+    ] = None,
     band: Annotated[figures.Band, Query(description="sd, ci95 (the mean's 95% interval), both or none")] = "sd",
     learners: Annotated[
         str | None, Query(max_length=2000, description="comma-separated learner labels to draw (default: all)")
@@ -45,7 +49,7 @@ def curves_figure(
     """The chart of the experiment page, with the same query parameters as its URL, drawn by the server from the
     same data and palette: for a paper or a slide. The file's name says the experiment and the metric."""
     figure = figures.experiment_curves_figure(
-        session, experiment_id, fmt, metric=metric, smooth=smooth, band=band, learners=learners, title=title
+        session, experiment_id, fmt, metric=metric, smooth=smooth, ema=ema, band=band, learners=learners, title=title
     )
     disposition = f'attachment; filename="{figure.filename}"'
     return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})

@@ -54,6 +54,7 @@ class CurvesOut(BaseModel):
     episodes: int = Field(description="episodes per run in the experiment")
     points: int | None = Field(description="requested points per learner (null: every episode)")
     smooth: int = Field(description="the moving-average window each run's curve was smoothed with (1: none)")
+    ema: float | None = Field(None, description="the exponential average's weight each run was smoothed with instead")
     stages: list[StageMark] | None = Field(None, description=STAGES)
     learners: list[LearnerCurve]
     warnings: list[str] = Field(default_factory=list, description=SMALL_SAMPLES)

@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 from learners.analysis import statistics
 from server.db import curve_store
 from server.db.models import EvaluationRecord, ExperimentRecord, RunRecord
+from server.errors import InvalidInput
 from server.services import aggregate
 
 CURVE_COLUMNS = ("episode", "episode_last", "mean", "std", "ci95", "min", "max", "mean_min", "mean_max", "n")
@@ -50,12 +51,28 @@ def ci95(std: np.ndarray, n: np.ndarray) -> np.ndarray:
         return statistics.t_critical_many(n - 1) * np.asarray(std) / np.sqrt(n - 1)
 
 
+def one_smoothing(smooth: int, ema: float | None) -> float | None:
+    """`ema`, after checking that a moving average was not asked for too (one smoothing of a curve, not two)."""
+    if ema is not None and smooth != 1:
+        raise InvalidInput.at(
+            ("query", "ema"), f"give smooth (a moving average) or ema (an exponential one), not both: smooth={smooth}"
+        )
+    return ema
+
+
 def learning_curves(
-    s: Session, exp: ExperimentRecord, metric: str, points: int | None, per_run: bool, smooth: int = 1
+    s: Session,
+    exp: ExperimentRecord,
+    metric: str,
+    points: int | None,
+    per_run: bool,
+    smooth: int = 1,
+    ema: float | None = None,
 ) -> dict[str, Any]:
     """Per learner, the statistics over runs of `metric` by episode, downsampled to `points` buckets; with
     `smooth` > 1 each run's curve is first a trailing moving average over that many episodes (the paper's
-    figures), so the band and the confidence interval are those of the smoothed curves.
+    figures), or with `ema` TensorBoard's exponential average of that weight, so the band and the confidence
+    interval are those of the smoothed curves.
 
     Values are numpy arrays (NaN where a run has no value), for orjson to write as they are.
     """
@@ -66,8 +83,9 @@ def learning_curves(
         "episodes": exp.episodes,
         "points": points,
         "smooth": smooth,
+        "ema": ema,
         "stages": stage_marks(exp),
-        "learners": (learners := _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth)),
+        "learners": (learners := _learner_curves(exp, data, _runs_by_learner(s, exp), points, per_run, smooth, ema)),
         "warnings": [
             w
             for c in learners
@@ -94,6 +112,7 @@ def _learner_curves(
     points: int | None,
     per_run: bool,
     smooth: int,
+    ema: float | None = None,
 ) -> list[dict[str, Any]]:
     length = min(exp.episodes, max((data[r.id].size for rs in runs_of.values() for r in rs if r.id in data), default=0))
     starts = aggregate.bucket_starts(exp.episodes, points)
@@ -101,7 +120,8 @@ def _learner_curves(
     for learner in exp.learners:
         runs = runs_of.get(learner["label"], [])
         m = aggregate.matrix([data.get(r.id, np.empty(0)) for r in runs], length)
-        stats = aggregate.bucket_statistics(statistics.moving_average(m, smooth), starts, per_run=per_run)
+        smoothed = statistics.exponential_average(m, ema) if ema is not None else statistics.moving_average(m, smooth)
+        stats = aggregate.bucket_statistics(smoothed, starts, per_run=per_run)
         stats["ci95"] = ci95(stats["std"], stats["n"])
         curve: dict[str, Any] = {"learner": learner["label"], "kind": learner["kind"], "runs": len(runs)}
         curve |= {k: stats[k] for k in CURVE_COLUMNS}

@@ -60,6 +60,7 @@ def experiment_curves_figure(
     *,
     metric: str,
     smooth: int | None,
+    ema: float | None = None,
     band: Band,
     learners: str | None,
     title: str,
@@ -78,8 +79,10 @@ def experiment_curves_figure(
                 f"{', '.join(unknown) or 'nothing'} is not a learner of experiment {exp.id}; allowed: "
                 f"{', '.join(labels)}",
             )
-    window = smooth if smooth is not None else default_smoothing(exp.episodes)
-    data = curves.learning_curves(s, exp, metric, min(POINTS, exp.episodes), False, window)
+    if ema is not None:
+        curves.one_smoothing(smooth or 1, ema)
+    window = smooth if smooth is not None else (1 if ema is not None else default_smoothing(exp.episodes))
+    data = curves.learning_curves(s, exp, metric, min(POINTS, exp.episodes), False, window, ema)
     body = curves_figure(data, band=band, shown=shown, title=title, fmt=fmt)
     return Figure(body, f"experiment-{exp.id}-{metric}.{fmt}")
 

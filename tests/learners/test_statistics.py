@@ -213,3 +213,22 @@ def test_the_default_smoothing_is_two_percent_of_the_run_rounded_half_up_as_the_
     from learners.analysis.statistics import default_smoothing
 
     assert [default_smoothing(n) for n in (0, 10, 25, 100, 125, 2000, 8000)] == [1, 1, 1, 2, 3, 40, 160]
+
+
+def test_the_exponential_average_is_tensorboards_debiased_one_and_skips_nan() -> None:
+    from learners.analysis.statistics import exponential_average
+
+    values = np.array([[1.0, np.nan, 3.0, 5.0], [2.0, 2.0, 2.0, 2.0]])
+    # by hand, TensorBoard's rule: last = 0.6 last + 0.4 v, divided by 1 - 0.6^k after the k-th value
+    a1 = 0.4 * 1.0
+    a2 = 0.6 * a1 + 0.4 * 3.0
+    a3 = 0.6 * a2 + 0.4 * 5.0
+    expected = [1.0, np.nan, a2 / (1 - 0.6**2), a3 / (1 - 0.6**3)]
+    got = exponential_average(values, 0.6)
+    np.testing.assert_allclose(got[0], expected)
+    np.testing.assert_allclose(got[1], [2.0, 2.0, 2.0, 2.0])  # a constant stays itself: the debiasing
+    assert exponential_average(values, 0.0) is not None and np.array_equal(
+        exponential_average(values, 0.0), values, equal_nan=True
+    )
+    with pytest.raises(ValueError, match="up to"):
+        exponential_average(values, 1.0)

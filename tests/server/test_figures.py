@@ -132,3 +132,23 @@ def test_a_studys_figure_and_table_refuse_what_is_not_allowed(study) -> None:  #
     assert r.status_code == 422 and "latex" in r.text
     assert server.get("/api/studies/999999/figures/results.svg").status_code == 404
     assert server.get("/api/studies/999999/results", params={"format": "latex"}).status_code == 404
+
+
+def test_curves_smooth_by_tensorboards_exponential_average_when_asked(trained) -> None:  # noqa: ANN001
+    import numpy as np
+
+    from learners.analysis.statistics import exponential_average
+
+    server, exp_id = trained
+    raw = server.get(f"/api/experiments/{exp_id}/curves", params={"runs": "true"}).json()
+    smoothed = server.get(f"/api/experiments/{exp_id}/curves", params={"runs": "true", "ema": 0.8}).json()
+    assert smoothed["ema"] == 0.8
+    for before, after in zip(raw["learners"], smoothed["learners"], strict=True):
+        for run_before, run_after in zip(before["run_values"], after["run_values"], strict=True):
+            expected = exponential_average(np.array([run_before["values"]], dtype=float), 0.8)[0]
+            np.testing.assert_allclose(run_after["values"], expected)
+    both = server.get(f"/api/experiments/{exp_id}/curves", params={"ema": 0.8, "smooth": 5})
+    assert both.status_code == 422 and "not both" in both.json()["detail"][0]["msg"]
+    assert server.get(f"/api/experiments/{exp_id}/curves", params={"ema": 1}).status_code == 422
+    assert figure(server, exp_id, "svg", ema="0.8").status_code == 200
+    assert figure(server, exp_id, "svg", ema="0.8", smooth="3").status_code == 422

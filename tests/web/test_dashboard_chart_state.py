@@ -100,6 +100,20 @@ def test_a_curve_is_smoothed_fitted_and_its_settings_survive_a_reload(server: Li
         href = page.locator(".figure-download", has_text=fmt).get_attribute("href")
         assert server.get(href).status_code == 200, href
 
+    # TensorBoard's exponential smoothing instead: asked of the server, kept in the link, drawn as it answers.
+    requests.clear()
+    draws = page.evaluate(DRAWS, "curves-chart")
+    page.get_by_label("smoothing", exact=True).select_option("ema")
+    redrawn(page, draws)
+    assert any("ema=0.9" in u and "smooth=" not in u for u in requests), requests
+    assert query(page)["ema"] == ["0.9"] and "smooth" not in query(page)
+    answer = server.get(f"/api/experiments/{exp['id']}/curves", params={"ema": 0.9, "points": 100}).json()
+    mean = next(
+        t for t in page.evaluate(TRACES, "curves-chart") if t["meta"]["role"] == "mean" and t["visible"] is True
+    )
+    assert mean["y"] == next(c["mean"] for c in answer["learners"] if c["learner"] == mean["meta"]["group"])
+    expect(page.locator(".chart-note")).to_contain_text("exponential moving average of weight 0.9")
+
     # A value a link may not ask for falls back to the default instead of breaking the page.
     page.goto(f"{server.url}/experiments/{exp['id']}?smooth=-3&band=wide&metric=nonsense")
     page.wait_for_function("() => document.getElementById('curves-chart')?.data?.length > 0")

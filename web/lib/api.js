@@ -60,9 +60,10 @@ export const api = {
     api.get(`/api/experiments?limit=${limit}&offset=${offset}${standalone === null ? "" : `&standalone=${standalone}`}`, opts),
   experiment: (id, opts) => api.get(`/api/experiments/${id}`, opts),
   runs: (id, opts) => api.get(`/api/experiments/${id}/runs`, opts),
-  curves: (id, { points, runs = false, metric = "objective", smooth = 1 } = {}, opts) =>
+  curves: (id, { points, runs = false, metric = "objective", smooth = 1, ema = null } = {}, opts) =>
     api.get(
-      `/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}&metric=${metric}&smooth=${smooth}`,
+      `/api/experiments/${id}/curves?${points ? `points=${points}&` : ""}runs=${runs}&metric=${metric}&` +
+        (ema === null ? `smooth=${smooth}` : `ema=${ema}`),
       { ...opts, plain: true },
     ),
   evaluations: (id, { runs = false } = {}, opts) =>

@@ -108,7 +108,7 @@ export async function mount(root, { query, signal }) {
     const c = controls.state;
     const curves = await Promise.all(
       comparison.experiments.map((e) =>
-        api.curves(e.id, { points: Math.min(POINTS, e.episodes), metric: c.metric, smooth: c.smooth }, { signal }),
+        api.curves(e.id, { points: Math.min(POINTS, e.episodes), metric: c.metric, smooth: c.smooth, ema: c.ema }, { signal }),
       ),
     );
     // Every (experiment, learner) pair its own line: a learner's colour, the experiment's dash, so two learners
@@ -131,7 +131,9 @@ export async function mount(root, { query, signal }) {
     );
     await draw(curvesChart, traces, layout({ yTitle: controls.label(), yRange: fittedRange(traces) }));
     curvesNote.textContent =
-      `Mean over runs; each run smoothed over ${c.smooth} episode${c.smooth === 1 ? "" : "s"} (trailing moving average). ` +
+      (c.ema !== null
+        ? `Mean over runs; each run smoothed by an exponential moving average of weight ${c.ema}. `
+        : `Mean over runs; each run smoothed over ${c.smooth} episode${c.smooth === 1 ? "" : "s"} (trailing moving average). `) +
       "Colour: the learner; dash: the experiment. " +
       (smallSampleNote(traces, c.band) ?? "");
     onLegendToggle(curvesChart, (hidden) => {

@@ -98,7 +98,7 @@ export function create({ id, signal }) {
     const p = experiment.progress;
     const c = controls.state;
     const shown = c.learners ? [...c.learners].join(",") : "all";
-    const key = `${view.name}|${view.perRun}|${c.metric}|${c.smooth}|${c.band}|${shown}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
+    const key = `${view.name}|${view.perRun}|${c.metric}|${c.smooth}|${c.ema}|${c.band}|${shown}|${p.episodes_done}|${p.runs_done}|${experiment.status}`;
     if (!force && key === drawnKey) return;
     // New points while training: a heavy chart (every run's line) is redrawn at most every 5x what a redraw
     // costs, so the page stays responsive; the final state is always drawn.
@@ -124,10 +124,10 @@ export function create({ id, signal }) {
       let chartLayout;
       if (view.name === "learning") {
         const points = Math.min(POINTS, experiment.episodes);
-        const data = await api.curves(id, { points, runs: view.perRun, metric: c.metric, smooth: c.smooth }, { signal });
+        const data = await api.curves(id, { points, runs: view.perRun, metric: c.metric, smooth: c.smooth, ema: c.ema }, { signal });
         traces = data.learners.flatMap(traced);
         chartLayout = { ...layout({ yTitle: controls.label(), yRange: fittedRange(traces) }), ...stageShapes(data.stages) };
-        const figure = new URLSearchParams({ metric: c.metric, smooth: String(c.smooth), band: c.band });
+        const figure = new URLSearchParams({ metric: c.metric, band: c.band, ...(c.ema !== null ? { ema: String(c.ema) } : { smooth: String(c.smooth) }) });
         if (c.learners) figure.set("learners", [...c.learners].join(","));
         for (const a of figureLinks) {
           a.href = `/api/experiments/${id}/figures/curves.${a.dataset.format}?${figure}`;
@@ -137,7 +137,11 @@ export function create({ id, signal }) {
         note.textContent =
           `Mean over runs${bandText(c.band)}; ` +
           (data.stages ? `dotted lines: where each of the ${data.stages.length} stages begins; ` : "") +
-          (c.smooth > 1 ? `each run smoothed over ${c.smooth} episodes (trailing moving average); ` : "") +
+          (c.ema !== null
+            ? `each run smoothed by an exponential moving average of weight ${c.ema} (TensorBoard's, debiased); `
+            : c.smooth > 1
+              ? `each run smoothed over ${c.smooth} episodes (trailing moving average); `
+              : "") +
           (bucket > 1 ? `each point averages ${bucket} episodes.` : "one point per episode.") +
           (smallSampleNote(traces, c.band) ? ` ${smallSampleNote(traces, c.band)}` : "");
       } else {
