@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from functools import partial
 from typing import Any
 
 import anyio
@@ -17,19 +18,14 @@ from fastapi import APIRouter, Depends, FastAPI
 
 from learners.algorithms.version import evonav_version
 from server import api_docs, errors
-from server.db import migrate
-from server.db.engine import Database
-from server.db.lock import InstanceLock, instance_lock
 from server.deps import AppState
-from server.executor import choice
-from server.executor.recorder import Recorder
-from server.executor.supervisor import Supervisor
 from server.limits import BindLimits, Limits, RequestSizeLimit, bound
 from server.live import pages, relay
 from server.live import routes as live_routes
 from server.live.exports import Exporter
 from server.live.hub import FrameHub
 from server.live.viewer import LiveView
+from server.machinery import Machinery
 from server.routers import (
     catalog,
     compare,
@@ -65,17 +61,7 @@ When the server has a token (EVONAV_API_TOKEN), requests that change something n
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     settings: Settings = app.state.settings
-    lock = instance_lock(settings.database_url, settings.sqlite_path)
-    if lock is not None:
-        await anyio.to_thread.run_sync(lock.acquire)
-    await anyio.to_thread.run_sync(migrate.upgrade, settings.database_url)
-    if lock is not None:
-        lock.verify()  # SQLite: the file the migrations made is the one this server writes, from here on
-    # SQLite: every write transaction first checks that the file is still the one opened (a stat, no I/O);
-    # PostgreSQL's check is a round trip, so only the supervisor makes it, once a second.
-    db = Database(settings.database_url, guard=lock.verify if isinstance(lock, InstanceLock) else None)
     frames = FrameHub()  # the live view's frames of watched runs (server/live/hub.py)
-    executor = await anyio.to_thread.run_sync(choice.build, settings)  # Ray takes seconds to start
     app.state.fatal = None
 
     def stop_serving(message: str) -> None:
@@ -85,18 +71,12 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
         if stop is not None:
             stop()
 
-    supervisor = Supervisor(
-        Recorder(db, retry_limit=settings.retry_limit),
-        executor,
-        workers=settings.workers,
-        grace_s=settings.cancel_grace_s,
-        frames=frames.offer,
-        guard=None if lock is None else lock.verify,
-        on_fatal=stop_serving,
+    machinery = await anyio.to_thread.run_sync(
+        partial(Machinery.open, settings, frames=frames.offer, on_fatal=stop_serving)
     )
+    db, supervisor = machinery.db, machinery.supervisor
     frames.connect(supervisor.watch)
-    supervisor.start()
-    if supervisor.recovered:
+    if machinery.start():
         log.info("resuming %d runs left running by the previous server", supervisor.recovered)
     # The live view (server/live): viser on a loopback port of its own, reached through /viser on this one.
     app.state.frames = frames
@@ -108,10 +88,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[AppState]:
     finally:
         await anyio.to_thread.run_sync(app.state.live.stop)
         await anyio.to_thread.run_sync(app.state.exporter.stop)
-        await anyio.to_thread.run_sync(supervisor.stop)
-        db.dispose()
-        if lock is not None:
-            lock.release()
+        await anyio.to_thread.run_sync(machinery.close)
 
 
 def document_limits(app: FastAPI, limits: Limits) -> None:

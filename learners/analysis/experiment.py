@@ -1,18 +1,14 @@
-"""An experiment from the command line: several learners x several runs of one scenario, in worker processes.
+"""An experiment's runs and the files the command line writes of them: several learners x several runs of one
+scenario (or of stages), their curves, evaluations, networks, summary and figure.
 
-Run r of every learner gets the same run seed, so all learners meet the same sequence of episode starts.
-Workers are forked from a forkserver that imported the simulator once, or `spawn` processes
-(EVONAV_WORKER_START, learners/running/worker_start.py); never a plain fork of this process, which may hold threads.
-Each runs whole runs and sends its progress back through a queue so the parent can draw one progress bar per
-learner.
+Run r of every learner gets the same run seed, so all learners meet the same sequence of episode starts. The runs
+are trained by the service's machinery (server/cli/runner.py); this module only describes and writes them.
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import queue
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,10 +18,9 @@ import numpy as np
 from learners.algorithms.mlp import MLPArchitecture
 from learners.analysis.finals import FINAL_PERFORMANCE, final_performance
 from learners.analysis.statistics import final_mean, over_runs
-from learners.running import worker_start
-from learners.running.events import ConvergedNetwork, CurvePoints, Done, EpisodePoint, EvaluationPoint, TrainingEvent
+from learners.running.events import ConvergedNetwork, EpisodePoint, EvaluationPoint
 from learners.running.stages import RunStage, first_episodes
-from learners.running.training import RunSpec, execute
+from learners.running.training import RunSpec
 from sim.scenario import Scenario
 
 
@@ -51,25 +46,6 @@ class RunOutcome:
     @property
     def final_reached_fraction(self) -> float | None:
         return final_mean([float(p.reached) for p in self.points])
-
-
-def _run_in_worker(spec_json: str, learner: str, run: int) -> RunOutcome:
-    spec = RunSpec.model_validate_json(spec_json)
-    outcome = RunOutcome(learner, run, spec.seed)
-
-    def emit(event: TrainingEvent) -> None:
-        if isinstance(event, CurvePoints):
-            outcome.points.extend(event.points)
-            worker_start.report_progress((learner, len(event.points)))
-        elif isinstance(event, EvaluationPoint):
-            outcome.evaluations.append(event)
-        elif isinstance(event, Done):
-            outcome.network = event.network
-
-    t0 = time.perf_counter()
-    execute(spec, emit)
-    outcome.wall_s = time.perf_counter() - t0
-    return outcome
 
 
 @dataclass(frozen=True)
@@ -120,42 +96,6 @@ class ExperimentSpec:
         ]
 
 
-def run_experiment(config: ExperimentSpec, *, show_progress: bool = True) -> list[RunOutcome]:
-    from tqdm import tqdm  # here, not at the top: spawned workers import this module and never draw bars
-
-    specs = config.specs()
-    totals: dict[str, int] = {}
-    for kind, _, spec in specs:
-        totals[kind] = totals.get(kind, 0) + spec.episodes
-    ctx = worker_start.context(
-        worker_start.start_method(), (*worker_start.TRAINING_MODULES, "learners.analysis.experiment")
-    )
-    progress = ctx.Queue()
-    bars = {
-        kind: tqdm(total=total, desc=f"{kind:>16}", unit="ep", position=i, disable=not show_progress)
-        for i, (kind, total) in enumerate(totals.items())
-    }
-    with worker_start.pool(ctx, config.workers, progress) as pool:
-        futures = [pool.submit(_run_in_worker, s.model_dump_json(), kind, r) for kind, r, s in specs]
-        while not all(f.done() for f in futures):
-            _drain(progress, bars, timeout=0.2)
-        _drain(progress, bars, timeout=0.0)
-        outcomes = [f.result() for f in futures]
-    for bar in bars.values():
-        bar.close()
-    return outcomes
-
-
-def _drain(progress: Any, bars: dict, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            kind, n = progress.get(timeout=max(0.0, deadline - time.monotonic()))
-        except queue.Empty:
-            return
-        bars[kind].update(n)
-
-
 # -- output files -----------------------------------------------------------------------------------------
 
 CURVE_COLUMNS = ["learner", "run", "episode", "objective", "reached", "time_s", "path_length_m",
@@ -171,7 +111,7 @@ def _stage_column(config: ExperimentSpec) -> list[int] | None:
 
 
 def write_outputs(config: ExperimentSpec, outcomes: list[RunOutcome], out: Path, elapsed_s: float) -> dict:
-    # here, not at the top: onnx and matplotlib would add to every spawned worker's start-up
+    # here, not at the top: onnx and matplotlib are for the files, not for what only needs run_seed (the service)
     from learners.algorithms.network_file import Network, save_json
     from learners.analysis.plots import plot_curves
     from learners.running.provenance import run_provenance

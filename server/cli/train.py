@@ -1,4 +1,6 @@
-"""`evonav train`: a whole experiment headless, runs in parallel worker processes, results on disk."""
+"""`evonav train`: a whole experiment headless, trained by the service's machinery into DIR/evonav.db (the store
+`evonav serve --data-dir DIR` serves; server/cli/runner.py), its results written beside it. Run again on the same
+DIR, it resumes what is unfinished."""
 
 from __future__ import annotations
 
@@ -7,11 +9,14 @@ import json
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 from learners.algorithms.registry import LEARNERS, learner_params
-from learners.analysis.experiment import ExperimentSpec, LearnerEntry, run_experiment, write_outputs
-from server.cli.policies import add_scenario_arguments, scenario_from
+from learners.analysis.experiment import ExperimentSpec, LearnerEntry, write_outputs
+from server.cli import runner
+from server.cli.policies import PRESET_FLAG, add_scenario_arguments, scenario_from
 from server.cli.stages import check_stages, load_stages_file, parse_stage
+from server.cli.stored_outcomes import stored_outcomes
 
 
 def add_parser(sub) -> None:
@@ -73,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--{name} {value} is out of range; allowed: {low} to {high}")
     common = {"learners": entries, "runs": args.runs, "seed": args.seed, "workers": args.workers,
               "eval_every": args.eval_every}  # fmt: skip
+    body: dict[str, Any] = {"learners": learner_choices(entries), "runs": args.runs, "seed": args.seed,
+                            "eval_every": args.eval_every}  # fmt: skip
     if staged:
         raw = load_stages_file(args.stages) if args.stages is not None else [
             parse_stage(text, i) for i, text in enumerate(args.stage)
@@ -80,14 +87,21 @@ def run(args: argparse.Namespace) -> int:
         config = ExperimentSpec.staged(check_stages(raw), **common)
         what = " then ".join(f"{st.episodes} episodes in {st.scenario.name}" for st in config.stages or [])
         what = f"{args.runs} runs x ({what})"
+        body["stages"] = raw
     else:
         scenario = scenario_from(args)
         if args.noise is not None:
             scenario = scenario.model_copy(update={"noise": scenario.noise.model_copy(update={"level": args.noise})})
         config = ExperimentSpec(scenario=scenario, episodes=episodes, **common)
         what = f"{scenario.name}: {args.runs} runs x {episodes} episodes"
+        body |= {"scenario": scenario_choice(args), "episodes": episodes}
+    settings = runner.store_settings(args.out, args.workers)
+    request = runner.request_of({"name": f"evonav train: {what}"[:200], **body}, settings)
     t0 = time.perf_counter()
-    outcomes = run_experiment(config, show_progress=not args.quiet)
+    with runner.opened(settings) as machinery:
+        exp_id = runner.train(machinery, settings, request, quiet=args.quiet)
+        with machinery.db.read() as s:
+            outcomes = stored_outcomes(s, exp_id)
     elapsed = time.perf_counter() - t0
     summary = write_outputs(config, outcomes, args.out, elapsed)
     print(f"{what} in {elapsed:.1f} s -> {args.out}")
@@ -114,12 +128,33 @@ def parse_learners(spec: str, settings: list[str], *, check: bool = True) -> lis
         label, dot, name = key.partition(".")
         if not eq or not dot or label not in params:
             raise ValueError(f"--set {s!r}: expected LABEL.PARAM=VALUE with LABEL one of {', '.join(labels)}")
-        try:
-            value = json.loads(raw)
-        except json.JSONDecodeError:
-            value = raw
-        params[label][name] = value
+        params[label][name] = json_or_text(raw)
     entries = [LearnerEntry(label, kind, params[label]) for label, kind in pairs]
     for e in entries if check else ():
         learner_params(e.kind, e.params)  # fails early, naming the field and what is allowed
     return entries
+
+
+def learner_choices(entries: list[LearnerEntry]) -> list[dict[str, Any]]:
+    """The learners as POST /api/experiments takes them."""
+    return [{"kind": e.kind, "label": e.label, "params": e.params} for e in entries]
+
+
+def scenario_choice(args: argparse.Namespace) -> dict[str, Any]:
+    """--scenario and its flags as POST /api/experiments takes a scenario (each flag's text read as JSON when it
+    parses, as `--stage` reads its values)."""
+    params = {k.removeprefix(PRESET_FLAG): v for k, v in vars(args).items() if k.startswith(PRESET_FLAG)}
+    given = {k: json_or_text(v) for k, v in params.items() if v is not None}
+    choice: dict[str, Any] = {"preset": args.scenario, "parameters": given}
+    if args.platform:
+        choice["platform"] = args.platform
+    if args.noise is not None:
+        choice["noise"] = {"level": args.noise}
+    return choice
+
+
+def json_or_text(raw: str) -> Any:
+    try:
+        return json.loads(raw)
+    except json.JSONDecodeError:
+        return raw

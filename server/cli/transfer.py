@@ -3,7 +3,9 @@
 Two experiments with the same learners, runs and seed: the stages (a preset of learners/analysis/transfer_presets.py,
 or --stage ... --stage ..., the last the target) and the target world alone for --scratch-episodes. Writes
 `report.json` (learners/analysis/transfer.py's report per learner), `report.txt` (the same as text) and each side's
-experiment outputs (curves.csv, summary.json, networks) under `staged/` and `scratch/`.
+experiment outputs (curves.csv, summary.json, networks) under `staged/` and `scratch/`. Both experiments are
+trained by the service's machinery into DIR/evonav.db (server/cli/runner.py), which `evonav serve --data-dir DIR`
+serves; run again on the same DIR, it resumes what is unfinished.
 """
 
 from __future__ import annotations
@@ -16,12 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from learners.analysis.experiment import ExperimentSpec, RunOutcome, run_experiment, write_outputs
+from learners.analysis.experiment import ExperimentSpec, RunOutcome, write_outputs
 from learners.analysis.transfer import DEFAULT_THRESHOLD, Side, compare, describe
 from learners.analysis.transfer_presets import TRANSFERS, transfer_stages
 from learners.running.stages import FITNESS_ON_TRANSFER
+from server.cli import runner
 from server.cli.stages import check_stages, parse_stage
-from server.cli.train import parse_learners
+from server.cli.stored_outcomes import stored_outcomes
+from server.cli.train import learner_choices, parse_learners
 
 
 def add_parser(sub) -> None:
@@ -64,14 +68,24 @@ def run(args: argparse.Namespace) -> int:
                          "so the two compare at equal episodes in the target world")  # fmt: skip
     entries = parse_learners(args.learners, args.set)
     common = {"learners": entries, "runs": args.runs, "seed": args.seed, "workers": args.workers}
-    staged_cfg = ExperimentSpec.staged(stages, **common)
-    scratch_cfg = ExperimentSpec(scenario=stages[-1].scenario, episodes=scratch_episodes, **common)
+    configs = {
+        "staged": ExperimentSpec.staged(stages, **common),
+        "scratch": ExperimentSpec(scenario=stages[-1].scenario, episodes=scratch_episodes, **common),
+    }
+    body = {"learners": learner_choices(entries), "runs": args.runs, "seed": args.seed}
+    bodies = {"staged": {**body, "stages": raw}, "scratch": {**body, "scenario": raw[-1]["scenario"],
+                                                             "episodes": scratch_episodes}}  # fmt: skip
+    settings = runner.store_settings(args.out, args.workers)
     outcomes, elapsed = {}, {}
-    for name, cfg in (("staged", staged_cfg), ("scratch", scratch_cfg)):
-        t0 = time.perf_counter()
-        outcomes[name] = run_experiment(cfg, show_progress=not args.quiet)
-        elapsed[name] = time.perf_counter() - t0
-        write_outputs(cfg, outcomes[name], args.out / name, elapsed[name])
+    with runner.opened(settings) as machinery:
+        for name, cfg in configs.items():
+            request = runner.request_of({"name": f"evonav transfer: {name}", **bodies[name]}, settings)
+            t0 = time.perf_counter()
+            exp_id = runner.train(machinery, settings, request, quiet=args.quiet)
+            with machinery.db.read() as s:
+                outcomes[name] = stored_outcomes(s, exp_id)
+            elapsed[name] = time.perf_counter() - t0
+            write_outputs(cfg, outcomes[name], args.out / name, elapsed[name])
     source = total - stages[-1].episodes
     reports = {}
     for e in entries:
