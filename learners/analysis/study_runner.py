@@ -1,27 +1,20 @@
-"""A study without the service: every run of every point in worker processes, into a directory, resumable.
+"""A study's directory: its plan, its finished runs, and the results and figures written from them.
 
-`run_study(plan, out, workers=...)` trains each run (point x learner x run index) and keeps it in `out/runs/`:
-a finished run as `<key>.json` (its curve points, greedy evaluations, network and final metrics), a run in
-progress as `<key>.partial.json` (the same up to its last checkpoint, and the checkpoint). Run again with the
-same `out`, it skips the finished runs and resumes the others from their checkpoints, so an interrupted study
-costs at most `checkpoint_every` episodes per run that was training. `out/study.json` holds the plan; another
-plan in the same directory is refused rather than mixed in.
+`out/study.json` holds the plan (`prepare_directory`; another plan in the same directory is refused rather than
+mixed in), and `out/runs/<key>.json` each finished run (point x learner x run index: its curve points, greedy
+evaluations, network and final metrics; `write_run`). The runs are trained elsewhere (the command line trains
+them with the service's machinery, into a store beside them) and written here when the study has ended.
 
-When every run has finished it writes `results.csv` (the rows of GET /api/studies/{id}/results), `summary.json`
-(the plan, the results, every learner-against-learner comparison) and the figures of the study page as PNG and
-SVG (learners/analysis/study_plots.py).
-
-The plan is already checked (server/services/study_checks.py does that for the command line and the service alike);
-this module only runs it. Issue 13's reproduction of the paper's figures runs named studies through here.
+`write_outputs` then writes `results.csv` (the rows of GET /api/studies/{id}/results), `summary.json` (the plan,
+the results, every learner-against-learner comparison) and the figures of the study page as PNG and SVG
+(learners/analysis/study_plots.py). Issue 13's reproduction of the paper's figures reads these directories
+(learners/analysis/reproduction/runs.py).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import queue
-import time
-from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,9 +29,8 @@ from learners.analysis.study_statistics import (
     results_rows,
     verdict_counts,
 )
-from learners.running import worker_start
-from learners.running.events import Checkpoint, CurvePoints, Done, EvaluationPoint, TrainingEvent
-from learners.running.training import RunSpec, execute
+from learners.running.events import ConvergedNetwork, EpisodePoint, EvaluationPoint
+from learners.running.training import RunSpec
 
 PLAN_FILE = "study.json"
 CHECKPOINT_EVERY = 100
@@ -118,45 +110,6 @@ def _read_json(path: Path) -> Any | None:
         return None
 
 
-# -- one run, in a worker --------------------------------------------------------------------------------------
-
-
-def _train(spec_json: str, runs_dir: str, key: str) -> str:
-    spec = RunSpec.model_validate_json(spec_json)
-    final = Path(runs_dir) / f"{key}.json"
-    partial = Path(runs_dir) / f"{key}.partial.json"
-    saved = _read_json(partial)
-    points: list[dict] = saved["points"] if saved else []
-    evaluations: list[dict] = saved["evaluations"] if saved else []
-    checkpoint = saved["checkpoint"] if saved else None
-    network: dict | None = None
-
-    def emit(event: TrainingEvent) -> None:
-        nonlocal network
-        if isinstance(event, CurvePoints):
-            points.extend(asdict(p) for p in event.points)
-            worker_start.report_progress(len(event.points))
-        elif isinstance(event, EvaluationPoint):
-            evaluations.append(asdict(event))
-        elif isinstance(event, Checkpoint):
-            # The state is {"episode", "learner"}: what execute resumes from, sending only the episodes after it.
-            _write_json(partial, {"checkpoint": event.state, "points": points, "evaluations": evaluations})
-        elif isinstance(event, Done):
-            network = None if event.network is None else asdict(event.network)
-
-    execute(spec, emit, checkpoint=checkpoint)
-    record = {
-        "spec": json.loads(spec_json),
-        "points": points,
-        "evaluations": evaluations,
-        "network": network,
-        "finals": final_metrics_of_points(points, evaluations),
-    }
-    _write_json(final, record)
-    partial.unlink(missing_ok=True)
-    return key
-
-
 # -- the whole study -------------------------------------------------------------------------------------------
 
 
@@ -205,61 +158,25 @@ def _without_runs(plan: dict[str, Any]) -> dict[str, Any]:
 
 
 def _episodes_done(runs_dir: Path, key: str, episodes: int) -> int:
-    if (runs_dir / f"{key}.json").exists():
-        return episodes
-    saved = _read_json(runs_dir / f"{key}.partial.json")
-    return int(saved["checkpoint"]["episode"]) if saved else 0
+    return episodes if (runs_dir / f"{key}.json").exists() else 0
 
 
 def progress_of(plan: StudyPlan, out: Path) -> tuple[int, int]:
-    """(episodes trained, episodes in all) of this plan in `out` (finished runs and checkpoints of the others)."""
+    """(episodes trained, episodes in all) of this plan in `out` (of its finished runs)."""
     runs_dir = out / "runs"
     units = plan.units()
     total = sum(p.episodes for p, _, _ in units)
     return sum(_episodes_done(runs_dir, run_key(p, le, r), p.episodes) for p, le, r in units), total
 
 
-def run_study(plan: StudyPlan, out: Path, *, workers: int = 1, show_progress: bool = True) -> dict[str, Any]:
-    """Train every run not finished yet (resuming those in progress), then write the results and figures."""
-    from tqdm import tqdm  # here, not at the top: spawned workers import this module and never draw bars
-
-    runs_dir = prepare_directory(plan, out)
-    units = plan.units()
-    todo = [(p, le, r) for p, le, r in units if not (runs_dir / f"{run_key(p, le, r)}.json").exists()]
-    total = sum(p.episodes for p, _, _ in units)
-    done = sum(_episodes_done(runs_dir, run_key(p, le, r), p.episodes) for p, le, r in units)
-    started = time.perf_counter()
-    ctx = worker_start.context(
-        worker_start.start_method(), (*worker_start.TRAINING_MODULES, "learners.analysis.study_runner")
-    )
-    bar = tqdm(total=total, initial=done, unit="ep", desc=f"{plan.name[:30]}", disable=not show_progress)
-    bar.set_postfix_str(f"{len(units) - len(todo)}/{len(units)} runs")
-    if todo:
-        progress = ctx.Queue()
-        with worker_start.pool(ctx, workers, progress) as pool:
-            pending = {
-                pool.submit(_train, p.spec(le, r).model_dump_json(), str(runs_dir), run_key(p, le, r))
-                for p, le, r in todo
-            }
-            finished = len(units) - len(todo)
-            while pending:
-                ready, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                for future in ready:
-                    future.result()  # a run that failed stops the study (its files stay for a re-run)
-                    finished += 1
-                    bar.set_postfix_str(f"{finished}/{len(units)} runs")
-                _drain(progress, bar)
-            _drain(progress, bar)
-    bar.close()
-    return write_outputs(plan, out, time.perf_counter() - started)
-
-
-def _drain(progress: Any, bar: Any) -> None:
-    while True:
-        try:
-            bar.update(progress.get_nowait())
-        except queue.Empty:
-            return
+def write_run(runs_dir: Path, key: str, spec: RunSpec, points: list[EpisodePoint],
+              evaluations: list[EvaluationPoint], network: ConvergedNetwork | None) -> None:  # fmt: skip
+    """`runs_dir/<key>.json`: a finished run's spec, curve points, greedy evaluations, network and final metrics."""
+    rows, evals = [asdict(p) for p in points], [asdict(e) for e in evaluations]
+    record = {"spec": spec.model_dump(mode="json"), "points": rows, "evaluations": evals,
+              "network": None if network is None else asdict(network),
+              "finals": final_metrics_of_points(rows, evals)}  # fmt: skip
+    _write_json(runs_dir / f"{key}.json", record)
 
 
 def point_runs(plan: StudyPlan, runs_dir: Path) -> list[PointRuns]:
@@ -291,7 +208,7 @@ def learning_curves(plan: StudyPlan, runs_dir: Path, metric: str = "objective") 
 
 
 def write_outputs(plan: StudyPlan, out: Path, elapsed_s: float) -> dict[str, Any]:
-    from learners.analysis.study_plots import plot_results, plot_small_multiples  # matplotlib: never in the workers
+    from learners.analysis.study_plots import plot_results, plot_small_multiples  # matplotlib: only for the files
 
     runs_dir = out / "runs"
     points = point_runs(plan, runs_dir)

@@ -24,13 +24,10 @@ import contextlib
 import multiprocessing as mp
 import os
 import sys
-import threading
 import time
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import connection, forkserver, util
+from multiprocessing import forkserver, util
 from multiprocessing.context import BaseContext
-from typing import Any
 
 START_METHODS = ("forkserver", "spawn")
 ENV_VAR = "EVONAV_WORKER_START"
@@ -40,13 +37,8 @@ ENV_VAR = "EVONAV_WORKER_START"
 # memory is what it preloads.
 TRAINING_MODULES = ("learners.running.training", "learners.running.events", "numpy.random")
 
-# A pool worker whose parent has gone exits with this code (nobody reads it: the parent is gone; a study's run it
-# was training resumes from its last checkpoint when the study is run again).
-EXIT_PARENT_GONE = 75
-
 _preload: list[str] = []
 _reaped_at_exit = False
-_progress: Any = None  # in a pool worker: the queue its parent reads progress from (see `pool`)
 
 
 def default_start_method() -> str:
@@ -119,43 +111,3 @@ def stop_forkserver(timeout_s: float = 5.0) -> bool:
         if time.monotonic() >= deadline:
             return False
         time.sleep(0.01)
-
-
-def pool(ctx: BaseContext, workers: int, progress: Any = None) -> ProcessPoolExecutor:
-    """A process pool whose workers end with the process that made it, however it ends, and report to `progress`.
-
-    A pool worker whose parent dies (a SIGTERM or a kill -9 of `evonav train`) would otherwise live on: it blocks
-    writing its result to a queue only it still reads, and a worker forked by the forkserver has the forkserver,
-    not the dead command, as its parent. Each worker therefore watches multiprocessing's parent sentinel (a pipe
-    whose other end only the parent holds) and exits when it closes; then the forkserver, whose last users have
-    gone, exits too. `progress` (a `ctx.Queue()`) is handed to each worker when it starts, which is the only way
-    to give a worker a multiprocessing queue without a manager process (which would be orphaned in the same way).
-    """
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_start_pool_worker, initargs=(progress,)
-    )
-
-
-def report_progress(item: Any) -> None:
-    """In a pool worker: send `item` to the parent's progress queue (nothing if the pool was made without one)."""
-    if _progress is not None:
-        _progress.put(item)
-
-
-def exit_with_parent() -> None:
-    """End this process, in a background thread's watch, as soon as the process that started it has ended."""
-    parent = mp.parent_process()
-    if parent is None or parent.sentinel is None:
-        return
-    threading.Thread(target=_exit_when_closed, args=(parent.sentinel,), name="exit-with-parent", daemon=True).start()
-
-
-def _exit_when_closed(sentinel: int) -> None:
-    connection.wait([sentinel])
-    os._exit(EXIT_PARENT_GONE)  # no clean-up to wait for: nobody is left to read a result
-
-
-def _start_pool_worker(progress: Any) -> None:
-    global _progress
-    _progress = progress
-    exit_with_parent()

@@ -5,7 +5,8 @@
     evonav reproduce --only fig10 --runs 2 --episodes 30 --out DIR
 
 Each trained item is a study (learners/analysis/reproduction/items.py), checked as POST /api/studies checks it and run
-into DIR/<item>/ by learners/analysis/study_runner.py; killed and run again with the same DIR, it resumes. Then
+into DIR/<item>/ as `evonav study` trains one (its store DIR/<item>/evonav.db, its runs and results beside it);
+killed and run again with the same DIR, it resumes. Then
 DIR/results.md, DIR/results.json and DIR/figures/ are written from every item that has runs
 (learners/analysis/reproduction/report.py).
 """

@@ -1,6 +1,6 @@
 """The command line's runner: experiments trained by the service's own machinery into a store of the command's own.
 
-`evonav train --out DIR` (and transfer, study) keeps its runs in DIR/evonav.db, the SQLite file `evonav serve
+`evonav train --out DIR` (and transfer, study, reproduce) keeps its runs in DIR/evonav.db, the SQLite file `evonav serve
 --data-dir DIR` serves. It opens it as the server does (server/machinery.py: locked, migrated, runs left running
 put back in the queue), creates its experiment through the service's create (server/services/experiments.py),
 so what the API refuses the command line refuses, and waits while the supervisor trains it, drawing one progress
@@ -23,12 +23,14 @@ from sqlalchemy import func, select
 
 from learners.running.worker_start import start_method
 from server.db.lock import DatabaseInUse, DatabaseUnavailable
-from server.db.models import ExperimentRecord, RunRecord
+from server.db.models import ExperimentRecord, RunRecord, StudyRecord
 from server.errors import InvalidInput, ServiceError
 from server.limits import Limits, bound
 from server.machinery import Machinery
 from server.schemas.experiments import ExperimentCreate
-from server.services import experiments
+from server.schemas.studies import StudyCreate
+from server.services import experiments, studies
+from server.services.study_checks import resolve
 from server.settings import Settings
 from server.status import TERMINAL, Status
 
@@ -43,7 +45,8 @@ def store_settings(out: Path, workers: int) -> Settings:
     method = start_method()  # EVONAV_WORKER_START checked here, to say what is allowed in the command's words
     out.mkdir(parents=True, exist_ok=True)
     return Settings(data_dir=out, database_url=f"sqlite:///{(out / STORE).resolve()}", workers=workers,
-                    worker_nice=0, worker_start=method, max_episodes=1_000_000, max_runs=1000)  # fmt: skip
+                    worker_nice=0, worker_start=method, max_episodes=1_000_000, max_runs=1000,
+                    max_study_points=100_000)  # fmt: skip
 
 
 def request_of(body: dict[str, Any], settings: Settings) -> ExperimentCreate:
@@ -118,6 +121,53 @@ def same_experiment(s: Any, p: experiments.Prepared) -> int | None:
         ):  # fmt: skip
             return exp.id
     return None
+
+
+def train_study(machinery: Machinery, settings: Settings, request: StudyCreate, *, quiet: bool) -> int:
+    """Train `request`'s study in the store (the one already there, resumed, or a new one) to its end; its id."""
+    with bound(Limits.of(settings)):
+        resolved = resolve(request)
+        axes = [{"path": a.path, "values": list(a.values)} for a in resolved.axes]
+        with machinery.db.read() as s:
+            found = s.scalars(
+                select(StudyRecord)
+                .where(StudyRecord.name == resolved.name, StudyRecord.status != Status.failed,
+                       StudyRecord.cancel_requested.is_(False))
+                .order_by(StudyRecord.id.desc())
+            ).all()  # fmt: skip
+            study_id = next((st.id for st in found if (st.base, st.axes) == (resolved.base, axes)), None)
+        if study_id is None:
+            try:
+                study_id = studies.create(machinery.db, settings, request)
+            except InvalidInput as e:
+                raise ValueError(problems_text(e)) from None
+            except ServiceError as e:
+                raise ValueError(e.detail) from None
+    machinery.supervisor.wake()
+    with machinery.db.read() as s:
+        exp_ids = s.scalars(select(ExperimentRecord.id).where(ExperimentRecord.study_id == study_id)).all()
+        total = s.scalar(select(func.sum(RunRecord.episodes)).where(RunRecord.experiment_id.in_(exp_ids))) or 0
+    from tqdm import tqdm
+
+    stored = select(func.sum(RunRecord.episodes_done)).where(RunRecord.experiment_id.in_(exp_ids))
+    with tqdm(total=total, unit="ep", desc=resolved.name[:30], disable=quiet) as bar:
+        while True:
+            with machinery.db.read() as s:
+                status = s.scalar(select(StudyRecord.status).where(StudyRecord.id == study_id))
+                bar.n = int(s.scalar(stored) or 0)
+            bar.refresh()
+            if status in TERMINAL:
+                break
+            if not machinery.supervisor.alive:
+                raise ValueError(machinery.supervisor.fatal or "the supervisor stopped")
+            time.sleep(PROGRESS_S)
+    if status != Status.done:
+        for exp_id in exp_ids:
+            with machinery.db.read() as s:
+                failed = s.scalar(select(ExperimentRecord.status).where(ExperimentRecord.id == exp_id))
+            if failed != Status.done:
+                raise ValueError(failure(machinery, exp_id, failed))
+    return study_id
 
 
 def follow(machinery: Machinery, exp_id: int, *, quiet: bool) -> str:

@@ -1,10 +1,12 @@
-"""`evonav study`: a sweep over any setting without the service, resumable, with results and figures on disk.
+"""`evonav study`: a sweep over any setting, trained by the service's machinery into DIR/evonav.db (the store
+`evonav serve --data-dir DIR` serves; server/cli/runner.py), resumable, with results and figures on disk.
 
     evonav study --scenario density --learners rule-based,neuroevolution \
         --axis scenario.parameters.obstacles=0,5,10,15,20 --runs 40 --episodes 2000 --workers 2 --seed 0 --out DIR
 
-The study is checked exactly as POST /api/studies checks it (server/services/study_checks.py), then run by
-learners/analysis/study_runner.py. `run_study_body` is the same for a study given as the REST body (the reproduction
+The study is checked exactly as POST /api/studies checks it (server/services/study_checks.py) and created by the
+service's create; its finished runs, results and figures are then written into DIR (learners/analysis/
+study_runner.py). `run_study_body` is the same for a study given as the REST body (the reproduction
 runs the paper's figures as named studies through it).
 """
 
@@ -14,6 +16,7 @@ import argparse
 import json
 import math
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +24,10 @@ from pydantic import ValidationError
 
 from learners.algorithms.registry import LEARNERS
 from learners.analysis import study as model
-from learners.analysis.study_runner import PlanLearner, PlanPoint, StudyPlan, run_study
+from learners.analysis.study_runner import PlanLearner, PlanPoint, StudyPlan, prepare_directory, write_outputs
+from server.cli import runner
 from server.cli.policies import PRESET_FLAG, add_scenario_arguments
+from server.cli.stored_study import write_study_runs
 from server.cli.train import parse_learners
 from server.errors import InvalidInput
 from server.schemas.studies import StudyCreate
@@ -192,10 +197,19 @@ def plan_of(resolved: Resolved) -> StudyPlan:
 
 
 def run_study_body(body: dict[str, Any], out: Path, *, workers: int = 1, show_progress: bool = True) -> dict[str, Any]:
-    """Check a study given as the REST body and run it into `out` (resuming what is there); its summary."""
+    """Check a study given as the REST body, train it into `out`'s store (resuming what is there) and write its
+    runs, results and figures; its summary."""
     if not 1 <= workers <= 256:
         raise ValueError(f"--workers {workers} is out of range; allowed: 1 to 256")
-    return run_study(plan_of(check(body)), out, workers=workers, show_progress=show_progress)
+    plan = plan_of(check(body))
+    runs_dir = prepare_directory(plan, out)
+    settings = runner.store_settings(out, workers)
+    started = time.perf_counter()
+    with runner.opened(settings) as machinery:
+        study_id = runner.train_study(machinery, settings, StudyCreate.model_validate(body), quiet=not show_progress)
+        with machinery.db.read() as s:
+            write_study_runs(s, study_id, plan, runs_dir)
+    return write_outputs(plan, out, time.perf_counter() - started)
 
 
 def run(args: argparse.Namespace) -> int:

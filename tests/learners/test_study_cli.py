@@ -3,10 +3,12 @@ figures; resumable after a kill, to exactly the runs an uninterrupted study make
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -66,6 +68,17 @@ def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
     assert list(csv.DictReader((out / "results.csv").open())) == rows
 
 
+def checkpoints(out: Path) -> list[int]:
+    """The episodes of the store's checkpoints (none while the command has not made its store yet)."""
+    if not (out / "evonav.db").exists():
+        return []
+    with contextlib.closing(sqlite3.connect(out / "evonav.db")) as c:
+        try:
+            return sorted(e for (e,) in c.execute("SELECT episode FROM checkpoints"))
+        except sqlite3.OperationalError:  # not migrated yet
+            return []
+
+
 def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path, gate: Gate) -> None:
     # One learner with real state to checkpoint (neuro-evolution), two points; checkpoints every 100 episodes. The
     # killed command's runs are held mid-run by the test's gate (tests/gates.py), past their checkpoint at 100.
@@ -78,9 +91,9 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path, gate: Gate) -> 
                             stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
     gate.wait_held(150, count=2, timeout=240)
     assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
-    deadline = time.monotonic() + 30  # each run's checkpoint at 100, written by the command as it came
-    while len(list((killed / "runs").glob("*.partial.json"))) < 2:
-        assert time.monotonic() < deadline, "the runs' checkpoints were never written"
+    deadline = time.monotonic() + 30  # each run's checkpoint at 100, stored by the command as it came
+    while checkpoints(killed) != [100, 100]:
+        assert time.monotonic() < deadline, "the runs' checkpoints were never stored"
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # the command and its workers, mid-run
     proc.wait(30)
@@ -88,6 +101,8 @@ def test_a_killed_study_resumes_to_the_same_runs(tmp_path: Path, gate: Gate) -> 
 
     resumed = _evonav(*args, "--out", str(killed))
     assert resumed.returncode == 0, resumed.stderr
+    with contextlib.closing(sqlite3.connect(killed / "evonav.db")) as c:
+        assert c.execute("SELECT DISTINCT resumed_from FROM runs").fetchall() == [(100,)]  # not from scratch
     straight = _evonav(*args, "--out", str(tmp_path / "straight"))
     assert straight.returncode == 0, straight.stderr
     for record in sorted((tmp_path / "straight" / "runs").glob("*.json")):
