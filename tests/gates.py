@@ -12,8 +12,8 @@ A test that needs a run in flight holds it instead of hoping it is long enough:
 
 `gate.pace(0.02)` makes every run wait 20 ms before each episode instead, for a test that watches one train.
 
-Processes see the gate through EVONAV_TEST_GATE_DIR (`gate.env`), which a server hands its workers and the
-command line its pool.
+Processes see the gate through EVONAV_TEST_GATE_DIR (`gate.env`), which a server (and the command line, which
+drives the same executor) hands its workers.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 A test that needs a run to be training while it acts (cancels it, kills its worker, fills the disk under it,
 watches it) cannot count on the run being long: each time the engine got faster, a "long enough" episode count
 stopped being long enough on some machine. So the suite holds the run instead. With `EVONAV_TEST_GATE_DIR`
-naming a directory, every run, in every runner (the service's workers, its Ray tasks, the command line's pool:
-all train through learners.running.training.execute), looks there before each episode:
+naming a directory, every run, in every runner (the service's workers and Ray tasks, which the command line
+drives too: all train through learners.running.training.execute), looks there before each episode:
 
 - a file `hold-K` there holds every run before its episode K (0-based: after K episodes have been trained)
   until the file is removed. A run resumed from a checkpoint before K is held at K again while the file stays;

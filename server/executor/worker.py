@@ -8,7 +8,7 @@ the end nothing more (`Done` came from execute), `Stopped` (asked to stop) or `F
 
 After a run that ended with `Done`, and unless its assignment said it was the last, the worker waits for the
 next assignment: a warm process starts a run without a second of imports and numba cache loading, which is
-what `evonav train`'s pool saves too. It trains one run at a time, so a kill -9 still takes down one run only,
+a kept worker saves. It trains one run at a time, so a kill -9 still takes down one run only,
 and a run that stopped or failed ends its process, so no half-finished state is ever carried into another run.
 
 While its run is watched (the executor says so on the same pipe with `SetWatched`), the worker records an

@@ -1,9 +1,9 @@
 """A killed `evonav train` or `evonav study` takes its worker processes with it, however it is killed.
 
-Real commands, real pool workers. Before this was true, a SIGTERM to `evonav train` left its workers (forked by
-the forkserver, so children of the forkserver, not of the command) blocked for ever on a queue nobody read, with
-the forkserver and a manager process beside them. The command runs in a session of its own, so every process it
-started, whoever their parent is now, is found by its session id.
+Real commands, real workers (the service's executor, which the command drives): a worker forked by the forkserver
+is a child of the forkserver, not of the command, so it must notice by itself that the command has gone (a SIGTERM
+stops it cooperatively, a SIGKILL leaves it to its watch of the parent sentinel). The command runs in a session
+of its own, so every process it started, whoever their parent is now, is found by its session id.
 """
 
 from __future__ import annotations
