@@ -24,6 +24,9 @@ def write_study_runs(s: Session, study_id: int, plan: StudyPlan, runs_dir: Path)
     for run, index in runs:
         point = points[index]
         learner = next(le for le in point.learners if le.label == run.learner)
+        key = run_key(point, learner, run.run_index)
+        if (runs_dir / f"{key}.json").exists():
+            continue  # a finished run's record never changes: written once, as it always was
         o = outcome(s, run)
-        write_run(runs_dir, run_key(point, learner, run.run_index), point.spec(learner, run.run_index), o.points,
+        write_run(runs_dir, key, point.spec(learner, run.run_index), o.points,
                   o.evaluations, o.network)  # fmt: skip
