@@ -123,6 +123,10 @@ def same_experiment(s: Any, p: experiments.Prepared) -> int | None:
     return None
 
 
+def _but_runs(base: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in base.items() if k != "runs"}
+
+
 def train_study(machinery: Machinery, settings: Settings, request: StudyCreate, *, quiet: bool) -> int:
     """Train `request`'s study in the store (the one already there, resumed, or a new one) to its end; its id."""
     with bound(Limits.of(settings)):
@@ -135,7 +139,16 @@ def train_study(machinery: Machinery, settings: Settings, request: StudyCreate, 
                        StudyRecord.cancel_requested.is_(False))
                 .order_by(StudyRecord.id.desc())
             ).all()  # fmt: skip
-            study_id = next((st.id for st in found if (st.base, st.axes) == (resolved.base, axes)), None)
+            # The same study but for its runs is this one: run r is seeded by r alone, so more runs add to those
+            # it has and fewer read its first ones (the outputs take the plan's runs).
+            same = next((st for st in found if (_but_runs(st.base), st.axes) == (_but_runs(resolved.base), axes)), None)
+            study_id = None if same is None else same.id
+            grows = same is not None and same.base.get("runs", 0) < resolved.base.get("runs", 0)
+        if grows:
+            try:
+                studies.add_runs(machinery.db, settings, study_id, request)
+            except ServiceError as e:
+                raise ValueError(e.detail) from None
         if study_id is None:
             try:
                 study_id = studies.create(machinery.db, settings, request)

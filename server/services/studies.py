@@ -11,6 +11,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from learners.analysis import study as model
+from server.db import lifecycle
 from server.db.base import utcnow
 from server.db.engine import Database
 from server.db.lifecycle import refresh_study_status
@@ -66,6 +67,37 @@ def create(db: Database, settings: Settings, request: StudyCreate, names: list[s
             )
             s.flush()
         return study.id
+
+
+def add_runs(db: Database, settings: Settings, study_id: int, request: StudyCreate) -> None:
+    """Grow a stored study to `request`'s runs, which asks for the same study with more runs: run r is seeded by r
+    alone, so the runs it has keep meaning what they mean and only the new ones train, queued run r of every
+    point before run r + 1 as create does. The study and its points are queued again until the new runs end."""
+    resolved = study_checks.resolve(request)
+    with db.write.begin() as s:
+        study = get(s, study_id)
+        exps = {
+            e.study_point: e for e in s.scalars(select(ExperimentRecord).where(ExperimentRecord.study_id == study_id))
+        }
+        grow = {p.index: p for p in resolved.points if p.prepared.request.runs > exps[p.index].runs_per_learner}
+        experiments.check_queue(s, settings, sum(p.prepared.request.runs - exps[i].runs_per_learner
+                                                 for i, p in grow.items()) * len(resolved.base["learners"]),
+                                f"{len(grow)} points' new runs")  # fmt: skip
+        starts = {i: experiments.starts_of(s, p.prepared) for i, p in grow.items()}
+        now = utcnow()
+        for r in range(max((p.prepared.request.runs for p in grow.values()), default=0)):
+            for i, p in grow.items():
+                e = exps[i]
+                if e.runs_per_learner <= r < p.prepared.request.runs:
+                    s.add_all(experiments.new_runs(e, r, starts[i]))
+            s.flush()
+        for i, p in grow.items():
+            exps[i].runs_per_learner = p.prepared.request.runs
+            exps[i].finished_at = None
+            lifecycle.refresh_status(s, exps[i], now, study=False)
+        study.base = resolved.base
+        study.finished_at = None
+        lifecycle.refresh_study_status(s, study, now)
 
 
 def get(s: Session, study_id: int) -> StudyRecord:

@@ -67,6 +67,24 @@ def test_a_study_writes_results_summary_and_figures(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stderr
     assert list(csv.DictReader((out / "results.csv").open())) == rows
 
+    # More runs add to the finished ones (run r is seeded by r alone): only the new runs train; fewer read the
+    # first ones. The store keeps one study whose first runs are the ones trained first, untouched.
+    three = list(args)
+    three[three.index("--runs") + 1] = "3"
+    more = _evonav(*three)
+    assert more.returncode == 0, more.stderr
+    with contextlib.closing(sqlite3.connect(out / "evonav.db")) as c:
+        assert c.execute("SELECT count(*) FROM studies").fetchone() == (1,)
+        attempts = dict(((i, learner, point), a) for i, learner, point, a in c.execute(
+            "SELECT r.run_index, r.learner, e.study_point, r.attempts FROM runs r JOIN experiments e"
+            " ON e.id = r.experiment_id"))  # fmt: skip
+    assert len(attempts) == 2 * 2 * 3 and set(attempts.values()) == {1}, attempts  # each run trained once
+    grown = list(csv.DictReader((out / "results.csv").open()))
+    assert [r["runs"] for r in grown] == ["3"] * 4
+    fewer = _evonav(*args)  # back to 2 runs: the first two of the three, as at first
+    assert fewer.returncode == 0, fewer.stderr
+    assert list(csv.DictReader((out / "results.csv").open())) == rows
+
 
 def checkpoints(out: Path) -> list[int]:
     """The episodes of the store's checkpoints (none while the command has not made its store yet)."""
