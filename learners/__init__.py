@@ -5,7 +5,7 @@
 - `learners.running`: one run of a learner: the training loop, what it reports (events), stages, checkpoints'
   and converged networks' provenance, and how worker processes start;
 - `learners.analysis`: what is made of runs: final metrics, statistics, studies, transfers, figures, the
-  command line's runners and the reproduction of the paper.
+  command line's output files and the reproduction of the paper.
 
 analysis imports running and algorithms, running imports algorithms, algorithms neither
 (tests/test_import_graph.py).
