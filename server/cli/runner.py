@@ -127,21 +127,28 @@ def _but_runs(base: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in base.items() if k != "runs"}
 
 
+def stored_study(s: Any, settings: Settings, request: StudyCreate) -> StudyRecord | None:
+    """The store's study of this request, unless it failed or was cancelled. The same study but for its runs is
+    this one: run r is seeded by r alone, so more runs add to those it has and fewer read its first ones (the
+    outputs take the plan's runs)."""
+    with bound(Limits.of(settings)):
+        resolved = resolve(request)
+    axes = [{"path": a.path, "values": list(a.values)} for a in resolved.axes]
+    found = s.scalars(
+        select(StudyRecord)
+        .where(StudyRecord.name == resolved.name, StudyRecord.status != Status.failed,
+               StudyRecord.cancel_requested.is_(False))
+        .order_by(StudyRecord.id.desc())
+    ).all()  # fmt: skip
+    return next((st for st in found if (_but_runs(st.base), st.axes) == (_but_runs(resolved.base), axes)), None)
+
+
 def train_study(machinery: Machinery, settings: Settings, request: StudyCreate, *, quiet: bool) -> int:
     """Train `request`'s study in the store (the one already there, resumed, or a new one) to its end; its id."""
     with bound(Limits.of(settings)):
         resolved = resolve(request)
-        axes = [{"path": a.path, "values": list(a.values)} for a in resolved.axes]
         with machinery.db.read() as s:
-            found = s.scalars(
-                select(StudyRecord)
-                .where(StudyRecord.name == resolved.name, StudyRecord.status != Status.failed,
-                       StudyRecord.cancel_requested.is_(False))
-                .order_by(StudyRecord.id.desc())
-            ).all()  # fmt: skip
-            # The same study but for its runs is this one: run r is seeded by r alone, so more runs add to those
-            # it has and fewer read its first ones (the outputs take the plan's runs).
-            same = next((st for st in found if (_but_runs(st.base), st.axes) == (_but_runs(resolved.base), axes)), None)
+            same = stored_study(s, settings, request)
             study_id = None if same is None else same.id
             grows = same is not None and same.base.get("runs", 0) < resolved.base.get("runs", 0)
         if grows:

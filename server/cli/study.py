@@ -205,10 +205,17 @@ def run_study_body(body: dict[str, Any], out: Path, *, workers: int = 1, show_pr
     runs_dir = prepare_directory(plan, out)
     settings = runner.store_settings(out, workers)
     started = time.perf_counter()
+    request = StudyCreate.model_validate(body)
     with runner.opened(settings) as machinery:
-        study_id = runner.train_study(machinery, settings, StudyCreate.model_validate(body), quiet=not show_progress)
-        with machinery.db.read() as s:
-            write_study_runs(s, study_id, plan, runs_dir)
+        try:
+            runner.train_study(machinery, settings, request, quiet=not show_progress)
+        finally:
+            # Interrupted too: the runs it finished are written, so a report made before it resumes reads them
+            # (the reproduction's report is made from whatever its directories hold).
+            with machinery.db.read() as s:
+                stored = runner.stored_study(s, settings, request)
+                if stored is not None:
+                    write_study_runs(s, stored.id, plan, runs_dir)
     return write_outputs(plan, out, time.perf_counter() - started)
 
 
