@@ -74,25 +74,29 @@ def canvas_drawing(page: Any, frame_selector: str, replay: bool = False) -> None
 
 def click_curve(page: Any, chart_id: str, role: str, index: str) -> float:
     """Click point `index` (a JS expression of `trace`) of the plotly trace whose meta.role is `role`; wait for
-    the viewer to replay an episode. Returns the point's episode (its x)."""
-    where = page.evaluate(
-        f"""() => {{
-            const gd = document.getElementById("{chart_id}");
-            const trace = gd._fullData.find((t) => t.meta && t.meta.role === "{role}");
-            const i = {index};
-            const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
-            const fl = gd._fullLayout;
-            return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i]), trace.x[i]];
-        }}"""
-    )
-    page.mouse.move(where[0], where[1])
-    page.mouse.click(where[0], where[1])
-    wait_until(
-        lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or ""),
-        15,
-        "the click to replay an episode",
-    )
-    return where[2]
+    the viewer to replay an episode. Returns the point's episode (its x). While a run trains the chart redraws
+    and its axis refits, so a point can move between finding it and the click: as a user would, click again
+    where it is now, until the replay starts."""
+    locate = f"""() => {{
+        const gd = document.getElementById("{chart_id}");
+        const trace = gd._fullData.find((t) => t.meta && t.meta.role === "{role}");
+        const i = {index};
+        const box = gd.querySelector(".nsewdrag").getBoundingClientRect();
+        const fl = gd._fullLayout;
+        return [box.left + fl.xaxis.l2p(trace.x[i]), box.top + fl.yaxis.l2p(trace.y[i]), trace.x[i]];
+    }}"""
+    replaying = lambda: "/episode/" in (page.locator("iframe.live-viewer").get_attribute("src") or "")  # noqa: E731
+    deadline = time.monotonic() + 30
+    while True:
+        where = page.evaluate(locate)
+        page.mouse.move(where[0], where[1])
+        page.mouse.click(where[0], where[1])
+        try:
+            wait_until(replaying, 5, "the click to replay an episode")
+            return where[2]
+        except AssertionError:
+            if time.monotonic() > deadline:
+                raise
 
 
 def test_the_watch_page_watches_a_run_in_3d(trained: tuple[LiveServer, dict], browser: Any) -> None:

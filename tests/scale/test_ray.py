@@ -212,7 +212,7 @@ def test_frames_flow_from_ray_tasks_only_while_a_run_is_watched(
     spec = RunSpec(learner="neuroevolution", scenario=load_preset("dense"), episodes=10_000, seed=1, eval_every=0)
     executor = RayExecutor(address=ray_cluster, batch=5, grace_s=2.0)
     try:
-        executor.submit(1, spec.model_dump_json(), None)
+        executor.submit(1, spec, None)
         # A Ray worker for the job's runtime environment starts first: seconds, more on a loaded machine.
         quiet = collect(120.0, until=CurveArrays)
         quiet += collect(4.0)  # training, unwatched
