@@ -28,7 +28,10 @@ class LearnerCurve(BaseModel):
     episode: list[int] = Field(description="first episode of each bucket (0-based)")
     episode_last: list[int] = Field(description="last episode of each bucket (= episode without downsampling)")
     mean: list[float] = Field(description="mean over runs and the bucket's episodes")
-    std: list[float] = Field(description="between-run standard deviation (root mean of per-episode variances)")
+    std: list[float | None] = Field(
+        description="between-run sample standard deviation (n - 1; the root mean of per-episode sample variances; "
+        "null with one run)"
+    )
     ci95: list[float | None] = Field(description=CI95)
     min: list[float] = Field(description="smallest value of any run in the bucket")
     max: list[float] = Field(description="largest value of any run in the bucket")
@@ -66,7 +69,7 @@ class LearnerEvaluation(BaseModel):
     runs: int
     episode: list[int] = Field(description="episodes trained when the evaluation ran")
     mean: list[float] = Field(description="mean over runs of the greedy evaluation's mean objective")
-    std: list[float] = Field(description="standard deviation over runs")
+    std: list[float | None] = Field(description="sample standard deviation over runs (n - 1; null with one run)")
     ci95: list[float | None] = Field(description=CI95)
     min: list[float]
     max: list[float]

@@ -5,7 +5,9 @@ Downsampled to N points, the episodes are cut into N buckets of (nearly) equal w
 whole length, so bucket edges do not move while an experiment trains, and each bucket reports:
 
 - mean: the mean of every run's value in the bucket;
-- std: the root mean of the per-episode variances between runs (the spread between runs, not the trend);
+- std: the root mean of the per-episode sample variances between runs (n - 1, as every sd of evonav's:
+  learners/analysis/statistics.py), over the bucket's episodes that have 2 runs or more; NaN without any (the
+  spread between runs, not the trend);
 - min, max: the smallest and largest value of any run in the bucket (the band's envelope);
 - mean_min, mean_max: the lowest and highest per-episode mean in the bucket, so a dip or a peak of the mean
   curve narrower than a bucket still shows;
@@ -53,11 +55,13 @@ def bucket_statistics(m: np.ndarray, starts: np.ndarray, *, per_run: bool = Fals
     has = n_e > 0
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_e = filled.sum(axis=0) / n_e
-        var_e = (np.where(valid, m - mean_e, 0.0) ** 2).sum(axis=0) / n_e
+        spread = n_e > 1
+        var_e = (np.where(valid, m - mean_e, 0.0) ** 2).sum(axis=0) / np.where(spread, n_e - 1, 1)
         values_b = np.add.reduceat(n_e, starts)
         mean_b = np.add.reduceat(filled.sum(axis=0), starts) / values_b
         episodes_b = np.add.reduceat(has.astype(np.int64), starts)
-        std_b = np.sqrt(np.add.reduceat(np.where(has, var_e, 0.0), starts) / episodes_b)
+        spread_b = np.add.reduceat(spread.astype(np.int64), starts)
+        std_b = np.sqrt(np.add.reduceat(np.where(spread, var_e, 0.0), starts) / spread_b)
     min_b = np.minimum.reduceat(np.where(valid, m, np.inf).min(axis=0, initial=np.inf), starts)
     max_b = np.maximum.reduceat(np.where(valid, m, -np.inf).max(axis=0, initial=-np.inf), starts)
     mean_min = np.fmin.reduceat(np.where(has, mean_e, np.nan), starts)
@@ -90,7 +94,8 @@ def across_runs(m: np.ndarray) -> dict[str, np.ndarray]:
     m, valid, n = m[:, keep], valid[:, keep], n[keep]
     filled = np.where(valid, m, 0.0)
     mean = filled.sum(axis=0) / n
-    std = np.sqrt((np.where(valid, m - mean, 0.0) ** 2).sum(axis=0) / n)
+    with np.errstate(invalid="ignore", divide="ignore"):  # the sample's sd, NaN for one run
+        std = np.sqrt((np.where(valid, m - mean, 0.0) ** 2).sum(axis=0) / (n - 1))
     return {
         "keep": keep,
         "mean": mean,

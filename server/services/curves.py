@@ -44,11 +44,11 @@ def _run_values(runs: list[_Run], values: np.ndarray) -> list[dict[str, Any]]:
 
 
 def ci95(std: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """The half-width of the 95% confidence interval of a mean over n runs whose population standard deviation
-    is `std`: t(0.975, n - 1) * sd / sqrt(n) with the sample sd = std * sqrt(n / (n - 1)). NaN below 2 runs."""
+    """The half-width of the 95% confidence interval of a mean over n runs whose sample standard deviation is
+    `std`: t(0.975, n - 1) * sd / sqrt(n). NaN below 2 runs."""
     n = np.asarray(n, dtype=np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return statistics.t_critical_many(n - 1) * np.asarray(std) / np.sqrt(n - 1)
+        return statistics.t_critical_many(n - 1) * np.asarray(std) / np.sqrt(n)
 
 
 def one_smoothing(smooth: int, ema: float | None) -> float | None:

@@ -18,9 +18,11 @@ def brute_force(m: np.ndarray, starts: list[int]) -> list[dict]:
             continue
         cols = [c for c in range(w.shape[1]) if not np.isnan(w[:, c]).all()]
         means = [np.nanmean(w[:, c]) for c in cols]
-        variances = [np.nanvar(w[:, c]) for c in cols]
+        # the sample's variance (n - 1) of each episode with 2 runs or more
+        variances = [np.nanvar(w[:, c], ddof=1) for c in cols if (~np.isnan(w[:, c])).sum() > 1]
+        std = np.sqrt(np.mean(variances)) if variances else np.nan
         out.append({
-            "episode": a, "episode_last": a + cols[-1], "mean": np.nanmean(w), "std": np.sqrt(np.mean(variances)),
+            "episode": a, "episode_last": a + cols[-1], "mean": np.nanmean(w), "std": std,
             "min": np.nanmin(w), "max": np.nanmax(w), "mean_min": min(means), "mean_max": max(means),
             "n": int((~np.isnan(w)).any(axis=1).sum()),
         })  # fmt: skip
@@ -48,7 +50,7 @@ def test_without_downsampling_every_episode_is_its_own_bucket() -> None:
     np.testing.assert_array_equal(s["mean"], [2.0, 3.0, 3.0])
     np.testing.assert_array_equal(s["mean_min"], s["mean"])
     np.testing.assert_array_equal(s["n"], [2, 2, 1])
-    np.testing.assert_array_equal(s["std"], [1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(s["std"], [np.sqrt(2), np.sqrt(2), np.nan])  # the sample's; none of one run
 
 
 def test_a_narrow_spike_survives_downsampling() -> None:
@@ -96,4 +98,4 @@ def test_across_runs() -> None:
     np.testing.assert_array_equal(s["keep"], [True, False, True])
     np.testing.assert_array_equal(s["mean"], [2.0, 2.0])
     np.testing.assert_array_equal(s["n"], [2, 1])
-    np.testing.assert_array_equal(s["std"], [1.0, 0.0])
+    np.testing.assert_array_equal(s["std"], [np.sqrt(2), np.nan])

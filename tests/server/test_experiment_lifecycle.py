@@ -60,7 +60,7 @@ def test_curves_have_one_point_per_episode_and_run_matching_a_direct_run(shared_
         values = np.array([rv["values"] for rv in curve["run_values"]])
         assert values.shape == (RUNS, EPISODES)
         np.testing.assert_allclose(curve["mean"], values.mean(axis=0))
-        np.testing.assert_allclose(curve["std"], values.std(axis=0), atol=1e-9)
+        np.testing.assert_allclose(curve["std"], values.std(axis=0, ddof=1), atol=1e-9)  # the sample's
         np.testing.assert_allclose(curve["min"], values.min(axis=0))
         np.testing.assert_allclose(curve["max"], values.max(axis=0))
 
