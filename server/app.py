@@ -17,7 +17,7 @@ import anyio
 from fastapi import APIRouter, Depends, FastAPI
 
 from learners.algorithms.version import evonav_version
-from server import api_docs, errors
+from server import api_docs, error_handlers
 from server.deps import AppState
 from server.limits import BindLimits, Limits, RequestSizeLimit, bound
 from server.live import pages, relay
@@ -123,7 +123,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         ],
     )
     app.state.settings = settings
-    errors.install(app)
+    error_handlers.install(app)
     limits = Limits.of(settings)
     app.add_middleware(BindLimits, limits=limits)
     app.add_middleware(RequestSizeLimit, max_bytes=settings.max_request_bytes)
