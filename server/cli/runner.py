@@ -92,12 +92,8 @@ def train(machinery: Machinery, settings: Settings, request: ExperimentCreate, *
         with machinery.db.read() as s:
             exp_id = same_experiment(s, prepared)
         if exp_id is None:
-            try:
+            with in_command_words():
                 exp_id = experiments.create(machinery.db, settings, request)
-            except InvalidInput as e:
-                raise ValueError(problems_text(e)) from None
-            except ServiceError as e:
-                raise ValueError(e.detail) from None
     machinery.supervisor.wake()
     status = follow(machinery, exp_id, quiet=quiet)
     if status != Status.done:
@@ -121,6 +117,17 @@ def same_experiment(s: Any, p: experiments.Prepared) -> int | None:
         ):  # fmt: skip
             return exp.id
     return None
+
+
+@contextlib.contextmanager
+def in_command_words() -> Iterator[None]:
+    """A service's refusal as the command line reports it: a ValueError with each problem, or the service's detail."""
+    try:
+        yield
+    except InvalidInput as e:
+        raise ValueError(problems_text(e)) from None
+    except ServiceError as e:
+        raise ValueError(e.detail) from None
 
 
 def _but_runs(base: dict[str, Any]) -> dict[str, Any]:
@@ -152,17 +159,11 @@ def train_study(machinery: Machinery, settings: Settings, request: StudyCreate, 
             study_id = None if same is None else same.id
             grows = same is not None and same.base.get("runs", 0) < resolved.base.get("runs", 0)
         if grows:
-            try:
+            with in_command_words():
                 studies.add_runs(machinery.db, settings, study_id, request)
-            except ServiceError as e:
-                raise ValueError(e.detail) from None
         if study_id is None:
-            try:
+            with in_command_words():
                 study_id = studies.create(machinery.db, settings, request)
-            except InvalidInput as e:
-                raise ValueError(problems_text(e)) from None
-            except ServiceError as e:
-                raise ValueError(e.detail) from None
     machinery.supervisor.wake()
     with machinery.db.read() as s:
         exp_ids = s.scalars(select(ExperimentRecord.id).where(ExperimentRecord.study_id == study_id)).all()
