@@ -51,8 +51,7 @@ def curves_figure(
     figure = figures.experiment_curves_figure(
         session, experiment_id, fmt, metric=metric, smooth=smooth, ema=ema, band=band, learners=learners, title=title
     )
-    disposition = f'attachment; filename="{figure.filename}"'
-    return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})
+    return _download(figure, fmt)
 
 
 @router.get(
@@ -72,5 +71,9 @@ def results_figure(
     """The study page's results chart drawn by the server: `metric`'s mean over runs against the study's first
     axis, a line per learner (and per value of any other axis), with 95% confidence intervals (Student's t)."""
     figure = figures.study_results_figure(session, study_id, fmt, metric=metric)
-    disposition = f'attachment; filename="{figure.filename}"'
-    return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers={"Content-Disposition": disposition})
+    return _download(figure, fmt)
+
+
+def _download(figure: figures.Figure, fmt: figures.Format) -> Response:
+    headers = {"Content-Disposition": f'attachment; filename="{figure.filename}"'}
+    return Response(figure.body, media_type=figures.MEDIA_TYPES[fmt], headers=headers)
